@@ -1,0 +1,55 @@
+"""Every named numerical constant of rawsafe: value, unit, and which way it errs.
+
+Safety decisions in the monitor do not use tolerances: they are decided exactly
+(float filter with a proven error bound, rational fallback).  The constants here
+bound *inputs* and steer *untrusted* numerics; none of them can turn an unsafe
+configuration into a "safe" verdict.
+"""
+
+from __future__ import annotations
+
+#: Largest accepted absolute coordinate, in metres, of any point given to rawsafe
+#: (robot-frame or world-frame).  Rejects garbage such as 1e6 early; also keeps
+#: every float product far from overflow, which the error bounds in
+#: :mod:`rawsafe._exact` rely on.  Errs towards rejecting input.
+MAX_COORDINATE_M = 1.0e4
+
+#: Largest accepted absolute value of an ellipse coefficient (P, q, r).  Same purpose.
+MAX_COEFFICIENT = 1.0e12
+
+#: Smallest allowed distance, in metres, between two points of one point set
+#: (footprint vertices, grid points, obstacle points); closer points are duplicates.
+MIN_POINT_SEPARATION_M = 0.0
+
+#: Lower bound on r = f(0) added to the SDP, in units of f.  The paper's program
+#: is unbounded below whenever a quadric strictly separates the body and every
+#: grid point and the goal from the obstacles (an empty cloud, say): scaling
+#: (P, q, r) by t > 1 keeps every constraint and drives -log det P to -inf.
+#: The bound makes the program well posed; where it is inactive the optimum is
+#: the paper's (a convex program's local optimum off an extra constraint is
+#: global).  Reports say when it is active.  Affects optimality only, not safety.
+R_LOWER_BOUND = 100.0
+
+#: Relative back-off applied when the filter scales a solver answer (P, q, r) by
+#: t >= 1 so that the hard constraints hold strictly despite solver round-off.
+#: Scaling makes corners more negative and obstacles more positive, so it can
+#: only help safety; it perturbs the objective by O(t - 1).
+SCALE_BACKOFF = 1.0e-9
+
+#: Relative shrink of a float root before it is certified exactly (motion checks).
+ROOT_SHRINK = 1.0e-9
+
+#: Recursion depth of the exact Bernstein subdivision in motion-arc checks.  An arc
+#: whose maximum of f touches 0 exactly may never be decided: it is then reported
+#: "undecided", which is never "safe".
+MAX_SUBDIVISION_DEPTH = 48
+
+#: Largest arc angle, in radians, checked as one piece (tan(pi/4) = 1 keeps the
+#: half-angle parameter in [0, 1]).
+MAX_ARC_PIECE_RAD = 1.5707963267948966
+
+#: Largest distance, in metres, between the recorded world vertices of a footprint
+#: and the vertices recomputed from the recorded pose when a certificate is
+#: re-verified.  Only a consistency check of the certificate; the safety checks
+#: run exactly on the recorded vertices.
+POSE_CONSISTENCY_M = 1.0e-9
