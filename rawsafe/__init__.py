@@ -1,0 +1,33 @@
+"""rawsafe: the RAW safety filter (SDP) and a trusted, exact runtime monitor.
+
+The trusted core (:mod:`rawsafe.monitor` and what it imports) needs numpy and the
+standard library only; the solver stack is imported lazily by :func:`safety_filter`.
+"""
+
+from .certificate import certificate as certificate
+from .certificate import verify_certificate as verify_certificate
+from .ellipse import Ellipse as Ellipse
+from .errors import InfeasibleScene as InfeasibleScene
+from .errors import InvalidArgument as InvalidArgument
+from .errors import RawsafeError as RawsafeError
+from .errors import SolverFailed as SolverFailed
+from .footprint import Footprint as Footprint
+from .footprint import Pose as Pose
+from .grid import FieldOfView as FieldOfView
+from .monitor import Verdict as Verdict
+from .monitor import check_motion as check_motion
+from .monitor import check_step as check_step
+from .monitor import check_transition as check_transition
+from .monitor import safe_duration as safe_duration
+from .motion import ArcMotion as ArcMotion
+from .motion import LineMotion as LineMotion
+from .sdp import FilterResult as FilterResult
+from .sdp import LocalScene as LocalScene
+from .sdp import safety_filter as safety_filter
+
+__all__ = [
+    "ArcMotion", "Ellipse", "FieldOfView", "FilterResult", "Footprint", "InfeasibleScene", "InvalidArgument",
+    "LineMotion", "LocalScene", "Pose", "RawsafeError", "SolverFailed", "Verdict", "certificate", "check_motion",
+    "check_step", "check_transition", "safe_duration", "safety_filter", "verify_certificate",
+]
+__version__ = "0.1.0"

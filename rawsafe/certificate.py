@@ -87,9 +87,13 @@ def _enc_geometry(g: LineGeometry | ArcGeometry) -> dict:
 
 # ----------------------------------------------------------------------------- decoding
 def _num(value: Any, field: str) -> float:
-    """Decode one recorded number; it must denote a double exactly."""
+    """Decode one recorded number: a JSON number, or a decimal string that denotes a double exactly."""
     if isinstance(value, bool) or not isinstance(value, (str, int, float)):
         raise InvalidArgument(field, f"must be a number or a decimal string, got {value!r}")
+    if isinstance(value, float):  # a JSON number already denotes a double
+        if not math.isfinite(value):
+            raise InvalidArgument(field, f"must be finite, got {value!r}")
+        return value
     try:
         dec = Decimal(str(value))
     except Exception:

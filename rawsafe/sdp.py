@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -268,7 +269,9 @@ def _run_chain(cp, problem, theta, scene: LocalScene, chain: Sequence[Backend], 
     for backend in chain:
         t0 = time.perf_counter()
         try:
-            problem.solve(solver=backend.solver, **dict(backend.settings))
+            with warnings.catch_warnings():  # inaccurate solves are recorded in the report and rejected
+                warnings.simplefilter("ignore")
+                problem.solve(solver=backend.solver, **dict(backend.settings))
             status = str(problem.status)
         except cp.error.SolverError as exc:
             status = f"error: {str(exc).splitlines()[0][:60]}"

@@ -1,0 +1,146 @@
+"""``rawsafe bench``: medians over repeated runs, with a baseline measured in the same run.
+
+Filter baseline: the paper's SDP transcribed directly (PSD cone + log_det, objective
+as written) for cvxpy + Clarabel with default settings, on the same scenes.
+Monitor baseline: the same conditions evaluated in plain floating point, unchecked.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._scenes import random_scene
+from .ellipse import Ellipse
+from .footprint import Footprint, Pose
+from .monitor import check_motion, check_step
+from .motion import ArcMotion, LineMotion
+from .sdp import LocalScene, quadric_rows, safety_filter
+
+
+@dataclass
+class Row:
+    label: str
+    ours: list[float]
+    ours_ok: int
+    base: list[float]
+    base_ok: int
+
+
+def direct_transcription(scene: LocalScene) -> tuple[bool, float]:
+    """Solve the SDP exactly as written (PSD + log_det, Clarabel defaults); (optimal?, seconds)."""
+    import cvxpy as cp
+
+    P = cp.Variable((2, 2), symmetric=True)
+    q = cp.Variable(2)
+    r = cp.Variable()
+    lam = cp.Variable(len(scene.grid), nonneg=True)
+    nu = cp.Variable(nonneg=True)
+
+    def f(pts: np.ndarray) -> cp.Expression:
+        rows = quadric_rows(pts)
+        return rows[:, 0] * P[0, 0] + rows[:, 1] * P[0, 1] + rows[:, 2] * P[1, 1] + pts @ q + r
+
+    cons = [P >> np.eye(2), f(scene.footprint.vertices) <= -1, f(scene.grid) <= -1 + lam,
+            f(scene.goal[None]) <= -1 + nu]
+    if len(scene.obstacles):
+        cons.append(f(scene.obstacles) >= 1)
+    prob = cp.Problem(cp.Minimize(nu - cp.log_det(P) + cp.sum(lam)), cons)
+    t0 = time.perf_counter()
+    try:
+        prob.solve(solver="CLARABEL")
+        ok = prob.status == "optimal"
+    except cp.error.SolverError:
+        ok = False
+    return ok, time.perf_counter() - t0
+
+
+def _ms(values: list[float]) -> str:
+    return f"{np.median(values) * 1e3:8.1f}" if values else "       -"
+
+
+def _p95(values: list[float]) -> str:
+    return f"{np.percentile(values, 95) * 1e3:8.1f}" if values else "       -"
+
+
+def bench_filter(repeats: int, seed: int, progress: bool = True) -> list[Row]:
+    from tqdm import tqdm
+
+    rows = []
+    sizes = (0, 20, 200, 1000)
+    bar = tqdm(total=len(sizes) * repeats, desc="filter", disable=not progress, leave=False)
+    for n in sizes:
+        rng = np.random.default_rng(seed + n)
+        row = Row(f"filter, {n} points", [], 0, [], 0)
+        for _ in range(repeats):
+            scene = random_scene(rng, n)
+            t0 = time.perf_counter()
+            try:
+                res = safety_filter(scene)
+                row.ours_ok += int(res.verdict.safe)
+            except Exception:  # counted as a failure; bench must finish
+                pass
+            row.ours.append(time.perf_counter() - t0)
+            ok, sec = direct_transcription(scene)
+            row.base.append(sec)
+            row.base_ok += int(ok)
+            bar.update()
+        rows.append(row)
+    bar.close()
+    return rows
+
+
+def bench_monitor(repeats: int, seed: int) -> list[Row]:
+    rng = np.random.default_rng(seed)
+    scene = random_scene(rng, 1000)
+    res = safety_filter(scene)
+    e, fp, pose = res.ellipse, Footprint.square(1.0), Pose(0.0, 0.0, 0.0)
+
+    def plain_step(e: Ellipse) -> bool:
+        v = e(fp.at(pose))
+        return bool(np.linalg.eigvalsh(e.P)[0] >= 1 and v.max() <= -1 and e(scene.obstacles).min() >= 1)
+
+    line = [LineMotion(pose, 0.5)]
+    arc = [ArcMotion(pose, 0.5, 1, 1, 1.0)]
+
+    def plain_motion(motions: list) -> bool:
+        m = motions[0]
+        return bool(max(e(fp.at(m.pose_at(s))).max() for s in np.linspace(0, m.length, 32)) <= 0)
+
+    rows = []
+    cases = (("monitor step, 1000 points", lambda: check_step(e, fp, pose, scene.obstacles), plain_step, (e,)),
+             ("monitor motion, line", lambda: check_motion(e, fp, line), plain_motion, (line,)),
+             ("monitor motion, arc", lambda: check_motion(e, fp, arc), plain_motion, (arc,)))
+    for label, ours, base, args in cases:
+        row = Row(label, [], 0, [], 0)
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            row.ours_ok += int(ours().safe)
+            row.ours.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            row.base_ok += int(base(*args))
+            row.base.append(time.perf_counter() - t0)
+        rows.append(row)
+    return rows
+
+
+def format_table(rows: list[Row], repeats_filter: int, repeats_monitor: int) -> str:
+    head = ("| case | rawsafe median ms | p95 ms | ok | baseline median ms | baseline ok | ratio |\n"
+            "|---|---:|---:|---:|---:|---:|---:|")
+    lines = [head]
+    for r in rows:
+        n = len(r.ours)
+        ratio = np.median(r.ours) / np.median(r.base) if r.base else float("nan")
+        lines.append(f"| {r.label} | {_ms(r.ours).strip()} | {_p95(r.ours).strip()} | {r.ours_ok}/{n} | "
+                     f"{_ms(r.base).strip()} | {r.base_ok}/{len(r.base)} | {ratio:.2f} |")
+    return "\n".join(lines)
+
+
+def run(repeats: int = 10, monitor_repeats: int = 200, seed: int = 7, progress: bool = True) -> str:
+    rows = bench_filter(repeats, seed, progress) + bench_monitor(monitor_repeats, seed)
+    note = ("baseline: filter = the SDP as written (PSD + log_det) with Clarabel defaults; "
+            "monitor = the same conditions in plain floats (sampled for motions), unchecked; "
+            "'ok' = optimal and certified (filter) / judged safe (monitor).")
+    return format_table(rows, repeats, monitor_repeats) + "\n" + note

@@ -1,0 +1,113 @@
+"""The ``rawsafe`` command line: filter, verify, bench."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+EXIT_OK, EXIT_VIOLATION, EXIT_MALFORMED = 0, 1, 2
+
+
+def _cmd_filter(args: argparse.Namespace) -> int:
+    from .certificate import certificate, exact_decimal
+    from .errors import InfeasibleScene, SolverFailed
+    from .scene_file import default_scene_path, load_scene
+    from .sdp import safety_filter
+    from .viz import plot_filter
+
+    path = Path(args.scene) if args.scene else default_scene_path()
+    scene, fov = load_scene(path)
+    try:
+        res = safety_filter(scene)
+    except (InfeasibleScene, SolverFailed) as exc:
+        print(f"rawsafe filter: STOP (fail safe): {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_VIOLATION
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    e, rep = res.ellipse, res.report
+    result_doc = {
+        "scene": str(path),
+        "ellipse": {"P": e.P.tolist(), "q": e.q.tolist(), "r": e.r,
+                    "exact": {"P": [[exact_decimal(v) for v in row] for row in e.P],
+                              "q": [exact_decimal(v) for v in e.q], "r": exact_decimal(e.r)}},
+        "centre": e.centre.tolist(), "semi_axes_m": e.semi_axes().tolist(), "R1": e.R1, "R2": e.R2,
+        "metric_gap_m": e.metric_gap(), "nu": res.nu, "objective": res.objective,
+        "lambda": res.lam.tolist(), "feasible": np.flatnonzero(res.feasible).tolist(),
+        "solve": rep.to_dict(), "fov": fov.to_dict(),
+    }
+    (out / "filter_result.json").write_text(json.dumps(result_doc, indent=1))
+    (out / "certificate.json").write_text(json.dumps(certificate(res.verdict), indent=1))
+    png = plot_filter(scene, res, out / "filter.png")
+    c, ax = e.centre, e.semi_axes()
+    print(f"rawsafe filter: {path}")
+    print(f"  scene    {len(scene.obstacles)} obstacle points, {len(scene.grid)} grid points, "
+          f"goal ({scene.goal[0]:g}, {scene.goal[1]:g})")
+    print(f"  solver   {rep.solver}: {rep.status}, {rep.iterations} iterations, {rep.seconds * 1e3:.0f} ms, "
+          f"{len(rep.attempts)} attempt(s); program: {rep.program}")
+    print(f"  ellipse  centre ({c[0]:.3f}, {c[1]:.3f}) m, semi-axes {ax[0]:.3f} x {ax[1]:.3f} m, "
+          f"R1 {e.R1:.4f}, R2 {e.R2:.4f}, metric gap {e.metric_gap():.4f} m")
+    print(f"  waypoints {res.n_feasible}/{len(scene.grid)} feasible (lambda < 1); nu = {res.nu:.4g}")
+    v = res.verdict
+    print(f"  monitor  {'SAFE' if v.safe else 'UNSAFE'}: " + ", ".join(f"{k.name} {k.margin:+.3g}" for k in v.checks)
+          + (f"; exact path: {', '.join(v.exact_checks)}" if v.exact_checks else ""))
+    print(f"  wrote    {out / 'filter_result.json'}, {out / 'certificate.json'}, {png}")
+    return EXIT_OK if v.safe else EXIT_VIOLATION
+
+
+def _cmd_verify(args: argparse.Namespace) -> int:
+    from .certificate import iter_certificates, verify_certificate
+
+    worst = EXIT_OK
+    count = 0
+    for label, cert in iter_certificates(args.file):
+        res = verify_certificate(cert)
+        count += 1
+        if not res.valid:
+            worst = EXIT_VIOLATION
+            print(f"{label}: {res}")
+    if count == 0:
+        print(f"{args.file}: no certificate found", file=sys.stderr)
+        return EXIT_MALFORMED
+    print(f"rawsafe verify: {count} certificate(s), " + ("all valid" if worst == EXIT_OK else "VIOLATION found"))
+    return worst
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from . import bench
+
+    repeats = 3 if args.quick else args.repeats
+    print(bench.run(repeats=repeats, monitor_repeats=20 if args.quick else 200, seed=args.seed))
+    return EXIT_OK
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="rawsafe", description="RAW safety filter and trusted runtime monitor.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("filter", help="run the SDP safety filter on a local-frame scene file")
+    p.add_argument("scene", nargs="?", help="scene JSON (default: the embedded wall-with-gap scene)")
+    p.add_argument("--out", default="rawsafe-out", help="output folder (default: rawsafe-out)")
+    p.set_defaults(func=_cmd_filter)
+    p = sub.add_parser("verify", help="re-check certificates (a JSON file or a JSON-lines step log)")
+    p.add_argument("file")
+    p.set_defaults(func=_cmd_verify)
+    p = sub.add_parser("bench", help="time the filter and the monitor against baselines")
+    p.add_argument("--repeats", type=int, default=10, help="scenes per size (default 10)")
+    p.add_argument("--seed", type=int, default=7)
+    p.add_argument("--quick", action="store_true", help="3 scenes per size")
+    p.set_defaults(func=_cmd_bench)
+    args = parser.parse_args(argv)
+    from .errors import InvalidArgument
+
+    try:
+        return int(args.func(args))
+    except InvalidArgument as exc:
+        print(f"rawsafe {args.command}: invalid input: {exc}", file=sys.stderr)
+        return EXIT_MALFORMED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,55 @@
+"""Figures (matplotlib, imported lazily, Agg backend: works headless)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .footprint import Pose
+from .sdp import FilterResult, LocalScene
+
+
+def plot_filter(scene: LocalScene, result: FilterResult, path: str | Path, *, title: str = "") -> Path:
+    """PNG of one filter solve: levels -1/0/1 of f, obstacles, feasible and filtered grid points, body."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    e = result.ellipse
+    fig, ax = plt.subplots(figsize=(7, 6), dpi=120)
+    g = scene.grid
+    ax.scatter(g[~result.feasible, 0], g[~result.feasible, 1], s=2, c="#d9a6a6", label="filtered (lambda >= 1)")
+    ax.scatter(g[result.feasible, 0], g[result.feasible, 1], s=2, c="#6aa84f", label="feasible waypoints")
+    for level, style, color in ((-1.0, "--", "#1f4e79"), (0.0, "-", "#1f4e79"), (1.0, ":", "#7f7f7f")):
+        b = e.boundary(level)
+        if len(b):
+            ax.plot(b[:, 0], b[:, 1], style, color=color, lw=1.4, label=f"f = {level:g}")
+    if len(scene.obstacles):
+        ax.scatter(scene.obstacles[:, 0], scene.obstacles[:, 1], s=9, c="k", marker="x", label="obstacle points")
+    body = np.vstack([scene.footprint.at(Pose(0, 0, 0))] * 1)
+    ax.fill(body[:, 0], body[:, 1], color="#f1c232", alpha=0.8, label="body")
+    goal = scene.goal
+    span = max(6.0, float(np.abs(g).max()) * 1.25)
+    if np.abs(goal).max() <= span:
+        ax.plot(*goal, marker="*", ms=14, c="#cc0000", ls="", label="goal")
+    else:
+        d = goal / np.linalg.norm(goal) * span * 0.85
+        ax.annotate("goal", xy=d, xytext=d * 0.8, arrowprops={"arrowstyle": "->", "color": "#cc0000"},
+                    color="#cc0000")
+    ax.set_xlim(-span * 0.45, span)
+    ax.set_ylim(-span * 0.8, span * 0.8)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m] (robot frame)")
+    ax.set_ylabel("y [m]")
+    rep = result.report
+    ax.set_title(title or f"RAW safety filter: {result.n_feasible}/{len(g)} feasible, {rep.solver.split('(')[0]} "
+                          f"{rep.status}, {rep.seconds * 1e3:.0f} ms", fontsize=10)
+    ax.legend(loc="lower left", fontsize=7, markerscale=2)
+    ax.grid(alpha=0.3)
+    out = Path(path)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out

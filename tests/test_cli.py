@@ -1,0 +1,41 @@
+import json
+import subprocess
+import sys
+
+from rawsafe.cli import main
+
+
+def test_filter_default_scene_writes_outputs(tmp_path, capsys):
+    assert main(["filter", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "monitor  SAFE" in out and "optimal" in out
+    for name in ("filter_result.json", "certificate.json", "filter.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    doc = json.loads((tmp_path / "filter_result.json").read_text())
+    assert len(doc["lambda"]) == 3025 and doc["solve"]["status"] == "optimal"
+    assert main(["verify", str(tmp_path / "certificate.json")]) == 0
+
+
+def test_filter_bad_scene_file_names_file_and_field(tmp_path, capsys):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"obstacles": [[1.0, "x"]], "goal": [3, 0]}))
+    assert main(["filter", str(bad), "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert str(bad) in err and "obstacles" in err
+    bad.write_text(json.dumps({"obstacles": [], "goal": [3, 0], "fov": {"half_angle_deg": 180}}))
+    assert main(["filter", str(bad), "--out", str(tmp_path)]) == 2
+    assert "half_angle_deg" in capsys.readouterr().err
+    bad.write_text("{not json")
+    assert main(["filter", str(bad)]) == 2
+
+
+def test_filter_infeasible_scene_stops_loudly(tmp_path, capsys):
+    scene = tmp_path / "inside.json"
+    scene.write_text(json.dumps({"obstacles": [[0.1, 0.1]], "goal": [3, 0]}))
+    assert main(["filter", str(scene), "--out", str(tmp_path)]) == 1
+    assert "STOP (fail safe)" in capsys.readouterr().err
+
+
+def test_console_script_is_installed():
+    out = subprocess.run([sys.executable, "-m", "rawsafe", "--help"], capture_output=True, text=True)
+    assert out.returncode == 0 and "filter" in out.stdout and "verify" in out.stdout

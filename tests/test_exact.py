@@ -1,0 +1,83 @@
+"""Rigorous arithmetic: the float filter never decides a sign wrongly; adversarial points near a level set."""
+
+from fractions import Fraction
+
+import numpy as np
+
+from rawsafe import _exact
+
+
+def exact_f(P, q, r, x, y):
+    F = [Fraction(float(v)) for v in (P[0, 0], P[0, 1], P[1, 1], q[0], q[1], r)]
+    return _exact.quadric_value(*F, Fraction(float(x)), Fraction(float(y)))
+
+
+def adversarial_case():
+    """f(x, 0) = (x - a)^2 - 1 expanded: x^2 - 2 a x + a^2 - 1, with a = 9999.
+
+    Near x = a + 1 the terms are ~1e8 while f is ~1e-12: plain float evaluation
+    has an error of ~1e-8 and gets the sign wrong on many consecutive doubles.
+    """
+    a = 9999.0
+    P = np.eye(2)
+    q = np.array([-2 * a, 0.0])
+    r = a * a - 1.0  # exact in double
+    x0 = a + 1.0
+    xs = [x0]
+    for _ in range(200):
+        xs.append(np.nextafter(xs[-1], np.inf))
+    x = x0
+    for _ in range(200):
+        x = np.nextafter(x, -np.inf)
+        xs.append(x)
+    pts = np.array([[x, 0.0] for x in xs])
+    return P, q, r, pts
+
+
+def test_plain_float_gets_signs_wrong_here():
+    P, q, r, pts = adversarial_case()
+    plain = np.sign(pts[:, 0] ** 2 * P[0, 0] + q[0] * pts[:, 0] + r)
+    truth = np.array([np.sign(float(exact_f(P, q, r, x, y))) for x, y in pts])
+    assert (plain != truth).sum() > 50  # the case is really adversarial
+
+
+def test_filtered_sign_is_always_exact_and_says_so():
+    P, q, r, pts = adversarial_case()
+    values, signs, exact_used = _exact.quadric_sign(P, q, r, pts, 0.0)
+    truth = np.array([np.sign(exact_f(P, q, r, x, y)) for x, y in pts])
+    np.testing.assert_array_equal(signs, truth)
+    assert exact_used.sum() > 50
+    assert (truth == 0).sum() == 1  # x = a + 1 lies exactly on the level set
+
+
+def test_filter_decides_easy_points_without_fallback():
+    P, q, r = np.eye(2), np.zeros(2), -1.0
+    pts = np.array([[0.0, 0.0], [2.0, 0.0], [0.5, 0.5]])
+    _, signs, exact_used = _exact.quadric_sign(P, q, r, pts, 0.0)
+    np.testing.assert_array_equal(signs, [-1, 1, -1])
+    assert not exact_used.any()
+
+
+def test_levels_other_than_zero():
+    P, q, r = np.eye(2), np.zeros(2), -1.0
+    pts = np.array([[1.0, 0.0], [0.0, 0.0]])
+    _, signs, _ = _exact.quadric_sign(P, q, r, pts, -1.0)
+    np.testing.assert_array_equal(signs, [1, 0])  # f = 0 > -1; f = -1 == -1 exactly
+
+
+def test_bernstein_decisions():
+    half = Fraction(1, 2)
+    # p(u) = u - 1 <= 0 on [0, 1/2]
+    assert _exact.bernstein_max_nonpositive([Fraction(-1), Fraction(1)], half) == "safe"
+    # p(u) = -(u - 1/4)^2 touches 0 at a dyadic point: subdivision lands on it, p <= 0 holds
+    c = [Fraction(-1, 16), Fraction(1, 2), Fraction(-1)]
+    assert _exact.bernstein_max_nonpositive(c, half) == "safe"
+    # p(u) = -(u - 1/3)^2 touches 0 where no subdivision lands: undecided, never "safe"
+    c = [Fraction(-1, 9), Fraction(2, 3), Fraction(-1)]
+    assert _exact.bernstein_max_nonpositive(c, half) == "undecided"
+    # p(u) = -(u - 1/4)^2 + 1/1000 > 0 near 1/4 while both endpoints are < 0
+    c = [Fraction(-1, 16) + Fraction(1, 1000), Fraction(1, 2), Fraction(-1)]
+    assert _exact.bernstein_max_nonpositive(c, half) == "unsafe"
+    # strictly negative quartic with a positive-looking power basis
+    c = [Fraction(-1), Fraction(3), Fraction(-3), Fraction(0), Fraction(0)]
+    assert _exact.bernstein_max_nonpositive(c, Fraction(1)) == "safe"  # -1 + 3u - 3u^2 < 0 for all u

@@ -1,0 +1,146 @@
+import math
+
+import numpy as np
+import pytest
+
+from rawsafe import (ArcMotion, Ellipse, Footprint, InvalidArgument, LineMotion, Pose, check_motion, check_step,
+                     check_transition, safe_duration)
+from rawsafe.monitor import motion_geometry
+
+STEP_CHECKS = ["ellipse_well_formed", "footprint_in_level_-1", "footprint_in_level_0", "obstacles_outside",
+               "level_set_gap"]
+
+
+def test_step_safe_with_margins(disc9, unit_square):
+    v = check_step(disc9, unit_square, Pose(0, 0, 0), [[3.5, 0.0], [0.0, -4.0]])
+    assert v.safe
+    assert [c.name for c in v.checks] == STEP_CHECKS
+    assert v.check("footprint_in_level_-1").margin == pytest.approx(-1 - (0.5 - 9))
+    assert v.check("obstacles_outside").margin == pytest.approx(3.5**2 - 9 - 1)
+    assert v.check("level_set_gap").margin == pytest.approx(3 - math.sqrt(8))
+    assert v.check("ellipse_well_formed").margin == pytest.approx(0.0)
+
+
+def test_step_flags_obstacle_inside(disc9, unit_square):
+    v = check_step(disc9, unit_square, Pose(0, 0, 0), [[3.5, 0.0], [2.0, 0.0]])
+    assert not v.safe
+    bad = v.check("obstacles_outside")
+    assert not bad.passed and bad.margin == pytest.approx(4 - 9 - 1)
+    assert "point 1" in bad.detail
+
+
+def test_obstacle_exactly_on_level_one_passes(unit_square):
+    e = Ellipse(np.eye(2), [0.0, 0.0], -9.0)
+    below = np.nextafter(3.0, 0.0)  # f(below, 1) = below^2 - 8 < 1, by about 9e-16
+    assert not check_step(e, unit_square, Pose(0, 0, 0), [[below, 1.0]]).check("obstacles_outside").passed
+    assert check_step(e, unit_square, Pose(0, 0, 0), [[0.0, -4.0], [3.0, 1.0]]).safe  # 9 + 1 = 10 exactly
+
+
+def test_body_outside_minus_one_level(unit_square):
+    e = Ellipse(np.eye(2), [0.0, 0.0], -1.2)  # corners at f = 0.5 - 1.2 = -0.7 > -1
+    v = check_step(e, unit_square, Pose(0, 0, 0), np.zeros((0, 2)))
+    assert not v.check("footprint_in_level_-1").passed
+    assert v.check("footprint_in_level_0").passed
+    assert not v.safe
+
+
+def test_p_geq_identity_is_required(unit_square):
+    e = Ellipse([[0.5, 0.0], [0.0, 2.0]], [0.0, 0.0], -9.0)
+    v = check_step(e, unit_square, Pose(0, 0, 0), [])
+    assert not v.check("ellipse_well_formed").passed
+    assert v.check("ellipse_well_formed").margin == pytest.approx(-0.5)
+
+
+def test_empty_cloud_is_valid(disc9, unit_square):
+    v = check_step(disc9, unit_square, Pose(0, 0, 0), [])
+    assert v.safe and v.check("obstacles_outside").margin == math.inf
+
+
+def test_other_convex_footprints(disc9):
+    pent = Footprint([[math.cos(a), math.sin(a)] for a in np.linspace(0, 2 * math.pi, 5, endpoint=False)])
+    assert check_step(disc9, pent, Pose(0.5, 0.5, 0.3), [[2.9, 0.0]]).check("footprint_in_level_-1").passed
+    assert not check_step(disc9, pent, Pose(2.2, 0.0, 0.0), []).check("footprint_in_level_0").passed
+
+
+def test_transition_needs_both_ellipses(disc9, unit_square):
+    shifted = Ellipse(np.eye(2), [-4.0, 0.0], -5.0)  # disc radius 3 about (2, 0)
+    assert check_transition(disc9, shifted, unit_square, Pose(1.0, 0.0, 0.0)).safe
+    v = check_transition(disc9, shifted, unit_square, Pose(-1.8, 0.0, 0.0))
+    assert v.check("next_footprint_in_current").passed and not v.check("next_footprint_in_next").passed
+
+
+def dense_max(e, fp, m, n=4000):
+    return max(float(e(fp.at(m.pose_at(s))).max()) for s in np.linspace(0, m.length, n))
+
+
+MOTIONS = [
+    LineMotion(Pose(0, 0, 0), 1.0), LineMotion(Pose(0, 0, 0), 2.5), LineMotion(Pose(0, 0, 0.7), 1.9, -1),
+    ArcMotion(Pose(0, 0, 0), 1.0), ArcMotion(Pose(0, 0, 0.3), 5.0, -1, -1), ArcMotion(Pose(0, 0, 0), 3.0, 1, 1),
+    ArcMotion(Pose(0.3, -0.2, 2.0), 2.0, 1, -1, 2.5), ArcMotion(Pose(0, 0, 0), 6.0, 1, 1, 1.0),
+]
+
+
+@pytest.mark.parametrize("motion", MOTIONS)
+def test_motion_verdict_agrees_with_dense_sampling(tilted, unit_square, motion):
+    v = check_motion(tilted, unit_square, [motion])
+    mx = dense_max(tilted, unit_square, motion)
+    if v.safe:
+        assert mx <= 0
+    else:
+        assert mx > -1e-6
+
+
+def test_motion_line_maximum_at_endpoint_interior_dip_is_fine(unit_square, disc9):
+    # Drive through the centre: f dips inside and rises again; the ends decide.
+    m = LineMotion(Pose(-1.5, 0.0, 0.0), 3.0)
+    assert check_motion(disc9, unit_square, [m]).safe
+
+
+def test_arc_leaving_and_returning_is_unsafe(unit_square):
+    # A disc of radius 2.2 about the origin; circle the origin's neighbour: the far side leaves it.
+    e = Ellipse(np.eye(2), [0.0, 0.0], -2.2**2)
+    m = ArcMotion(Pose(0.0, 0.0, 0.0), 2 * math.pi, 1, 1, 1.0)  # a full turn about (0, 1)
+    assert dense_max(e, unit_square, m) > 0
+    assert e(unit_square.at(m.end)).max() < 0  # ends where it started
+    assert not check_motion(e, unit_square, [m]).safe
+
+
+@pytest.mark.parametrize("motion", [m for m in MOTIONS])
+def test_safe_duration_is_certified_and_tight(tilted, unit_square, motion):
+    T, v = safe_duration(tilted, unit_square, [motion], t_max=10.0)
+    assert v.safe
+    assert 0 <= T <= motion.duration
+    prefix = motion.truncated(T)
+    assert dense_max(tilted, unit_square, prefix) <= 0
+    if T < motion.duration - 1e-9:  # it stopped early: just beyond T the body leaves f <= 0
+        beyond = motion.truncated(min(motion.length, T + 1e-4))
+        assert dense_max(tilted, unit_square, beyond, n=200) > 0
+
+
+def test_safe_duration_over_a_path_and_t_max(disc9, unit_square):
+    path = [LineMotion(Pose(0, 0, 0), 0.5), ArcMotion(Pose(0.5, 0, 0), 3.0, 1, 1)]
+    T, v = safe_duration(disc9, unit_square, path, t_max=1.0)
+    assert T == pytest.approx(1.0) and v.safe and v.check("motion_continuous").passed
+
+
+def test_discontinuous_path_is_flagged(disc9, unit_square):
+    path = [LineMotion(Pose(0, 0, 0), 0.5), LineMotion(Pose(0.7, 0, 0), 0.5)]
+    assert not check_motion(disc9, unit_square, path).check("motion_continuous").passed
+
+
+def test_arc_geometry_covers_the_driven_angle(unit_square):
+    m = ArcMotion(Pose(0, 0, 0), 4.0, 1, 1, 1.0)
+    g = motion_geometry(unit_square, m)
+    assert g.pieces == 3
+    assert 2 * g.pieces * math.atan(g.half_tan) >= m.angle
+
+
+def test_bad_motion_input():
+    with pytest.raises(InvalidArgument, match="gear"):
+        LineMotion(Pose(0, 0, 0), 1.0, 0)
+    with pytest.raises(InvalidArgument, match="length"):
+        ArcMotion(Pose(0, 0, 0), -1.0)
+    with pytest.raises(InvalidArgument, match="turning_radius"):
+        ArcMotion(Pose(0, 0, 0), 1.0, 1, 1, 0.0)
+    with pytest.raises(InvalidArgument, match="motions"):
+        check_motion(Ellipse(np.eye(2), [0, 0], -9), Footprint.square(), [])
