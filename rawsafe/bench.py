@@ -15,7 +15,7 @@ import numpy as np
 from ._scenes import random_scene
 from .ellipse import Ellipse
 from .footprint import Footprint, Pose
-from .monitor import check_motion, check_step
+from .monitor import check_motion, check_step, safe_duration
 from .motion import ArcMotion, LineMotion
 from .sdp import LocalScene, quadric_rows, safety_filter
 
@@ -102,17 +102,23 @@ def bench_monitor(repeats: int, seed: int) -> list[Row]:
         v = e(fp.at(pose))
         return bool(np.linalg.eigvalsh(e.P)[0] >= 1 and v.max() <= -1 and e(scene.obstacles).min() >= 1)
 
-    line = [LineMotion(pose, 0.5)]
-    arc = [ArcMotion(pose, 0.5, 1, 1, 1.0)]
+    # the motions a planner would execute: the certified prefixes of 1 m of driving
+    line = [LineMotion(pose, safe_duration(e, fp, [LineMotion(pose, 1.0)])[0])]
+    arc = [ArcMotion(pose, safe_duration(e, fp, [ArcMotion(pose, 1.0, 1, 1, 1.0)])[0], 1, 1, 1.0)]
 
     def plain_motion(motions: list) -> bool:
         m = motions[0]
         return bool(max(e(fp.at(m.pose_at(s))).max() for s in np.linspace(0, m.length, 32)) <= 0)
 
+    # also time the Delta-T search itself (float proposal + exact certification)
+    def tune() -> object:
+        return safe_duration(e, fp, [ArcMotion(pose, 1.0, 1, 1, 1.0)])[1]
+
     rows = []
     cases = (("monitor step, 1000 points", lambda: check_step(e, fp, pose, scene.obstacles), plain_step, (e,)),
              ("monitor motion, line", lambda: check_motion(e, fp, line), plain_motion, (line,)),
-             ("monitor motion, arc", lambda: check_motion(e, fp, arc), plain_motion, (arc,)))
+             ("monitor motion, arc", lambda: check_motion(e, fp, arc), plain_motion, (arc,)),
+             ("monitor safe_duration, 1 m arc", tune, plain_motion, (arc,)))
     for label, ours, base, args in cases:
         row = Row(label, [], 0, [], 0)
         for _ in range(repeats):

@@ -39,3 +39,11 @@ def test_filter_infeasible_scene_stops_loudly(tmp_path, capsys):
 def test_console_script_is_installed():
     out = subprocess.run([sys.executable, "-m", "rawsafe", "--help"], capture_output=True, text=True)
     assert out.returncode == 0 and "filter" in out.stdout and "verify" in out.stdout
+
+
+def test_bench_prints_a_table_with_ratios():
+    from rawsafe import bench
+
+    table = bench.run(repeats=1, monitor_repeats=2, progress=False)
+    assert "| filter, 1000 points |" in table and "| monitor step, 1000 points |" in table
+    assert table.count("\n") >= 9
