@@ -44,6 +44,13 @@ from .footprint import Footprint, Pose
 from .motion import ArcMotion, LineMotion, Motion
 from .tolerances import MAX_ARC_PIECE_RAD, POSE_CONSISTENCY_M, ROOT_SHRINK
 
+#: The SDP's margins (paper §IV-B): body corners at f <= BODY_LEVEL, obstacle points at
+#: f >= OBSTACLE_LEVEL; the body must stay at f <= SAFE_LEVEL.  The level-set gap
+#: R1^2 - R2^2 = SAFE_LEVEL - BODY_LEVEL = 1 (proofs/level_gap.py imports these).
+BODY_LEVEL = -1.0
+SAFE_LEVEL = 0.0
+OBSTACLE_LEVEL = 1.0
+
 __all__ = [
     "Check", "Verdict", "check_step", "check_transition", "check_motion", "safe_duration",
     "LineGeometry", "ArcGeometry", "motion_geometry", "decide_geometry", "step_checks", "transition_checks",
@@ -130,21 +137,21 @@ def _inside_check(name: str, e: Ellipse, vertices: np.ndarray, level: float) -> 
 def _obstacle_check(e: Ellipse, points: np.ndarray) -> Check:
     if len(points) == 0:
         return Check("obstacles_outside", True, math.inf, "f units", False, "no obstacle points")
-    values, signs, undecided = _exact.quadric_sign(e.P, e.q, e.r, points, 1.0)
+    values, signs, undecided = _exact.quadric_sign(e.P, e.q, e.r, points, OBSTACLE_LEVEL)
     bad = np.flatnonzero(signs < 0)
     i = int(np.argmin(values))
-    detail = (f"point {int(bad[0])} at {points[bad[0]].tolist()} has f = {values[bad[0]]:.17g} < 1" if bad.size
+    detail = (f"point {int(bad[0])} at {points[bad[0]].tolist()} has f = {values[bad[0]]:.17g} < {OBSTACLE_LEVEL:g}" if bad.size
               else f"closest point {i} at {points[i].tolist()}")
-    return Check("obstacles_outside", bad.size == 0, float(values[i] - 1.0), "f units", bool(undecided.any()), detail)
+    return Check("obstacles_outside", bad.size == 0, float(values[i] - OBSTACLE_LEVEL), "f units", bool(undecided.any()), detail)
 
 
 def _gap_check(e: Ellipse) -> Check:
     lam = e.exact_schur()
-    ok = lam <= -1  # R2^2 = -Lambda - 1 >= 0, hence R1 > R2 >= 0
-    R1sq, R2sq = -lam, -lam - 1
+    ok = lam <= BODY_LEVEL  # R2^2 = BODY_LEVEL - Lambda >= 0, hence R1 > R2 >= 0
+    R1sq, R2sq = SAFE_LEVEL - lam, BODY_LEVEL - lam
     detail = (f"R1={e.R1:.6g}, R2={e.R2:.6g}, R1^2-R2^2={float(R1sq - R2sq):g}"
-              if ok else f"Lambda={float(lam):.6g} > -1: the -1 level set is empty")
-    return Check("level_set_gap", bool(ok), e.metric_gap() if ok else -math.inf, "m (metric gap, levels -1..0)",
+              if ok else f"Lambda={float(lam):.6g} > {BODY_LEVEL:g}: that level set is empty")
+    return Check("level_set_gap", bool(ok), e.metric_gap(BODY_LEVEL, SAFE_LEVEL) if ok else -math.inf, "m (metric gap, levels -1..0)",
                  True, detail)
 
 
@@ -152,8 +159,8 @@ def step_checks(ellipse: Ellipse, vertices: np.ndarray, obstacles: np.ndarray) -
     """Checks a, b, c, e on given world vertices (what a certificate records)."""
     return (
         _ellipse_check(ellipse),
-        _inside_check("footprint_in_level_-1", ellipse, vertices, -1.0),
-        _inside_check("footprint_in_level_0", ellipse, vertices, 0.0),
+        _inside_check("footprint_in_level_-1", ellipse, vertices, BODY_LEVEL),
+        _inside_check("footprint_in_level_0", ellipse, vertices, SAFE_LEVEL),
         _obstacle_check(ellipse, obstacles),
         _gap_check(ellipse),
     )
@@ -162,8 +169,8 @@ def step_checks(ellipse: Ellipse, vertices: np.ndarray, obstacles: np.ndarray) -
 def transition_checks(ellipse: Ellipse, next_ellipse: Ellipse, vertices: np.ndarray) -> tuple[Check, ...]:
     """Check d on given world vertices of the footprint at C_{t+1}."""
     return (
-        _inside_check("next_footprint_in_current", ellipse, vertices, 0.0),
-        _inside_check("next_footprint_in_next", next_ellipse, vertices, 0.0),
+        _inside_check("next_footprint_in_current", ellipse, vertices, SAFE_LEVEL),
+        _inside_check("next_footprint_in_next", next_ellipse, vertices, SAFE_LEVEL),
     )
 
 

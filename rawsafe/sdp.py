@@ -49,7 +49,7 @@ from .ellipse import Ellipse
 from .errors import InfeasibleScene, InvalidArgument, SolverFailed
 from .footprint import Footprint, Pose
 from .grid import FieldOfView
-from .monitor import Verdict, check_step
+from .monitor import BODY_LEVEL, OBSTACLE_LEVEL, Verdict, check_step
 from .tolerances import R_LOWER_BOUND, SCALE_BACKOFF
 
 
@@ -209,14 +209,14 @@ def safety_filter(scene: LocalScene, *, r_lower_bound: float = R_LOWER_BOUND,
     s = cp.Variable()
     p11, p12, p22, r = theta[0], theta[1], theta[2], theta[5]
     cons = [
-        quadric_rows(fp.vertices) @ theta <= -1,
-        quadric_rows(scene.grid) @ theta <= -1 + lam,
-        quadric_rows(scene.goal[None]) @ theta <= -1 + nu,
+        quadric_rows(fp.vertices) @ theta <= BODY_LEVEL,
+        quadric_rows(scene.grid) @ theta <= BODY_LEVEL + lam,
+        quadric_rows(scene.goal[None]) @ theta <= BODY_LEVEL + nu,
         cp.SOC(p11 + p22 - 2, cp.hstack([p11 - p22, 2 * p12])),          # P - I >= 0
         cp.SOC(p11 + p22, cp.hstack([p11 - p22, 2 * p12, 2 * s])),      # det P >= s^2
     ]
     if len(scene.obstacles):
-        cons.append(quadric_rows(scene.obstacles) @ theta >= 1)
+        cons.append(quadric_rows(scene.obstacles) @ theta >= OBSTACLE_LEVEL)
     objective = cp.Minimize((nu + cp.sum(lam) - 2 * cp.log(s)) / float(max(len(scene.grid), 1)))
     bounded = cp.Problem(objective, cons + [r >= -rb])
     attempts: list[SolveAttempt] = []
@@ -305,8 +305,8 @@ def _certify(scene: LocalScene, theta: np.ndarray) -> tuple[tuple[Ellipse, Verdi
     lam_min = float(np.linalg.eigvalsh(P)[0])
     if f_corners.max() >= 0 or (f_obst.size and f_obst.min() <= 0) or lam_min <= 0:
         return None, "answer violates a hard constraint beyond repair by scaling"
-    t = max(1.0, float(np.max(-1.0 / f_corners)), 1.0 / lam_min,
-            float(np.max(1.0 / f_obst)) if f_obst.size else 1.0)
+    t = max(1.0, float(np.max(BODY_LEVEL / f_corners)), 1.0 / lam_min,
+            float(np.max(OBSTACLE_LEVEL / f_obst)) if f_obst.size else 1.0)
     for backoff in (SCALE_BACKOFF, 1e3 * SCALE_BACKOFF, 1e6 * SCALE_BACKOFF):
         ts = t * (1 + backoff)
         c = theta * ts
