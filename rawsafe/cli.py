@@ -1,4 +1,4 @@
-"""The ``rawsafe`` command line: filter, verify, bench."""
+"""The ``rawsafe`` command line: filter, verify, bench, prove."""
 
 from __future__ import annotations
 
@@ -84,6 +84,14 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_prove(args: argparse.Namespace) -> int:
+    import proofs
+
+    outcomes = proofs.run_all()
+    print(proofs.format_table(outcomes))
+    return EXIT_OK if all(o.ok for o in outcomes) else EXIT_VIOLATION
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="rawsafe", description="RAW safety filter and trusted runtime monitor.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -99,6 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--quick", action="store_true", help="3 scenes per size")
     p.set_defaults(func=_cmd_bench)
+    p = sub.add_parser("prove", help="run the sympy proofs of the safety argument and print the table")
+    p.set_defaults(func=_cmd_prove)
     args = parser.parse_args(argv)
     from .errors import InvalidArgument
 

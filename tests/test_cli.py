@@ -47,3 +47,9 @@ def test_bench_prints_a_table_with_ratios():
     table = bench.run(repeats=1, monitor_repeats=2, progress=False)
     assert "| filter, 1000 points |" in table and "| monitor step, 1000 points |" in table
     assert table.count("\n") >= 9
+
+
+def test_prove_prints_the_table(capsys):
+    assert main(["prove"]) == 0
+    out = capsys.readouterr().out
+    assert "row_operations" in out and "overlap" in out and "0 failed" in out
