@@ -10,8 +10,17 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from . import (congruence, level_gap, metric_gap, motion_segments, occlusion, overlap, positive_radius,
-               row_operations, vertex_sufficiency)
+from . import (
+    congruence,
+    level_gap,
+    metric_gap,
+    motion_segments,
+    occlusion,
+    overlap,
+    positive_radius,
+    row_operations,
+    vertex_sufficiency,
+)
 from ._core import Claim, ProofFailed
 
 CLAIMS: tuple[Claim, ...] = tuple(m.CLAIM for m in (

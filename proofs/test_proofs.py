@@ -5,8 +5,18 @@ import functools
 import pytest
 
 import proofs
-from proofs import (ProofFailed, congruence, level_gap, metric_gap, motion_segments, occlusion, overlap,
-                    positive_radius, row_operations, vertex_sufficiency)
+from proofs import (
+    ProofFailed,
+    congruence,
+    level_gap,
+    metric_gap,
+    motion_segments,
+    occlusion,
+    overlap,
+    positive_radius,
+    row_operations,
+    vertex_sufficiency,
+)
 
 
 @pytest.mark.parametrize("claim", proofs.CLAIMS, ids=lambda c: c.name)

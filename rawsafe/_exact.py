@@ -17,9 +17,10 @@ Fractions (every double is a rational).  Callers learn which path decided.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from fractions import Fraction
 from math import comb
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 

@@ -12,19 +12,28 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from decimal import Decimal
 from fractions import Fraction
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 
 from .ellipse import Ellipse
 from .errors import InvalidArgument
 from .footprint import Footprint, Pose
-from .monitor import (ArcGeometry, Check, LineGeometry, Verdict, decide_geometry, motion_geometry, step_checks,
-                      transition_checks)
+from .monitor import (
+    ArcGeometry,
+    Check,
+    LineGeometry,
+    Verdict,
+    decide_geometry,
+    motion_geometry,
+    step_checks,
+    transition_checks,
+)
 from .motion import ArcMotion, LineMotion, Motion, motion_to_dict
 from .tolerances import POSE_CONSISTENCY_M
 
@@ -162,7 +171,8 @@ def _geometry(d: Any, i: int, n: int) -> LineGeometry | ArcGeometry:
         raise InvalidArgument(f, "must be an object")
     verts = _arr(_get(d, "vertices"), f"{f}.vertices", (n, 2))
     if d.get("kind") == "line":
-        return LineGeometry(verts, _arr(_get(d, "direction"), f"{f}.direction", (2,)), _num(_get(d, "length"), f"{f}.length"))
+        direction = _arr(_get(d, "direction"), f"{f}.direction", (2,))
+        return LineGeometry(verts, direction, _num(_get(d, "length"), f"{f}.length"))
     if d.get("kind") == "arc":
         sense, pieces = _get(d, "sense"), _get(d, "pieces")
         if sense not in (1, -1) or not isinstance(pieces, int) or not 1 <= pieces <= 64:
@@ -223,7 +233,7 @@ def verify_certificate(cert: Any) -> VerificationResult:
             raise InvalidArgument("geometries", "motions and geometries must be non-empty lists of equal length")
         motions = [_motion(m, i) for i, m in enumerate(raw_m)]
         geoms = [_geometry(g, i, n) for i, g in enumerate(raw_g)]
-        for i, (m, g) in enumerate(zip(motions, geoms)):
+        for i, (m, g) in enumerate(zip(motions, geoms, strict=True)):
             problems += _geometry_mismatch(motion_geometry(fp, m), g, i)
         checks = (decide_geometry(ellipse, geoms),)
     else:
@@ -231,7 +241,8 @@ def verify_certificate(cert: Any) -> VerificationResult:
     recorded = {c.get("name"): c.get("passed") for c in cert.get("checks", []) if isinstance(c, dict)}
     for c in checks:
         if not c.passed:
-            problems.append(f"{c.name} failed: margin {c.margin:+.6g} {c.unit}" + (f" ({c.detail})" if c.detail else ""))
+            detail = f" ({c.detail})" if c.detail else ""
+            problems.append(f"{c.name} failed: margin {c.margin:+.6g} {c.unit}{detail}")
         elif recorded.get(c.name) is False:
             problems.append(f"{c.name}: recorded as failed but re-decided as passed")
     if cert.get("verdict") != "safe":

@@ -94,13 +94,13 @@ class Footprint:
         object.__setattr__(self, "vertices", v)
 
     @classmethod
-    def square(cls, side: float = 1.0) -> "Footprint":
+    def square(cls, side: float = 1.0) -> Footprint:
         """The paper's body: a side x side square centred on the reference point (default 1 m)."""
         h = as_scalar(side, "side", low=0.0, low_open=True, high=MAX_COORDINATE_M) / 2
         return cls(np.array([[h, h], [-h, h], [-h, -h], [h, -h]]))
 
     @classmethod
-    def rectangle(cls, length: float, width: float, rear_overhang: float = 0.0) -> "Footprint":
+    def rectangle(cls, length: float, width: float, rear_overhang: float = 0.0) -> Footprint:
         """A length x width rectangle; the reference point sits ``rear_overhang`` ahead of its rear edge."""
         L = as_scalar(length, "length", low=0.0, low_open=True, high=MAX_COORDINATE_M)
         W = as_scalar(width, "width", low=0.0, low_open=True, high=MAX_COORDINATE_M) / 2

@@ -41,7 +41,7 @@ class FieldOfView:
 
     @classmethod
     def from_degrees(cls, radius: float = 5.0, dr: float = 0.2, half_angle_deg: float = 60.0,
-                     dtheta_deg: float = 1.0) -> "FieldOfView":
+                     dtheta_deg: float = 1.0) -> FieldOfView:
         for name, v in (("fov.half_angle_deg", half_angle_deg), ("fov.dtheta_deg", dtheta_deg)):
             as_scalar(v, name)
         if not 0 <= half_angle_deg < 180:

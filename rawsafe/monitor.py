@@ -30,9 +30,9 @@ the equivalent quartic in tan(psi/2).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Sequence
 
 import numpy as np
 
@@ -140,9 +140,13 @@ def _obstacle_check(e: Ellipse, points: np.ndarray) -> Check:
     values, signs, undecided = _exact.quadric_sign(e.P, e.q, e.r, points, OBSTACLE_LEVEL)
     bad = np.flatnonzero(signs < 0)
     i = int(np.argmin(values))
-    detail = (f"point {int(bad[0])} at {points[bad[0]].tolist()} has f = {values[bad[0]]:.17g} < {OBSTACLE_LEVEL:g}" if bad.size
-              else f"closest point {i} at {points[i].tolist()}")
-    return Check("obstacles_outside", bad.size == 0, float(values[i] - OBSTACLE_LEVEL), "f units", bool(undecided.any()), detail)
+    if bad.size:
+        k = int(bad[0])
+        detail = f"point {k} at {points[k].tolist()} has f = {values[k]:.17g} < {OBSTACLE_LEVEL:g}"
+    else:
+        detail = f"closest point {i} at {points[i].tolist()}"
+    margin = float(values[i] - OBSTACLE_LEVEL)
+    return Check("obstacles_outside", bad.size == 0, margin, "f units", bool(undecided.any()), detail)
 
 
 def _gap_check(e: Ellipse) -> Check:
@@ -151,8 +155,8 @@ def _gap_check(e: Ellipse) -> Check:
     R1sq, R2sq = SAFE_LEVEL - lam, BODY_LEVEL - lam
     detail = (f"R1={e.R1:.6g}, R2={e.R2:.6g}, R1^2-R2^2={float(R1sq - R2sq):g}"
               if ok else f"Lambda={float(lam):.6g} > {BODY_LEVEL:g}: that level set is empty")
-    return Check("level_set_gap", bool(ok), e.metric_gap(BODY_LEVEL, SAFE_LEVEL) if ok else -math.inf, "m (metric gap, levels -1..0)",
-                 True, detail)
+    margin = e.metric_gap(BODY_LEVEL, SAFE_LEVEL) if ok else -math.inf
+    return Check("level_set_gap", bool(ok), margin, "m (metric gap, levels -1..0)", True, detail)
 
 
 def step_checks(ellipse: Ellipse, vertices: np.ndarray, obstacles: np.ndarray) -> tuple[Check, ...]:
@@ -316,7 +320,7 @@ def decide_geometry(e: Ellipse, geometries: Sequence[Geometry]) -> Check:
 
 def _continuity(motions: Sequence[Motion]) -> Check:
     gap = 0.0
-    for a, b in zip(motions, motions[1:]):
+    for a, b in zip(motions[:-1], motions[1:], strict=True):
         ea, sb = a.end, b.start
         gap = max(gap, math.hypot(ea.x - sb.x, ea.y - sb.y), abs(math.remainder(ea.theta - sb.theta, 2 * math.pi)))
     ok = gap <= POSE_CONSISTENCY_M

@@ -58,7 +58,7 @@ class LineMotion:
     def end(self) -> Pose:
         return self.pose_at(self.length)
 
-    def truncated(self, length: float) -> "LineMotion":
+    def truncated(self, length: float) -> LineMotion:
         return replace(self, length=min(self.length, length))
 
 
@@ -111,7 +111,7 @@ class ArcMotion:
     def end(self) -> Pose:
         return self.pose_at(self.length)
 
-    def truncated(self, length: float) -> "ArcMotion":
+    def truncated(self, length: float) -> ArcMotion:
         return replace(self, length=min(self.length, length))
 
 

@@ -38,8 +38,8 @@ from __future__ import annotations
 import math
 import time
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 
@@ -71,7 +71,7 @@ class LocalScene:
 
     @classmethod
     def build(cls, obstacles: object, goal: object, *, footprint: Footprint | None = None,
-              fov: FieldOfView | None = None) -> "LocalScene":
+              fov: FieldOfView | None = None) -> LocalScene:
         """A scene with the paper's defaults: 1 x 1 m body, 5 m / 0.2 m / 60 deg / 1 deg FOV grid."""
         return cls(footprint or Footprint.square(1.0), obstacles, (fov or FieldOfView()).grid(), goal)
 

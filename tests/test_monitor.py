@@ -3,8 +3,18 @@ import math
 import numpy as np
 import pytest
 
-from rawsafe import (ArcMotion, Ellipse, Footprint, InvalidArgument, LineMotion, Pose, check_motion, check_step,
-                     check_transition, safe_duration)
+from rawsafe import (
+    ArcMotion,
+    Ellipse,
+    Footprint,
+    InvalidArgument,
+    LineMotion,
+    Pose,
+    check_motion,
+    check_step,
+    check_transition,
+    safe_duration,
+)
 from rawsafe.monitor import motion_geometry
 
 STEP_CHECKS = ["ellipse_well_formed", "footprint_in_level_-1", "footprint_in_level_0", "obstacles_outside",

@@ -3,8 +3,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from rawsafe import FieldOfView, Footprint, InfeasibleScene, LocalScene, safety_filter
-from rawsafe import _exact
+from rawsafe import FieldOfView, Footprint, InfeasibleScene, LocalScene, _exact, safety_filter
 from rawsafe._scenes import corpus, random_scene
 from rawsafe.scene_file import default_scene_path, load_scene
 from rawsafe.sdp import Backend
