@@ -16,8 +16,8 @@ produce a path that misses the goal; the shortest kept word is returned.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Callable, Iterator
 
 from ._validate import as_scalar
 from .errors import InvalidArgument
