@@ -1,4 +1,4 @@
-"""The ``rawsafe`` command line: filter, verify, bench, prove."""
+"""The ``rawsafe`` command line: run, filter, verify, bench, train, prove."""
 
 from __future__ import annotations
 
@@ -84,6 +84,47 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .planner import run_episode
+    from .scenario import default_scenario_path, load_scenario
+    from .viz import plot_episode
+
+    path = Path(args.scenario) if args.scenario else default_scenario_path()
+    sc = load_scenario(path)
+    cfg = sc.config(args.mode)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    log_path = out / "steps.jsonl"
+    with log_path.open("w") as log, tqdm(total=cfg.max_steps, desc=f"{cfg.mode} {sc.name}"[:40], unit="step",
+                                         leave=False, disable=args.quiet) as bar:
+        def on_step(rec) -> None:
+            log.write(json.dumps(rec.to_dict()) + "\n")
+            bar.update()
+
+        result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=on_step)
+    summary = {"scenario": str(path), "mode": cfg.mode, **result.summary()}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    png = plot_episode(sc.world, result, out / "trajectory.png", goal=sc.goal, fov=cfg.fov,
+                       title=f"{cfg.mode.upper()} {sc.name}: {result.status}, {result.path_length:.1f} m")
+    print(f"rawsafe run: {path} ({cfg.mode})")
+    print(f"  status   {result.status} ({result.reason}) after {len(result.steps)} steps, "
+          f"{result.path_length:.2f} m driven")
+    print(f"  timing   {summary['step_ms_mean']:.0f} +- {summary['step_ms_sd']:.0f} ms per step")
+    print(f"  wrote    {log_path}, {out / 'summary.json'}, {png}")
+    return EXIT_OK if result.status == "reached" else EXIT_VIOLATION
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from .train import train
+
+    policy = train(seed=args.seed)
+    Path(args.out).write_text(policy.to_json())
+    print(f"rawsafe train: seed {args.seed}, weights {policy.weights.round(3).tolist()} -> {args.out}")
+    return EXIT_OK
+
+
 def _cmd_prove(args: argparse.Namespace) -> int:
     import proofs
 
@@ -107,6 +148,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--quick", action="store_true", help="3 scenes per size")
     p.set_defaults(func=_cmd_bench)
+    p = sub.add_parser("run", help="run one RAW or AWGS episode on a scenario file")
+    p.add_argument("scenario", nargs="?", help="scenario JSON/TOML (default: the embedded default world)")
+    p.add_argument("--mode", choices=["raw", "awgs"], default=None, help="planner (default: the scenario's, raw)")
+    p.add_argument("--out", default="rawsafe-out", help="output folder (default: rawsafe-out)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("train", help="retrain the waypoint policy (fitted Q iteration in the training world)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="policy_weights.json")
+    p.set_defaults(func=_cmd_train)
     p = sub.add_parser("prove", help="run the sympy proofs of the safety argument and print the table")
     p.set_defaults(func=_cmd_prove)
     args = parser.parse_args(argv)

@@ -134,6 +134,20 @@ class Ellipse:
         # (R_hi - R_lo) = (high - low) / (R_hi + R_lo) avoids cancellation.
         return (high - low) / ((r_hi + r_lo) * math.sqrt(lam_max))
 
+    def transformed(self, x: float, y: float, theta: float) -> Ellipse:
+        """This ellipse, given in a frame at pose (x, y, theta), expressed in the parent frame.
+
+        f'(w) = f(R^T (w - p)): P' = R P R^T, q' = R q - 2 P' p, r' = r - (R q) . p + p^T P' p.
+        Computed in floats (P' made exactly symmetric); callers re-check the result.
+        """
+        c, s = math.cos(theta), math.sin(theta)
+        R = np.array([[c, -s], [s, c]])
+        p = np.array([x, y])
+        P = R @ self.P @ R.T
+        P[1, 0] = P[0, 1]
+        Rq = R @ self.q
+        return Ellipse(P, Rq - 2 * P @ p, float(self.r - Rq @ p + p @ P @ p))
+
     def boundary(self, level: float = 0.0, n: int = 200) -> np.ndarray:
         """n points on the boundary of {f <= level}, for plotting; shape (n, 2)."""
         R = self.whitened_radius(level)

@@ -53,3 +53,57 @@ def plot_filter(scene: LocalScene, result: FilterResult, path: str | Path, *, ti
     fig.savefig(out)
     plt.close(fig)
     return out
+
+
+def plot_episode(world, result, path: str | Path, *, goal=None, fov=None, every: int = 5, title: str = "") -> Path:
+    """PNG of an episode: obstacles, trajectory, the 0-level ellipses and the FOV every ``every`` steps."""
+    import math
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle as CirclePatch
+    from matplotlib.patches import Polygon as PolygonPatch
+    from matplotlib.patches import Wedge
+
+    from .ellipse import Ellipse
+    from .world import Circle
+
+    fig, ax = plt.subplots(figsize=(8, 6), dpi=120)
+    x0, y0, x1, y1 = world.bounds
+    ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], "k-", lw=1)
+    for o in world.obstacles:
+        patch = (CirclePatch(tuple(o.centre), o.radius) if isinstance(o, Circle)
+                 else PolygonPatch(o.vertices, closed=True))
+        patch.set(facecolor="#555555", edgecolor="k", alpha=0.85)
+        ax.add_patch(patch)
+    for k, s in enumerate(result.steps):
+        if s.ellipse is None or k % every:
+            continue
+        e = Ellipse(s.ellipse["P"], s.ellipse["q"], s.ellipse["r"])
+        b = e.boundary(0.0)
+        ax.plot(b[:, 0], b[:, 1], "-", color="#1f77b4", lw=0.7, alpha=0.6)
+        if fov is not None:
+            px, py, th = s.pose
+            ax.add_patch(Wedge((px, py), fov.radius, math.degrees(th - fov.half_angle),
+                               math.degrees(th + fov.half_angle), color="#f1c232", alpha=0.12))
+    xy = [(p.x, p.y) for p in result.trajectory]
+    ax.plot(*zip(*xy, strict=True), "-", color="#cc0000", lw=1.6, label="trajectory")
+    ax.plot(*xy[0], "go", ms=8, label="start")
+    if goal is not None:
+        ax.plot(goal[0], goal[1], "*", color="#cc0000", ms=14, label="goal")
+    if result.collision_pose is not None:
+        ax.plot(result.collision_pose.x, result.collision_pose.y, "kX", ms=12, label="collision")
+    ax.set_xlim(x0 - 1, x1 + 1)
+    ax.set_ylim(y0 - 1, y1 + 1)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(title or f"{result.status}: {len(result.steps)} steps, {result.path_length:.1f} m", fontsize=10)
+    ax.legend(loc="upper left", fontsize=8)
+    out = Path(path)
+    fig.tight_layout()
+    fig.savefig(out)
+    plt.close(fig)
+    return out

@@ -90,3 +90,13 @@ def test_nearly_singular_but_positive_definite_is_decided_exactly():
     Ellipse([[1.0, a], [a, 1.0]], [0, 0], -1.0)
     with pytest.raises(InvalidArgument):
         Ellipse([[1.0, 1.0], [1.0, 1.0]], [0, 0], -1.0)
+
+
+def test_transformed_matches_change_of_frame(tilted):
+    moved = tilted.transformed(3.0, -1.0, 0.7)
+    c, s = np.cos(0.7), np.sin(0.7)
+    R = np.array([[c, -s], [s, c]])
+    local = np.random.default_rng(0).normal(size=(50, 2)) * 3
+    world = local @ R.T + [3.0, -1.0]
+    np.testing.assert_allclose(moved(world), tilted(local), rtol=1e-12, atol=1e-10)
+    assert moved.metric_gap() == pytest.approx(tilted.metric_gap(), rel=1e-12)

@@ -1,0 +1,249 @@
+"""The RAW loop (paper Algorithm 1) and the AWGS baseline, with every step recorded and checked.
+
+Each cycle: sense O_t -> features -> SDP safety filter -> feasible mask -> policy
+-> waypoint -> Reeds–Shepp path -> Delta-T (monitor) -> verdicts -> execute.
+The robot acts only on a safe verdict; any doubt (infeasible SDP, solver failure,
+no feasible waypoint, Delta-T = 0, a failed check) stops it with the reason.
+A ground-truth collision check of the real body against the real world judges
+every executed motion, independently of what the robot sensed.
+
+Decisions (README, "Paper ambiguities"): the heading at a waypoint is the bearing
+of the waypoint from the robot; the goal itself is a candidate action when it lies
+in the FOV (and, for RAW, inside the ellipse); grid points inside the body are never
+waypoints (the robot is already there); Delta-T stops 5 cm short of a
+waypoint that is not the goal; AWGS drives min(1 s, path - 5 cm) with no ellipse.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .certificate import certificate
+from .ellipse import Ellipse
+from .errors import InfeasibleScene, InvalidArgument, SolverFailed
+from .footprint import Footprint, Pose
+from .grid import FieldOfView
+from .monitor import check_step, check_transition, safe_duration
+from .policy import GOAL_REACHED_M, LinearPolicy, features, shipped_policy
+from .reeds_shepp import shortest_path
+from .sdp import LocalScene, safety_filter
+from .sensing import RangeSensor
+from .world import World, motion_collides
+
+MODES = ("raw", "awgs")
+SHORT_OF_WAYPOINT_M = 0.05
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    """Parameters of an episode (paper §V defaults)."""
+
+    mode: str = "raw"
+    fov: FieldOfView = FieldOfView()
+    sensor_resolution: float = math.radians(0.5)
+    footprint: Footprint = field(default_factory=lambda: Footprint.square(1.0))
+    dt_max: float = 1.0
+    goal_tolerance: float = GOAL_REACHED_M
+    max_steps: int = 400
+    turning_radius: float = 1.0
+    oscillation_window: int = 40
+    oscillation_radius: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise InvalidArgument("mode", f"must be one of {MODES}, got {self.mode!r}")
+        if not 0 < self.dt_max <= 1.0:
+            raise InvalidArgument("dt_max", f"must lie in (0, 1] s, got {self.dt_max!r}")
+        if not isinstance(self.max_steps, int) or self.max_steps < 1:
+            raise InvalidArgument("max_steps", f"must be a positive integer, got {self.max_steps!r}")
+        if not self.goal_tolerance > 0:
+            raise InvalidArgument("goal_tolerance", f"must be > 0 m, got {self.goal_tolerance!r}")
+
+
+@dataclass
+class StepRecord:
+    step: int
+    pose: tuple[float, float, float]
+    n_points: int
+    waypoint: tuple[float, float, float] | None
+    dt: float
+    ellipse: dict | None
+    solve: dict | None
+    safe: bool
+    certificates: list[dict]
+    timings_ms: dict[str, float]
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass
+class EpisodeResult:
+    """status: "reached", "stopped-safe", "step-limit", "oscillation" or "collided"."""
+
+    status: str
+    reason: str
+    steps: list[StepRecord]
+    trajectory: list[Pose]
+    path_length: float
+    collision_pose: Pose | None = None
+
+    def summary(self) -> dict:
+        times = [sum(s.timings_ms.values()) for s in self.steps]
+        return {"status": self.status, "reason": self.reason, "steps": len(self.steps),
+                "path_length_m": self.path_length, "collision_pose": None if self.collision_pose is None
+                else list(self.collision_pose.as_tuple()),
+                "step_ms_mean": float(np.mean(times)) if times else 0.0,
+                "step_ms_sd": float(np.std(times)) if times else 0.0,
+                "all_steps_certified": all(s.safe for s in self.steps)}
+
+
+def _check_start(world: World, start: Pose, goal: np.ndarray, fp: Footprint) -> None:
+    if world.collides(fp, start):
+        raise InvalidArgument("start", f"{start.as_tuple()} puts the body in collision or outside the bounds")
+    if not world.point_is_free(goal):
+        raise InvalidArgument("goal", f"{goal.tolist()} lies inside an obstacle or outside the bounds")
+
+
+def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig | None = None,
+                policy: LinearPolicy | None = None, on_step: Callable[[StepRecord], None] | None = None
+                ) -> EpisodeResult:
+    """Run one RAW (or AWGS) episode from ``start`` to ``goal`` (world frame, metres)."""
+    cfg = config or PlannerConfig()
+    pol = policy or shipped_policy()
+    goal_w = np.array(goal, dtype=float).reshape(2)
+    fp = cfg.footprint
+    _check_start(world, start, goal_w, fp)
+    sensor = RangeSensor(cfg.fov, cfg.sensor_resolution)
+    grid = cfg.fov.grid()
+    pose = start
+    traj = [pose]
+    steps: list[StepRecord] = []
+    length = 0.0
+    prev_ellipse: Ellipse | None = None
+    for k in range(cfg.max_steps):
+        if math.hypot(*(goal_w - pose.position)) <= cfg.goal_tolerance:
+            return EpisodeResult("reached", "within goal tolerance", steps, traj, length)
+        rec, motions, next_ellipse, stop = _one_step(k, world, pose, goal_w, cfg, pol, sensor, grid, prev_ellipse)
+        steps.append(rec)
+        if on_step:
+            on_step(rec)
+        if stop:
+            return EpisodeResult("stopped-safe", stop, steps, traj, length)
+        hit = motion_collides(world, fp, motions)
+        end = motions[-1].end
+        length += sum(m.length for m in motions)
+        if hit is not None:
+            traj.append(hit)
+            return EpisodeResult("collided", "ground truth: the body touched an obstacle", steps, traj, length, hit)
+        pose = Pose(end.x, end.y, math.remainder(end.theta, 2 * math.pi))
+        traj.append(pose)
+        prev_ellipse = next_ellipse
+        w = cfg.oscillation_window
+        if len(traj) > w and max(math.hypot(p.x - pose.x, p.y - pose.y) for p in traj[-w:]) < cfg.oscillation_radius:
+            return EpisodeResult("oscillation", f"stayed within {cfg.oscillation_radius} m for {w} steps",
+                                 steps, traj, length)
+    return EpisodeResult("step-limit", f"{cfg.max_steps} steps", steps, traj, length)
+
+
+def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: PlannerConfig, pol: LinearPolicy,
+              sensor: RangeSensor, grid: np.ndarray, prev_ellipse: Ellipse | None):
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    pts_local = sensor.scan(world, pose)
+    timings["sensing"] = (time.perf_counter() - t0) * 1e3
+    goal_local = pose.to_local(goal_w)[0]
+    candidates = grid
+    goal_in_fov = _in_fov(goal_local, cfg.fov)
+    if goal_in_fov:
+        candidates = np.vstack([grid, goal_local[None]])
+    t0 = time.perf_counter()
+    phi = features(candidates, pts_local, goal_local, cfg.fov.radius)
+    timings["features"] = (time.perf_counter() - t0) * 1e3
+    rec = StepRecord(k, pose.as_tuple(), len(pts_local), None, 0.0, None, None, False, [], timings)
+    ellipse_w: Ellipse | None = None
+    certs: list[dict] = []
+    if cfg.mode == "raw":
+        t0 = time.perf_counter()
+        try:
+            res = safety_filter(LocalScene(cfg.footprint, pts_local, grid, goal_local))
+        except (InfeasibleScene, SolverFailed) as exc:
+            timings["sdp"] = (time.perf_counter() - t0) * 1e3
+            return rec, [], None, f"{type(exc).__name__}: {exc}"
+        timings["sdp"] = (time.perf_counter() - t0) * 1e3
+        rec.solve = res.report.to_dict()
+        feasible = res.feasible
+        if goal_in_fov:
+            feasible = np.append(feasible, res.ellipse(goal_local) < 0)
+        ellipse_w = res.ellipse.transformed(*pose.as_tuple())
+        rec.ellipse = ellipse_w.to_dict()
+        t0 = time.perf_counter()
+        step_v = check_step(ellipse_w, cfg.footprint, pose, pose.to_world(pts_local))
+        certs.append(certificate(step_v))
+        if prev_ellipse is not None:
+            tr = check_transition(prev_ellipse, ellipse_w, cfg.footprint, pose)
+            certs.append(certificate(tr))
+            step_ok = step_v.safe and tr.safe
+        else:
+            step_ok = step_v.safe
+        timings["monitor"] = (time.perf_counter() - t0) * 1e3
+        if not step_ok:
+            rec.certificates = certs
+            return rec, [], None, "monitor rejected the ellipse in the world frame"
+    else:
+        feasible = np.ones(len(candidates), dtype=bool)
+    # Grid points inside the body (the grid starts at 0.2 m) are not waypoints: the robot is there already.
+    feasible = feasible & ~cfg.footprint.contains(candidates)
+    t0 = time.perf_counter()
+    j = pol.choose(phi, feasible)
+    timings["policy"] = (time.perf_counter() - t0) * 1e3
+    if j is None:
+        rec.certificates = certs
+        return rec, [], None, "no feasible waypoint"
+    wp_local = candidates[j]
+    is_goal = goal_in_fov and j == len(candidates) - 1
+    wp_world = pose.to_world(wp_local[None])[0]
+    heading = pose.theta + math.atan2(wp_local[1], wp_local[0])
+    t0 = time.perf_counter()
+    path = shortest_path(pose, Pose(wp_world[0], wp_world[1], heading), cfg.turning_radius)
+    timings["path"] = (time.perf_counter() - t0) * 1e3
+    rec.waypoint = (float(wp_world[0]), float(wp_world[1]), heading)
+    budget = min(cfg.dt_max, path.length if is_goal else max(0.0, path.length - SHORT_OF_WAYPOINT_M))
+    motions = path.motions()
+    if not motions or budget <= 0:
+        rec.certificates = certs
+        return rec, [], None, "waypoint reached without motion (path too short)"
+    t0 = time.perf_counter()
+    if cfg.mode == "raw":
+        dt, motion_v = safe_duration(ellipse_w, cfg.footprint, motions, t_max=budget)
+        certs.append(certificate(motion_v))
+        executed = list(motion_v.inputs["motions"])
+        ok = motion_v.safe and dt > 0
+    else:
+        dt, executed, ok = budget, _truncate(motions, budget), True
+    timings["delta_t"] = (time.perf_counter() - t0) * 1e3
+    rec.dt, rec.certificates, rec.safe = dt, certs, ok
+    if not ok:
+        return rec, [], None, "no safe motion (Delta-T = 0)"
+    return rec, executed, ellipse_w, ""
+
+
+def _in_fov(p: np.ndarray, fov: FieldOfView) -> bool:
+    r = math.hypot(*p)
+    return 0 < r <= fov.radius and abs(math.atan2(p[1], p[0])) <= fov.half_angle
+
+
+def _truncate(motions: list, duration: float) -> list:
+    out, left = [], duration
+    for m in motions:
+        if left <= 0:
+            break
+        out.append(m.truncated(left))
+        left -= out[-1].length
+    return out

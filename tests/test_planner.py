@@ -1,0 +1,59 @@
+import math
+from pathlib import Path
+
+import pytest
+
+from rawsafe import InvalidArgument, Pose, verify_certificate
+from rawsafe.planner import PlannerConfig, run_episode
+from rawsafe.scenario import default_scenario_path, load_scenario
+from rawsafe.world import Polygon, World
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def all_certificates_valid(result):
+    certs = [c for s in result.steps for c in s.certificates]
+    return bool(certs) and all(verify_certificate(c).valid for c in certs)
+
+
+def test_raw_reaches_the_goal_on_the_default_world_with_valid_certificates():
+    sc = load_scenario(default_scenario_path())
+    res = run_episode(sc.world, sc.start, sc.goal, sc.config("raw"))
+    assert res.status == "reached", res.reason
+    assert res.collision_pose is None
+    assert all_certificates_valid(res)
+    s = res.steps[3]
+    assert set(s.timings_ms) >= {"sensing", "features", "sdp", "monitor", "policy", "path", "delta_t"}
+    assert 0 < s.dt <= 1.0 and s.solve["status"] == "optimal"
+
+
+def test_corridor_awgs_collides_raw_does_not():
+    sc = load_scenario(EXAMPLES / "corridor_dead_end.json")
+    awgs = run_episode(sc.world, sc.start, sc.goal, sc.config("awgs"))
+    raw = run_episode(sc.world, sc.start, sc.goal, sc.config("raw"))
+    assert awgs.status == "collided"
+    assert raw.status != "collided" and raw.collision_pose is None
+    assert raw.status == "reached"
+
+
+def test_bad_episode_input_is_rejected_before_the_run():
+    world = World((0, 0, 10, 10), (Polygon([[4, 4], [6, 4], [6, 6], [4, 6]]),))
+    with pytest.raises(InvalidArgument, match="start"):
+        run_episode(world, Pose(4.5, 5, 0), [8, 8])
+    with pytest.raises(InvalidArgument, match="goal"):
+        run_episode(world, Pose(1, 1, 0), [5, 5])
+    with pytest.raises(InvalidArgument, match="goal"):
+        run_episode(world, Pose(1, 1, 0), [12, 5])
+    with pytest.raises(InvalidArgument, match="mode"):
+        PlannerConfig(mode="teleport")
+    with pytest.raises(InvalidArgument, match="dt_max"):
+        PlannerConfig(dt_max=2.0)
+
+
+def test_unreachable_goal_ends_with_a_status():
+    walled = World((0, 0, 12, 12), (Polygon([[6, 0], [7, 0], [7, 12], [6, 12]]),))
+    res = run_episode(walled, Pose(2, 6, 0), [10, 6], PlannerConfig(max_steps=25, oscillation_window=15))
+    assert res.status in ("step-limit", "oscillation", "stopped-safe")
+    assert res.collision_pose is None
+    assert len(res.steps) <= 25
+    assert math.isfinite(res.path_length)
