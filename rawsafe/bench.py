@@ -144,9 +144,36 @@ def format_table(rows: list[Row], repeats_filter: int, repeats_monitor: int) -> 
     return "\n".join(lines)
 
 
-def run(repeats: int = 10, monitor_repeats: int = 200, seed: int = 7, progress: bool = True) -> str:
+STAGES = ("sensing", "features", "sdp", "monitor", "policy", "path", "delta_t")
+
+
+def bench_planner() -> str:
+    """Per-stage medians of every planning cycle of one episode on the default world, RAW vs AWGS."""
+    from .planner import run_episode
+    from .scenario import default_scenario_path, load_scenario
+
+    sc = load_scenario(default_scenario_path())
+    lines = ["| planning cycle (default world) | steps | " + " | ".join(STAGES) + " | total median ms | total p95 ms |",
+             "|---|---:|" + "---:|" * (len(STAGES) + 2)]
+    totals = {}
+    for mode in ("raw", "awgs"):
+        res = run_episode(sc.world, sc.start, sc.goal, sc.config(mode))
+        per = {k: [s.timings_ms.get(k, 0.0) for s in res.steps] for k in STAGES}
+        tot = [sum(s.timings_ms.values()) for s in res.steps]
+        totals[mode] = float(np.median(tot))
+        lines.append(f"| {mode} ({res.status}) | {len(res.steps)} | "
+                     + " | ".join(f"{np.median(per[k]):.1f}" for k in STAGES)
+                     + f" | {np.median(tot):.1f} | {np.percentile(tot, 95):.1f} |")
+    lines.append(f"RAW / AWGS cycle time (same run): {totals['raw'] / totals['awgs']:.1f}x; "
+                 "the paper reports 98.36 +- 8.68 ms per RAW step (MATLAB/CVX).")
+    return "\n".join(lines)
+
+
+def run(repeats: int = 10, monitor_repeats: int = 200, seed: int = 7, progress: bool = True,
+        planner: bool = True) -> str:
     rows = bench_filter(repeats, seed, progress) + bench_monitor(monitor_repeats, seed)
     note = ("baseline: filter = the SDP as written (PSD + log_det) with Clarabel defaults; "
             "monitor = the same conditions in plain floats (sampled for motions), unchecked; "
             "'ok' = optimal and certified (filter) / judged safe (monitor).")
-    return format_table(rows, repeats, monitor_repeats) + "\n" + note
+    out = format_table(rows, repeats, monitor_repeats) + "\n" + note
+    return out + ("\n\n" + bench_planner() if planner else "")

@@ -44,7 +44,7 @@ def test_console_script_is_installed():
 def test_bench_prints_a_table_with_ratios():
     from rawsafe import bench
 
-    table = bench.run(repeats=1, monitor_repeats=2, progress=False)
+    table = bench.run(repeats=1, monitor_repeats=2, progress=False, planner=False)
     assert "| filter, 1000 points |" in table and "| monitor step, 1000 points |" in table
     assert table.count("\n") >= 9
 
@@ -53,3 +53,25 @@ def test_prove_prints_the_table(capsys):
     assert main(["prove"]) == 0
     out = capsys.readouterr().out
     assert "row_operations" in out and "overlap" in out and "0 failed" in out
+
+
+def test_run_default_world_writes_a_log_that_verifies(tmp_path, capsys):
+    assert main(["run", "--out", str(tmp_path), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "status   reached" in out
+    for name in ("steps.jsonl", "summary.json", "trajectory.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "reached" and summary["all_steps_certified"]
+    assert main(["verify", str(tmp_path / "steps.jsonl")]) == 0
+
+
+def test_run_rejects_a_bad_mode_and_a_bad_scenario(tmp_path, capsys):
+    import pytest
+
+    with pytest.raises(SystemExit):
+        main(["run", "--mode", "teleport"])
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps({"world": {"bounds": [0, 0, 5, 5]}, "start": [0.1, 0.1, 0], "goal": [4, 4]}))
+    assert main(["run", str(bad), "--out", str(tmp_path)]) == 2
+    assert "start" in capsys.readouterr().err
