@@ -66,6 +66,8 @@ def _p95(values: list[float]) -> str:
 
 
 def bench_filter(repeats: int, seed: int, progress: bool = True) -> list[Row]:
+    """Per size: the reference chain against the direct transcription, and the structured
+    back-end against the reference chain, all on the same scenes in the same run."""
     from tqdm import tqdm
 
     rows = []
@@ -73,21 +75,25 @@ def bench_filter(repeats: int, seed: int, progress: bool = True) -> list[Row]:
     bar = tqdm(total=len(sizes) * repeats, desc="filter", disable=not progress, leave=False)
     for n in sizes:
         rng = np.random.default_rng(seed + n)
-        row = Row(f"filter, {n} points", [], 0, [], 0)
+        ref = Row(f"filter reference, {n} points", [], 0, [], 0)
+        st = Row(f"filter structured, {n} points", [], 0, [], 0)
         for _ in range(repeats):
             scene = random_scene(rng, n)
-            t0 = time.perf_counter()
-            try:
-                res = safety_filter(scene)
-                row.ours_ok += int(res.verdict.safe)
-            except Exception:  # counted as a failure; bench must finish
-                pass
-            row.ours.append(time.perf_counter() - t0)
+            for row, backend in ((ref, "reference"), (st, "structured")):
+                t0 = time.perf_counter()
+                try:
+                    res = safety_filter(scene, backend=backend)
+                    row.ours_ok += int(res.verdict.safe)
+                except Exception:  # counted as a failure; bench must finish
+                    pass
+                row.ours.append(time.perf_counter() - t0)
+            st.base.append(ref.ours[-1])
+            st.base_ok = ref.ours_ok
             ok, sec = direct_transcription(scene)
-            row.base.append(sec)
-            row.base_ok += int(ok)
+            ref.base.append(sec)
+            ref.base_ok += int(ok)
             bar.update()
-        rows.append(row)
+        rows += [ref, st]
     bar.close()
     return rows
 
@@ -172,8 +178,8 @@ def bench_planner() -> str:
 def run(repeats: int = 10, monitor_repeats: int = 200, seed: int = 7, progress: bool = True,
         planner: bool = True) -> str:
     rows = bench_filter(repeats, seed, progress) + bench_monitor(monitor_repeats, seed)
-    note = ("baseline: filter = the SDP as written (PSD + log_det) with Clarabel defaults; "
-            "monitor = the same conditions in plain floats (sampled for motions), unchecked; "
-            "'ok' = optimal and certified (filter) / judged safe (monitor).")
+    note = ("baseline: filter reference = the SDP as written (PSD + log_det) with Clarabel defaults; filter "
+            "structured = the reference chain; monitor = the same conditions in plain floats (sampled for "
+            "motions), unchecked; 'ok' = certified answers (filter) / judged safe (monitor).")
     out = format_table(rows, repeats, monitor_repeats) + "\n" + note
     return out + ("\n\n" + bench_planner() if planner else "")

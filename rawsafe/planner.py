@@ -53,6 +53,7 @@ class PlannerConfig:
     turning_radius: float = 1.0
     oscillation_window: int = 40
     oscillation_radius: float = 1.0
+    backend: str = "structured"
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -172,7 +173,7 @@ def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: Planner
     if cfg.mode == "raw":
         t0 = time.perf_counter()
         try:
-            res = safety_filter(LocalScene(cfg.footprint, pts_local, grid, goal_local))
+            res = safety_filter(LocalScene(cfg.footprint, pts_local, grid, goal_local), backend=cfg.backend)
         except (InfeasibleScene, SolverFailed) as exc:
             timings["sdp"] = (time.perf_counter() - t0) * 1e3
             return rec, [], None, f"{type(exc).__name__}: {exc}"

@@ -176,9 +176,16 @@ def quadric_rows(points: np.ndarray) -> np.ndarray:
     return np.stack([x * x, 2 * x * y, y * y, x, y, np.ones_like(x)], axis=1)
 
 
-def safety_filter(scene: LocalScene, *, r_lower_bound: float = R_LOWER_BOUND,
+BACKENDS = ("reference", "structured")
+
+
+def safety_filter(scene: LocalScene, *, backend: str = "reference", r_lower_bound: float = R_LOWER_BOUND,
                   chain: Sequence[Backend] = DEFAULT_CHAIN) -> FilterResult:
     """Solve the paper's SDP for ``scene`` and return a monitor-certified ellipse.
+
+    ``backend="reference"`` is cvxpy + Clarabel (the fallback chain below);
+    ``"structured"`` is :mod:`rawsafe.structured` (same program, 6 x 6 Newton systems), which
+    falls back to the reference on any failure.  Either answer is certified by the monitor.
 
     Raises
     ------
@@ -194,8 +201,8 @@ def safety_filter(scene: LocalScene, *, r_lower_bound: float = R_LOWER_BOUND,
     >>> res.verdict.safe, res.report.status
     (True, 'optimal')
     """
-    import cvxpy as cp  # the only module that imports the solver stack
-
+    if backend not in BACKENDS:
+        raise InvalidArgument("backend", f"must be one of {BACKENDS}, got {backend!r}")
     rb = as_scalar(r_lower_bound, "r_lower_bound", low=1.0, high=1e8)
     fp = scene.footprint
     inside = fp.contains(scene.obstacles)
@@ -203,6 +210,26 @@ def safety_filter(scene: LocalScene, *, r_lower_bound: float = R_LOWER_BOUND,
         i = int(np.flatnonzero(inside)[0])
         raise InfeasibleScene(f"obstacles[{i}] = {scene.obstacles[i].tolist()} lies inside the footprint: "
                               "no ellipse has the body at f <= -1 and the point at f >= 1")
+    attempts: list[SolveAttempt] = []
+    if backend == "structured":
+        from .structured import solve_structured
+
+        res = solve_structured(fp.vertices, scene.obstacles, scene.grid, scene.goal)
+        found, reason = (None, res.status) if res.status != "optimal" else _certify(scene, res.theta)
+        label = f"gap bound {res.gap_bound:.2g}, {res.rounds} round(s), {res.n_constraints} obstacle rows"
+        attempts.append(SolveAttempt("STRUCTURED", label, res.status, res.iterations, res.seconds,
+                                     found is not None, reason))
+        if found is not None:
+            return _result(scene, found[0], found[1], SolveReport(tuple(attempts), "paper", True, found[2]))
+        return _reference(scene, rb, chain, attempts, known_unbounded=res.status == "unbounded")
+    return _reference(scene, rb, chain, attempts)
+
+
+def _reference(scene: LocalScene, rb: float, chain: Sequence[Backend], attempts: list,
+               known_unbounded: bool = False) -> FilterResult:
+    import cvxpy as cp  # the only module that imports the solver stack
+
+    fp = scene.footprint
     theta = cp.Variable(6)
     lam = cp.Variable(len(scene.grid), nonneg=True)
     nu = cp.Variable(nonneg=True)
@@ -219,7 +246,6 @@ def safety_filter(scene: LocalScene, *, r_lower_bound: float = R_LOWER_BOUND,
         cons.append(quadric_rows(scene.obstacles) @ theta >= OBSTACLE_LEVEL)
     objective = cp.Minimize((nu + cp.sum(lam) - 2 * cp.log(s)) / float(max(len(scene.grid), 1)))
     bounded = cp.Problem(objective, cons + [r >= -rb])
-    attempts: list[SolveAttempt] = []
 
     def run(problem, label: str, backends: Sequence[Backend]) -> tuple[str, tuple | None]:
         return _run_chain(cp, problem, theta, scene, backends, attempts, label)
@@ -229,7 +255,7 @@ def safety_filter(scene: LocalScene, *, r_lower_bound: float = R_LOWER_BOUND,
 
     # 1. The paper's program with r >= -rb (well conditioned).  An inactive bound
     #    means the optimum is the paper's (a local optimum of a convex program).
-    status, found = run(bounded, f"paper, r>={-rb:g}", chain[:1])
+    status, found = (None, None) if known_unbounded else run(bounded, f"paper, r>={-rb:g}", chain[:1])
     if found is not None and found[0].r > -rb * (1 - 1e-6):
         return done(found, "paper", True)
     # 2. Is the paper's program unbounded?  It is when some ellipse holds every grid
@@ -240,14 +266,20 @@ def safety_filter(scene: LocalScene, *, r_lower_bound: float = R_LOWER_BOUND,
     status_u, found_u = run(unbounded, "unbounded scene: min trace P", chain)
     if found_u is not None:
         return done(found_u, "unbounded scene: min trace P", False)
-    # 3. The rest of the chain on the bounded program, then the paper's program as written.
-    if found is None:
+    # 3. The rest of the chain on the bounded program, then the paper's program as written;
+    #    an "optimal" answer with |theta| > 1e6 is the solver following the unbounded ray.
+    if found is None and not known_unbounded:
         status, found = run(bounded, f"paper, r>={-rb:g}", chain[1:])
         if found is not None and found[0].r > -rb * (1 - 1e-6):
             return done(found, "paper", True)
-    status_free, free = run(cp.Problem(objective, cons), "paper", chain)
-    if free is not None:
+    status_free, free = (None, None) if known_unbounded else run(cp.Problem(objective, cons), "paper", chain)
+    if free is not None and max(np.abs(free[0].P).max(), np.abs(free[0].q).max(), abs(free[0].r)) <= 1e6:
         return done(free, "paper", True)
+    # 4. Unbounded with a goal too far for r >= -rb: every grid point inside, the goal as close as it gets.
+    soft = cp.Problem(cp.Minimize(p11 + p22 + nu), [*cons, r >= -rb, lam == 0])
+    status_s, found_s = run(soft, "unbounded scene: min trace P + nu", chain)
+    if found_s is not None and (free is not None or known_unbounded):
+        return done(found_s, "unbounded scene: min trace P + nu", False)
     if found is not None:
         return done(found, f"paper, r>={-rb:g} (active)", False)
     if status == status_free == "infeasible":

@@ -1,0 +1,261 @@
+"""A structured solver for exactly the paper's SDP, with a 6 x 6 Newton system per iteration.
+
+The program (see :mod:`rawsafe.sdp`) has six unknowns theta = (p11, p12, p22, q1, q2, r) and a
+slack per grid point.  Log-barrier path following (Boyd & Vandenberghe, §11.3) on
+
+    Phi_t(theta, lambda, nu) = t (nu + sum_j lambda_j - log det P) - sum_k log(-1 - f(corner_k))
+        - sum_i log(f(z_i) - 1) - sum_j [log(lambda_j - c_j) + log lambda_j] - [same for nu]
+        - log det(P - I),          c_j = f(gamma_j) + 1,
+
+eliminates every slack *exactly*: for fixed theta the minimising lambda_j solves
+t = 1/(lambda - c) + 1/lambda, a quadratic with the positive root
+lambda* = ((t c + 2) + sqrt(t^2 c^2 + 4)) / (2 t) (evaluated in a cancellation-free form), and by
+the envelope theorem d/dc [t lambda* - log(lambda* - c) - log lambda*] = 1/(lambda* - c).  What is
+left is a smooth self-concordant function of six variables: Newton's method on it needs one
+6 x 6 solve per step and O(N + m) vectorised work.  At the central point of parameter t the
+barrier multipliers are dual feasible with duality gap theta_bar / t (theta_bar = K + m + 2N + 4,
+the barrier parameter), which is the optimality certificate reported; the hinge objective
+nu + sum max(0, c_j) - log det P of the returned theta is never above the barrier objective.
+
+Exact constraint generation: solve with a subset of the obstacle points (the nearest per
+angular sector around the body), add every point with f < 1, repeat until none violates.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .sdp import quadric_rows
+
+MU = 40.0            # barrier parameter growth per outer iteration
+T0 = 1e-3            # initial barrier parameter
+NEWTON_TOL = 1e-5    # centring stops at Newton decrement^2 / 2 below this (objective error ~ this / t)
+MAX_NEWTON = 200
+
+
+@dataclass(frozen=True)
+class StructuredResult:
+    """theta, its hinge objective, the duality-gap bound, and work done."""
+
+    theta: np.ndarray
+    objective: float
+    gap_bound: float
+    iterations: int
+    rounds: int
+    n_constraints: int
+    seconds: float
+    status: str
+
+
+def _lambda_terms(c: np.ndarray, t: float):
+    """lambda*(c), lambda* - c, d/dc of the eliminated term (1/(lambda* - c)) and its derivative (> 0)."""
+    tc = t * c
+    s = np.sqrt(tc * tc + 4.0)
+    big = s + np.abs(tc)
+    small = 4.0 / big
+    pos = tc >= 0
+    s_minus_tc = np.where(pos, small, big)    # s - tc without cancellation
+    lam = (2.0 + np.where(pos, big, small)) / (2.0 * t)
+    gap = (2.0 + s_minus_tc) / (2.0 * t)      # lambda* - c
+    d1 = 1.0 / gap
+    d2 = (0.5 * s_minus_tc / s) * d1 * d1
+    return lam, gap, d1, d2
+
+
+def _logdet3(a: float, b: float, c: float):
+    D = a * c - b * b
+    gD = np.array([c, -2.0 * b, a])
+    HD = np.array([[0.0, 0.0, 1.0], [0.0, -2.0, 0.0], [1.0, 0.0, 0.0]])
+    return math.log(D), gD / D, HD / D - np.outer(gD, gD) / (D * D)
+
+
+class _Barrier:
+    def __init__(self, A: np.ndarray, B: np.ndarray, G: np.ndarray) -> None:
+        self.A, self.B, self.G = A, B, G   # corners, obstacles, grid + goal rows
+        self.GG = (G[:, :, None] * G[:, None, :]).reshape(len(G), 36)  # rows g g^T, for the Hessian
+        self.nbar = len(A) + len(B) + 2 * len(G) + 2
+
+    def inside(self, th: np.ndarray) -> bool:
+        if (self.A @ th >= -1.0).any() or (len(self.B) and (self.B @ th <= 1.0).any()):
+            return False
+        a, b, c = th[0] - 1.0, th[1], th[2] - 1.0
+        return a > 0 and a * c - b * b > 0
+
+    def value(self, th: np.ndarray, t: float) -> float:
+        lam, gap, _, _ = _lambda_terms(self.G @ th + 1.0, t)
+        sc = -1.0 - self.A @ th
+        so = self.B @ th - 1.0
+        return float(t * (lam.sum() - math.log(th[0] * th[2] - th[1] ** 2)) - np.log(sc).sum() - np.log(so).sum()
+                     - np.log(gap).sum() - np.log(lam).sum()
+                     - math.log((th[0] - 1.0) * (th[2] - 1.0) - th[1] ** 2))
+
+    def derivatives(self, th: np.ndarray, t: float):
+        _, _, d1, d2 = _lambda_terms(self.G @ th + 1.0, t)
+        sc = -1.0 - self.A @ th
+        so = self.B @ th - 1.0
+        _, gP, HP = _logdet3(th[0], th[1], th[2])
+        _, gS, HS = _logdet3(th[0] - 1.0, th[1], th[2] - 1.0)
+        g = self.A.T @ (1.0 / sc) - self.B.T @ (1.0 / so) + self.G.T @ d1
+        H = (self.A.T * sc**-2) @ self.A + (self.B.T * so**-2) @ self.B + (d2 @ self.GG).reshape(6, 6)
+        g[:3] += -t * gP - gS
+        H[:3, :3] += -t * HP - HS
+        return g, H
+
+    def max_step(self, th: np.ndarray, d: np.ndarray) -> float:
+        """Largest step keeping the linear hard constraints and P - I > 0 strict (ratio test, exact)."""
+        step = math.inf
+        for M, sign in ((self.A, -1.0), (self.B, 1.0)):
+            if len(M) == 0:
+                continue
+            slack = sign * (M @ th) - 1.0 * 1.0 if sign > 0 else -1.0 - M @ th
+            rate = sign * (M @ d)
+            neg = rate < 0
+            if neg.any():
+                step = min(step, float(np.min(slack[neg] / -rate[neg])))
+        a, b, c = th[0] - 1.0, th[1], th[2] - 1.0
+        da, db, dc = d[0], d[1], d[2]
+        # det(S + s dS) = (a + s da)(c + s dc) - (b + s db)^2 = k2 s^2 + k1 s + k0 > 0
+        k2, k1, k0 = da * dc - db * db, a * dc + c * da - 2 * b * db, a * c - b * b
+        step = min(step, _first_positive_root(k2, k1, k0))
+        for x, dx in ((a, da), (c, dc)):
+            if dx < 0:
+                step = min(step, -x / dx)
+        return step
+
+
+def _first_positive_root(a: float, b: float, c: float) -> float:
+    """Smallest s > 0 with a s^2 + b s + c = 0 (c > 0), or inf."""
+    if a == 0.0:
+        return -c / b if b < 0 else math.inf
+    disc = b * b - 4 * a * c
+    if disc < 0:
+        return math.inf
+    q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
+    roots = [r for r in (q / a, c / q if q != 0 else math.inf) if r > 0]
+    return min(roots, default=math.inf)
+
+
+def _centre(bar: _Barrier, th: np.ndarray, t: float) -> tuple[np.ndarray, int, bool]:
+    for k in range(1, MAX_NEWTON + 1):
+        g, H = bar.derivatives(th, t)
+        try:
+            d = -np.linalg.solve(H, g)
+        except np.linalg.LinAlgError:
+            return th, k, False
+        dec2 = float(-(g @ d))
+        if dec2 / 2 <= NEWTON_TOL:
+            return th, k, True
+        step = min(1.0, 0.99 * bar.max_step(th, d))
+        f0 = bar.value(th, t)
+        while step > 1e-12:
+            cand = th + step * d
+            if bar.inside(cand):
+                f1 = bar.value(cand, t)
+                if f1 <= f0 - 0.01 * step * dec2 or abs(f1 - f0) <= 1e-13 * abs(f0):
+                    break
+            step *= 0.5
+        else:
+            return th, k, dec2 / 2 <= 1e-6
+        th = cand
+        if np.abs(th).max() > 1e12:
+            return th, k, False
+    return th, MAX_NEWTON, False
+
+
+def _start(corners: np.ndarray, obstacles: np.ndarray) -> np.ndarray | None:
+    """A strictly feasible theta: a separating ellipse about the body, scaled until the margins hold."""
+    c = corners.mean(axis=0)
+    half = np.abs(corners - c).max(axis=0)
+    for aspect in (1.0, 0.5, 2.0, 0.25, 4.0, 0.1, 10.0, 0.03, 30.0):
+        P = np.diag([1.0 / half[0] ** 2, aspect / half[1] ** 2])
+        q = -2 * P @ c
+        th = np.array([P[0, 0], 0.0, P[1, 1], q[0], q[1], float(c @ P @ c)])
+        fc = quadric_rows(corners) @ th
+        fo = quadric_rows(obstacles) @ th if len(obstacles) else np.array([fc.max() + 2.0])
+        if fo.min() <= fc.max():
+            continue
+        th[5] -= 0.5 * (fc.max() + fo.min())
+        fc, fo = fc - 0.5 * (fc.max() + fo.min()) + 0.0, fo - 0.5 * (fc.max() + fo.min())
+        fc = quadric_rows(corners) @ th
+        fo = quadric_rows(obstacles) @ th if len(obstacles) else np.array([1.0])
+        lam_min = min(P[0, 0], P[1, 1])
+        return th * 2.0 * max(1.0 / -fc.max(), 1.0 / fo.min(), 1.0 / lam_min)
+    return None
+
+
+def hinge_objective(th: np.ndarray, G: np.ndarray) -> float:
+    return float(np.maximum(0.0, G @ th + 1.0).sum() - math.log(th[0] * th[2] - th[1] ** 2))
+
+
+def _solve_subset(corners, obstacles, G, gap_tol, theta0=None):
+    A = quadric_rows(corners)
+    B = quadric_rows(obstacles) if len(obstacles) else np.zeros((0, 6))
+    bar = _Barrier(A, B, G)
+    th = theta0 if theta0 is not None and bar.inside(theta0) else _start(corners, obstacles)
+    if th is None:
+        return None, 0, "no strictly feasible start"
+    t, iters = T0, 0
+    while True:
+        th, k, ok = _centre(bar, th, t)
+        iters += k
+        if (bar.G @ th < -1.0).all() and bar.inside(th):
+            # every grid point and the goal at f < -1 with the hard constraints strict: t theta stays
+            # feasible for every t > 1 with lambda = nu = 0 while -log det(t P) -> -inf
+            return th, iters, "unbounded"
+        if not ok:
+            return th, iters, "centring failed"
+        obj = hinge_objective(th, G)
+        if bar.nbar / t <= gap_tol * max(1.0, abs(obj)):
+            return th, iters, "optimal"
+        t *= MU
+        if t > 1e16:
+            return th, iters, "barrier parameter overflow"
+
+
+def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray, goal: np.ndarray, *,
+                     gap_tol: float = 5e-8, subset: int | None = 48, theta0: np.ndarray | None = None
+                     ) -> StructuredResult:
+    """The paper's SDP; ``subset`` obstacle points to start constraint generation (None = all)."""
+    t0 = time.perf_counter()
+    G = np.vstack([quadric_rows(grid), quadric_rows(np.asarray(goal, dtype=float)[None])])
+    obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 2)
+    active = _initial_subset(corners, obstacles, subset)
+    iters = rounds = 0
+    while True:
+        rounds += 1
+        th, k, status = _solve_subset(corners, obstacles[active], G, gap_tol, theta0)
+        iters += k
+        if th is None or status != "optimal":
+            return StructuredResult(np.full(6, np.nan) if th is None else th, math.nan, math.inf, iters, rounds,
+                                    int(active.sum()), time.perf_counter() - t0, status)
+        f_all = quadric_rows(obstacles) @ th if len(obstacles) else np.zeros(0)
+        violated = (f_all <= 1.0) & ~active
+        if not violated.any():
+            n = int(active.sum())
+            nbar = len(corners) + n + 2 * len(G) + 2
+            obj = hinge_objective(th, G)
+            return StructuredResult(th, obj, nbar / (nbar / (gap_tol * max(1.0, abs(obj)))), iters, rounds, n,
+                                    time.perf_counter() - t0, "optimal")
+        worst = np.argsort(np.where(violated, f_all, np.inf))[: max(16, int(violated.sum() // 4))]
+        active[worst[violated[worst]]] = True
+        theta0 = None
+
+
+def _initial_subset(corners: np.ndarray, obstacles: np.ndarray, subset: int | None) -> np.ndarray:
+    m = len(obstacles)
+    if subset is None or m <= subset:
+        return np.ones(m, dtype=bool)
+    c = corners.mean(axis=0)
+    rel = obstacles - c
+    dist = np.hypot(rel[:, 0], rel[:, 1])
+    sector = ((np.arctan2(rel[:, 1], rel[:, 0]) + math.pi) / (2 * math.pi) * subset).astype(int) % subset
+    active = np.zeros(m, dtype=bool)
+    order = np.lexsort((dist, sector))
+    first = np.ones(m, dtype=bool)
+    first[1:] = sector[order][1:] != sector[order][:-1]
+    active[order[first]] = True
+    return active
