@@ -22,7 +22,7 @@ def _cmd_filter(args: argparse.Namespace) -> int:
     path = Path(args.scene) if args.scene else default_scene_path()
     scene, fov = load_scene(path)
     try:
-        res = safety_filter(scene)
+        res = safety_filter(scene, backend=args.backend)
     except (InfeasibleScene, SolverFailed) as exc:
         print(f"rawsafe filter: STOP (fail safe): {type(exc).__name__}: {exc}", file=sys.stderr)
         return EXIT_VIOLATION
@@ -139,6 +139,8 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("filter", help="run the SDP safety filter on a local-frame scene file")
     p.add_argument("scene", nargs="?", help="scene JSON (default: the embedded wall-with-gap scene)")
     p.add_argument("--out", default="rawsafe-out", help="output folder (default: rawsafe-out)")
+    p.add_argument("--backend", choices=["reference", "structured"], default="reference",
+                   help="SDP back-end (default: reference = cvxpy + Clarabel)")
     p.set_defaults(func=_cmd_filter)
     p = sub.add_parser("verify", help="re-check certificates (a JSON file or a JSON-lines step log)")
     p.add_argument("file")

@@ -197,7 +197,7 @@ def _solve_subset(corners, obstacles, G, gap_tol, theta0=None):
     bar = _Barrier(A, B, G)
     th = theta0 if theta0 is not None and bar.inside(theta0) else _start(corners, obstacles)
     if th is None:
-        return None, 0, "no strictly feasible start"
+        return None, 0, "no strictly feasible start", math.inf
     t, iters = T0, 0
     while True:
         th, k, ok = _centre(bar, th, t)
@@ -205,15 +205,15 @@ def _solve_subset(corners, obstacles, G, gap_tol, theta0=None):
         if (bar.G @ th < -1.0).all() and bar.inside(th):
             # every grid point and the goal at f < -1 with the hard constraints strict: t theta stays
             # feasible for every t > 1 with lambda = nu = 0 while -log det(t P) -> -inf
-            return th, iters, "unbounded"
+            return th, iters, "unbounded", math.inf
         if not ok:
-            return th, iters, "centring failed"
+            return th, iters, "centring failed", math.inf
         obj = hinge_objective(th, G)
         if bar.nbar / t <= gap_tol * max(1.0, abs(obj)):
-            return th, iters, "optimal"
+            return th, iters, "optimal", bar.nbar / t
         t *= MU
         if t > 1e16:
-            return th, iters, "barrier parameter overflow"
+            return th, iters, "barrier parameter overflow", math.inf
 
 
 def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray, goal: np.ndarray, *,
@@ -227,7 +227,7 @@ def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarra
     iters = rounds = 0
     while True:
         rounds += 1
-        th, k, status = _solve_subset(corners, obstacles[active], G, gap_tol, theta0)
+        th, k, status, gap = _solve_subset(corners, obstacles[active], G, gap_tol, theta0)
         iters += k
         if th is None or status != "optimal":
             return StructuredResult(np.full(6, np.nan) if th is None else th, math.nan, math.inf, iters, rounds,
@@ -235,10 +235,9 @@ def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarra
         f_all = quadric_rows(obstacles) @ th if len(obstacles) else np.zeros(0)
         violated = (f_all <= 1.0) & ~active
         if not violated.any():
-            n = int(active.sum())
-            nbar = len(corners) + n + 2 * len(G) + 2
-            obj = hinge_objective(th, G)
-            return StructuredResult(th, obj, nbar / (nbar / (gap_tol * max(1.0, abs(obj)))), iters, rounds, n,
+            # the points left out are strictly feasible at theta, so theta and the multipliers of the
+            # subset problem (zero for the others) certify the same gap for the full problem
+            return StructuredResult(th, hinge_objective(th, G), gap, iters, rounds, int(active.sum()),
                                     time.perf_counter() - t0, "optimal")
         worst = np.argsort(np.where(violated, f_all, np.inf))[: max(16, int(violated.sum() // 4))]
         active[worst[violated[worst]]] = True

@@ -45,7 +45,8 @@ def test_bench_prints_a_table_with_ratios():
     from rawsafe import bench
 
     table = bench.run(repeats=1, monitor_repeats=2, progress=False, planner=False)
-    assert "| filter, 1000 points |" in table and "| monitor step, 1000 points |" in table
+    assert "| filter reference, 1000 points |" in table and "| filter structured, 1000 points |" in table
+    assert "| monitor step, 1000 points |" in table
     assert table.count("\n") >= 9
 
 
