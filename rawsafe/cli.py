@@ -79,6 +79,11 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from . import bench
 
+    if args.sweep:
+        from .sweep import sweep
+
+        print(sweep(repeats=args.repeats if args.repeats != 10 else 3, out=Path(args.out) / "sweep.png"))
+        return EXIT_OK
     repeats = 3 if args.quick else args.repeats
     print(bench.run(repeats=repeats, monitor_repeats=20 if args.quick else 200, seed=args.seed))
     return EXIT_OK
@@ -149,6 +154,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=10, help="scenes per size (default 10)")
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--quick", action="store_true", help="3 scenes per size")
+    p.add_argument("--sweep", action="store_true", help="time against points (20..1e5) and grid size N; PNG")
+    p.add_argument("--out", default="rawsafe-out", help="folder for the sweep figure")
     p.set_defaults(func=_cmd_bench)
     p = sub.add_parser("run", help="run one RAW or AWGS episode on a scenario file")
     p.add_argument("scenario", nargs="?", help="scenario JSON/TOML (default: the embedded default world)")

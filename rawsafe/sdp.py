@@ -256,7 +256,7 @@ def _reference(scene: LocalScene, rb: float, chain: Sequence[Backend], attempts:
     # 1. The paper's program with r >= -rb (well conditioned).  An inactive bound
     #    means the optimum is the paper's (a local optimum of a convex program).
     status, found = (None, None) if known_unbounded else run(bounded, f"paper, r>={-rb:g}", chain[:1])
-    if found is not None and found[0].r > -rb * (1 - 1e-6):
+    if found is not None and _bound_inactive(found[0], scene, rb):
         return done(found, "paper", True)
     # 2. Is the paper's program unbounded?  It is when some ellipse holds every grid
     #    point and the goal at f <= -1 (then t (P, q, r), t -> inf, stays feasible with
@@ -270,7 +270,7 @@ def _reference(scene: LocalScene, rb: float, chain: Sequence[Backend], attempts:
     #    an "optimal" answer with |theta| > 1e6 is the solver following the unbounded ray.
     if found is None and not known_unbounded:
         status, found = run(bounded, f"paper, r>={-rb:g}", chain[1:])
-        if found is not None and found[0].r > -rb * (1 - 1e-6):
+        if found is not None and _bound_inactive(found[0], scene, rb):
             return done(found, "paper", True)
     status_free, free = (None, None) if known_unbounded else run(cp.Problem(objective, cons), "paper", chain)
     if free is not None and max(np.abs(free[0].P).max(), np.abs(free[0].q).max(), abs(free[0].r)) <= 1e6:
@@ -288,6 +288,14 @@ def _reference(scene: LocalScene, rb: float, chain: Sequence[Backend], attempts:
     raise SolverFailed("no back-end returned a certified ellipse: "
                        + "; ".join(f"{a.solver}[{a.settings}]: {a.status} {a.reason}" for a in attempts),
                        tuple(attempts))
+
+
+def _bound_inactive(e: Ellipse, scene: LocalScene, rb: float) -> bool:
+    """r clearly off its bound (interior-point answers sit ~1e-5 relative inside an active bound), and
+    the answer is no certificate of unboundedness (every grid point and the goal strictly at f < -1)."""
+    inside = quadric_rows(np.vstack([scene.grid, scene.goal[None]])) @ np.array(
+        [e.P[0, 0], e.P[0, 1], e.P[1, 1], e.q[0], e.q[1], e.r])
+    return e.r > -rb * (1 - 1e-3) and not (inside < BODY_LEVEL).all()
 
 
 def _run_chain(cp, problem, theta, scene: LocalScene, chain: Sequence[Backend], attempts: list,

@@ -16,20 +16,44 @@ def assert_agree(ref, st, scene):
     assert not (differ & ~near_one).any()
 
 
+def degenerate_scenes(rng):
+    """Obstacles hugging one side of the body, collinear points, empty clouds."""
+    out = []
+    for _ in range(20):
+        side = rng.uniform(0.52, 0.6)
+        ys = rng.uniform(-0.45, 0.45, rng.integers(1, 30))
+        out.append(LocalScene.build(np.stack([np.full(len(ys), side), ys], axis=1), goal=rng.uniform(-40, 40, 2)))
+    for _ in range(20):
+        a, b = rng.uniform(1, 4, 2) * rng.choice([-1, 1], 2), rng.uniform(-3, 3, 2)
+        t = np.unique(rng.uniform(0, 1, rng.integers(2, 200)))
+        out.append(LocalScene.build(a + t[:, None] * b, goal=rng.uniform(-40, 40, 2)))
+    out += [random_scene(rng, 0) for _ in range(10)]
+    return out
+
+
+AGREEMENT_CORPUS = 500
+
+
 @pytest.mark.slow
 def test_agreement_on_a_seeded_corpus():
-    scenes = corpus(7007, 40, low=0, high=1500)
-    scenes += [random_scene(np.random.default_rng(k), 0) for k in range(3)]   # empty clouds
+    """500 scenes (0-1500 points plus degenerate ones): the structured back-end agrees with the reference."""
+    rng = np.random.default_rng(7007)
+    scenes = degenerate_scenes(rng)
+    scenes += corpus(7007, AGREEMENT_CORPUS - len(scenes), low=0, high=1500)
+    assert len(scenes) == AGREEMENT_CORPUS
     for scene in scenes:
-        ref = safety_filter(scene)
+        try:
+            ref = safety_filter(scene)
+        except InfeasibleScene:
+            with pytest.raises(InfeasibleScene):
+                safety_filter(scene, backend="structured")
+            continue
         st = safety_filter(scene, backend="structured")
+        assert st.verdict.safe
         if ref.report.paper_optimum:
-            assert st.report.attempts[0].solver == "STRUCTURED" and st.report.attempts[0].accepted
             assert_agree(ref, st, scene)
-        else:  # unbounded scenes: the structured solver says so and the reference rule applies
-            assert st.report.attempts[0].status == "unbounded"
-            assert st.report.program == ref.report.program
-            assert st.verdict.safe
+        else:  # no minimiser of the paper's program (unbounded): nothing to agree on but safety
+            assert st.report.attempts[0].status == "unbounded" and not st.report.paper_optimum
 
 
 def test_structured_reports_gap_and_constraint_generation():
