@@ -1,4 +1,4 @@
-"""rawsafe: the RAW safety filter (SDP) and a trusted, exact runtime monitor.
+"""rawsafe: the RAW safety filter (SDP), a trusted exact runtime monitor, and the RAW planner.
 
 The trusted core (:mod:`rawsafe.monitor` and what it imports) needs numpy and the
 standard library only; the solver stack is imported lazily by :func:`safety_filter`.
@@ -21,13 +21,21 @@ from .monitor import check_transition as check_transition
 from .monitor import safe_duration as safe_duration
 from .motion import ArcMotion as ArcMotion
 from .motion import LineMotion as LineMotion
+from .planner import PlannerConfig as PlannerConfig
+from .planner import run_episode as run_episode
+from .reeds_shepp import shortest_path as shortest_path
+from .scenario import load_scenario as load_scenario
 from .sdp import FilterResult as FilterResult
 from .sdp import LocalScene as LocalScene
 from .sdp import safety_filter as safety_filter
+from .world import Circle as Circle
+from .world import Polygon as Polygon
+from .world import World as World
 
 __all__ = [
-    "ArcMotion", "Ellipse", "FieldOfView", "FilterResult", "Footprint", "InfeasibleScene", "InvalidArgument",
-    "LineMotion", "LocalScene", "Pose", "RawsafeError", "SolverFailed", "Verdict", "certificate", "check_motion",
-    "check_step", "check_transition", "safe_duration", "safety_filter", "verify_certificate",
+    "ArcMotion", "Circle", "Ellipse", "FieldOfView", "FilterResult", "Footprint", "InfeasibleScene",
+    "InvalidArgument", "LineMotion", "LocalScene", "PlannerConfig", "Polygon", "Pose", "RawsafeError",
+    "SolverFailed", "Verdict", "World", "certificate", "check_motion", "check_step", "check_transition",
+    "load_scenario", "run_episode", "safe_duration", "safety_filter", "shortest_path", "verify_certificate",
 ]
 __version__ = "0.1.0"

@@ -105,7 +105,8 @@ class EpisodeResult:
                 "all_steps_certified": all(s.safe for s in self.steps)}
 
 
-def _check_start(world: World, start: Pose, goal: np.ndarray, fp: Footprint) -> None:
+def validate_start_goal(world: World, start: Pose, goal: np.ndarray, fp: Footprint) -> None:
+    """Raise InvalidArgument when the start pose collides or the goal is not free space."""
     if world.collides(fp, start):
         raise InvalidArgument("start", f"{start.as_tuple()} puts the body in collision or outside the bounds")
     if not world.point_is_free(goal):
@@ -120,7 +121,7 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
     pol = policy or shipped_policy()
     goal_w = np.array(goal, dtype=float).reshape(2)
     fp = cfg.footprint
-    _check_start(world, start, goal_w, fp)
+    validate_start_goal(world, start, goal_w, fp)
     sensor = RangeSensor(cfg.fov, cfg.sensor_resolution)
     grid = cfg.fov.grid()
     pose = start

@@ -25,7 +25,7 @@ import numpy as np
 from .errors import InvalidArgument
 from .footprint import Pose
 from .grid import FieldOfView
-from .planner import PlannerConfig, _check_start
+from .planner import PlannerConfig, validate_start_goal
 from .world import World, world_from_dict, world_to_dict
 
 _PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
@@ -56,6 +56,7 @@ class Scenario:
 
 
 def scenario_from_dict(doc: object) -> Scenario:
+    """Build and validate a scenario (start collision-free, goal in free space) from a parsed document."""
     if not isinstance(doc, dict):
         raise InvalidArgument("scenario", f"must be an object, got {type(doc).__name__}")
     for key in ("world", "start", "goal"):
@@ -75,11 +76,18 @@ def scenario_from_dict(doc: object) -> Scenario:
         raise InvalidArgument("params", f"unknown parameter(s) {bad!r}; known: {sorted(_PARAMS)}")
     sc = Scenario(str(doc.get("name", "scenario")), world, pose, np.array(goal, dtype=float), dict(params))
     cfg = sc.config()
-    _check_start(world, pose, sc.goal, cfg.footprint)
+    validate_start_goal(world, pose, sc.goal, cfg.footprint)
     return sc
 
 
 def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario file (.json, or .toml); errors name the file, the field and the value.
+
+    Examples
+    --------
+    >>> load_scenario(default_scenario_path()).goal.tolist()
+    [26.0, 10.0]
+    """
     p = Path(path)
     try:
         text = p.read_text()
@@ -96,4 +104,5 @@ def load_scenario(path: str | Path) -> Scenario:
 
 
 def default_scenario_path() -> Path:
+    """The embedded default world used by ``rawsafe run``."""
     return Path(str(resources.files("rawsafe") / "data" / "default_world.json"))

@@ -17,10 +17,6 @@ MAX_COORDINATE_M = 1.0e4
 #: Largest accepted absolute value of an ellipse coefficient (P, q, r).  Same purpose.
 MAX_COEFFICIENT = 1.0e12
 
-#: Smallest allowed distance, in metres, between two points of one point set
-#: (footprint vertices, grid points, obstacle points); closer points are duplicates.
-MIN_POINT_SEPARATION_M = 0.0
-
 #: Lower bound on r = f(0) added to the SDP, in units of f.  The paper's program
 #: is unbounded below whenever a quadric strictly separates the body and every
 #: grid point and the goal from the obstacles (an empty cloud, say): scaling
