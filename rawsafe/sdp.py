@@ -268,7 +268,7 @@ def _reference(scene: LocalScene, rb: float, chain: Sequence[Backend], attempts:
         return done(found_u, "unbounded scene: min trace P", False)
     # 3. The rest of the chain on the bounded program, then the paper's program as written;
     #    an "optimal" answer with |theta| > 1e6 is the solver following the unbounded ray.
-    if found is None and not known_unbounded:
+    if found is None and not known_unbounded and status != "infeasible":
         status, found = run(bounded, f"paper, r>={-rb:g}", chain[1:])
         if found is not None and _bound_inactive(found[0], scene, rb):
             return done(found, "paper", True)
