@@ -178,12 +178,10 @@ def _start(corners: np.ndarray, obstacles: np.ndarray) -> np.ndarray | None:
         fo = quadric_rows(obstacles) @ th if len(obstacles) else np.array([fc.max() + 2.0])
         if fo.min() <= fc.max():
             continue
-        th[5] -= 0.5 * (fc.max() + fo.min())
-        fc, fo = fc - 0.5 * (fc.max() + fo.min()) + 0.0, fo - 0.5 * (fc.max() + fo.min())
-        fc = quadric_rows(corners) @ th
-        fo = quadric_rows(obstacles) @ th if len(obstacles) else np.array([1.0])
-        lam_min = min(P[0, 0], P[1, 1])
-        return th * 2.0 * max(1.0 / -fc.max(), 1.0 / fo.min(), 1.0 / lam_min)
+        shift = 0.5 * (fc.max() + fo.min())
+        th[5] -= shift
+        fc, fo = fc - shift, fo - shift  # now f0 < 0 at the corners and > 0 at the obstacles
+        return th * 2.0 * max(1.0 / -fc.max(), 1.0 / fo.min(), 1.0 / min(P[0, 0], P[1, 1]))
     return None
 
 
