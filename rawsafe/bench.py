@@ -138,7 +138,7 @@ def bench_monitor(repeats: int, seed: int) -> list[Row]:
     return rows
 
 
-def format_table(rows: list[Row], repeats_filter: int, repeats_monitor: int) -> str:
+def format_table(rows: list[Row]) -> str:
     head = ("| case | rawsafe median ms | p95 ms | ok | baseline median ms | baseline ok | ratio |\n"
             "|---|---:|---:|---:|---:|---:|---:|")
     lines = [head]
@@ -181,5 +181,5 @@ def run(repeats: int = 10, monitor_repeats: int = 200, seed: int = 7, progress: 
     note = ("baseline: filter reference = the SDP as written (PSD + log_det) with Clarabel defaults; filter "
             "structured = the reference chain; monitor = the same conditions in plain floats (sampled for "
             "motions), unchecked; 'ok' = certified answers (filter) / judged safe (monitor).")
-    out = format_table(rows, repeats, monitor_repeats) + "\n" + note
+    out = format_table(rows) + "\n" + note
     return out + ("\n\n" + bench_planner() if planner else "")

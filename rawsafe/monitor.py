@@ -253,10 +253,14 @@ def motion_geometry(footprint: Footprint, motion: Motion) -> Geometry:
     return ArcGeometry(verts, motion.centre, motion.sense, pieces, half if angle > 0 else 0.0)
 
 
+def _exact_pqr(e: Ellipse) -> tuple[tuple, tuple, Fraction]:
+    """(P rows, q, r) as Fractions, in the shape the coefficient formulas of _exact take."""
+    p11, p12, p22, q1, q2, r = e.exact_coefficients()
+    return ((p11, p12), (None, p22)), (q1, q2), r
+
+
 def _line_decision(e: Ellipse, g: LineGeometry) -> tuple[bool, int | None]:
-    P = ((Fraction(float(e.P[0, 0])), Fraction(float(e.P[0, 1]))), (None, Fraction(float(e.P[1, 1]))))
-    q = _exact.to_fractions(e.q)
-    r = Fraction(e.r)
+    P, q, r = _exact_pqr(e)
     d = _exact.to_fractions(g.direction)
     L = Fraction(g.length)
     for k, w in enumerate(g.vertices):
@@ -267,9 +271,7 @@ def _line_decision(e: Ellipse, g: LineGeometry) -> tuple[bool, int | None]:
 
 
 def _arc_decision(e: Ellipse, g: ArcGeometry) -> tuple[str, int | None]:
-    P = ((Fraction(float(e.P[0, 0])), Fraction(float(e.P[0, 1]))), (None, Fraction(float(e.P[1, 1]))))
-    q = _exact.to_fractions(e.q)
-    r = Fraction(e.r)
+    P, q, r = _exact_pqr(e)
     ctr = _exact.to_fractions(g.centre)
     U = Fraction(g.half_tan)
     cs, sn = (1 - U * U) / (1 + U * U), 2 * U / (1 + U * U)

@@ -189,11 +189,11 @@ def hinge_objective(th: np.ndarray, G: np.ndarray) -> float:
     return float(np.maximum(0.0, G @ th + 1.0).sum() - math.log(th[0] * th[2] - th[1] ** 2))
 
 
-def _solve_subset(corners, obstacles, G, gap_tol, theta0=None):
+def _solve_subset(corners, obstacles, G, gap_tol):
     A = quadric_rows(corners)
     B = quadric_rows(obstacles) if len(obstacles) else np.zeros((0, 6))
     bar = _Barrier(A, B, G)
-    th = theta0 if theta0 is not None and bar.inside(theta0) else _start(corners, obstacles)
+    th = _start(corners, obstacles)
     if th is None:
         return None, 0, "no strictly feasible start", math.inf
     t, iters = T0, 0
@@ -215,7 +215,7 @@ def _solve_subset(corners, obstacles, G, gap_tol, theta0=None):
 
 
 def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray, goal: np.ndarray, *,
-                     gap_tol: float = 5e-8, subset: int | None = 48, theta0: np.ndarray | None = None
+                     gap_tol: float = 5e-8, subset: int | None = 48
                      ) -> StructuredResult:
     """The paper's SDP; ``subset`` obstacle points to start constraint generation (None = all)."""
     t0 = time.perf_counter()
@@ -225,7 +225,7 @@ def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarra
     iters = rounds = 0
     while True:
         rounds += 1
-        th, k, status, gap = _solve_subset(corners, obstacles[active], G, gap_tol, theta0)
+        th, k, status, gap = _solve_subset(corners, obstacles[active], G, gap_tol)
         iters += k
         if th is None or status != "optimal":
             return StructuredResult(np.full(6, np.nan) if th is None else th, math.nan, math.inf, iters, rounds,
@@ -239,7 +239,6 @@ def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarra
                                     time.perf_counter() - t0, "optimal")
         worst = np.argsort(np.where(violated, f_all, np.inf))[: max(16, int(violated.sum() // 4))]
         active[worst[violated[worst]]] = True
-        theta0 = None
 
 
 def _initial_subset(corners: np.ndarray, obstacles: np.ndarray, subset: int | None) -> np.ndarray:
