@@ -91,6 +91,11 @@ class World:
             if not isinstance(o, (Polygon, Circle)):
                 raise InvalidArgument(f"obstacles[{i}]", f"must be a Polygon or Circle, got {type(o).__name__}")
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
+        circles = self.circles()
+        object.__setattr__(self, "_discs", (np.array([c.centre for c in circles]).reshape(-1, 2),
+                                            np.array([c.radius for c in circles])))
+        polygons = [o for o in self.obstacles if isinstance(o, Polygon)]
+        object.__setattr__(self, "_polygons", [(o, o.vertices.min(0), o.vertices.max(0)) for o in polygons])
 
     def wall_segments(self) -> np.ndarray:
         """Every straight edge (polygons and bounds) as an (n, 2, 2) array."""
@@ -112,13 +117,17 @@ class World:
         body = footprint.at(pose)
         if not self.inside_bounds(body).all():
             return True
+        lo, hi = body.min(0), body.max(0)
+        centres, radii = self._discs
+        near = np.all((centres >= lo - radii[:, None]) & (centres <= hi + radii[:, None]), axis=1)
+        if near.any() and np.any(_polygon_circle_distances(body, centres[near]) <= radii[near]):
+            return True
         body_edges = _edges(body)
-        for o in self.obstacles:
-            if isinstance(o, Circle):
-                if _polygon_circle_distance(body, o.centre) <= o.radius:
-                    return True
-            elif (_segments_intersect(body_edges, o.edges()).any() or o.contains(body).any()
-                  or _convex_contains(body, o.vertices).any()):
+        for o, o_lo, o_hi in self._polygons:  # bounding boxes that miss the body's cannot touch it
+            if np.any(o_lo > hi) or np.any(o_hi < lo):
+                continue
+            if (_segments_intersect(body_edges, o.edges()).any() or o.contains(body).any()
+                    or _convex_contains(body, o.vertices).any()):
                 return True
         return False
 
@@ -169,14 +178,14 @@ def _convex_contains(poly: np.ndarray, points: np.ndarray) -> np.ndarray:
     return np.all(c >= 0, axis=1) | np.all(c <= 0, axis=1)
 
 
-def _polygon_circle_distance(poly: np.ndarray, centre: np.ndarray) -> float:
-    if _convex_contains(poly, centre)[0]:
-        return 0.0
+def _polygon_circle_distances(poly: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """Distance from each centre to the convex polygon (0 inside it)."""
     a, b = poly, np.roll(poly, -1, axis=0)
     ab = b - a
-    t = np.clip(np.sum((centre - a) * ab, axis=1) / np.sum(ab * ab, axis=1), 0.0, 1.0)
-    closest = a + t[:, None] * ab
-    return float(np.min(np.hypot(*(closest - centre).T)))
+    rel = centres[:, None, :] - a[None]
+    t = np.clip(np.sum(rel * ab, axis=2) / np.sum(ab * ab, axis=1), 0.0, 1.0)
+    d = np.min(np.hypot(*(rel - t[..., None] * ab).transpose(2, 0, 1)), axis=1)
+    return np.where(_convex_contains(poly, centres), 0.0, d)
 
 
 def motion_collides(world: World, footprint: Footprint, motions: list, step: float = GROUND_TRUTH_STEP_M
