@@ -215,13 +215,25 @@ def safety_filter(scene: LocalScene, *, backend: str = "reference", r_lower_boun
         from .structured import solve_structured
 
         res = solve_structured(fp.vertices, scene.obstacles, scene.grid, scene.goal)
-        found, reason = (None, res.status) if res.status != "optimal" else _certify(scene, res.theta)
+        found, reason = ((None, res.status) if res.status not in ("optimal", "near-optimal")
+                         else _certify(scene, res.theta))
         label = f"gap bound {res.gap_bound:.2g}, {res.rounds} round(s), {res.n_constraints} obstacle rows"
         attempts.append(SolveAttempt("STRUCTURED", label, res.status, res.iterations, res.seconds,
                                      found is not None, reason))
         if found is not None:
             return _result(scene, found[0], found[1], SolveReport(tuple(attempts), "paper", True, found[2]))
-        return _reference(scene, rb, chain, attempts, known_unbounded=res.status == "unbounded")
+        if res.status == "unbounded":
+            from .structured import solve_min_trace
+
+            program = "unbounded scene: min trace P"
+            res = solve_min_trace(fp.vertices, scene.obstacles, scene.grid, scene.goal, res.theta, rb)
+            found, reason = (None, res.status) if res.status != "optimal" else _certify(scene, res.theta)
+            attempts.append(SolveAttempt("STRUCTURED", f"{program}; gap bound {res.gap_bound:.2g}", res.status,
+                                         res.iterations, res.seconds, found is not None, reason))
+            if found is not None:
+                return _result(scene, found[0], found[1], SolveReport(tuple(attempts), program, False, found[2]))
+            return _reference(scene, rb, chain, attempts, known_unbounded=True)
+        return _reference(scene, rb, chain, attempts)
     return _reference(scene, rb, chain, attempts)
 
 

@@ -35,6 +35,7 @@ MU = 40.0            # barrier parameter growth per outer iteration
 T0 = 1e-3            # initial barrier parameter
 NEWTON_TOL = 1e-5    # centring stops at Newton decrement^2 / 2 below this (objective error ~ this / t)
 MAX_NEWTON = 200
+NEAR_OPTIMAL_GAP = 1e-4   # relative gap bound accepted when the path cannot be followed to gap_tol
 
 
 @dataclass(frozen=True)
@@ -116,15 +117,52 @@ class _Barrier:
             neg = rate < 0
             if neg.any():
                 step = min(step, float(np.min(slack[neg] / -rate[neg])))
+        return min(step, _psd_step(th, d))
+
+
+class _LinearBarrier:
+    """Barrier for min cost . theta s.t. M theta < h, P - I > 0 (the unbounded-scene rule of ``rawsafe.sdp``)."""
+
+    def __init__(self, M: np.ndarray, h: np.ndarray, cost: np.ndarray) -> None:
+        self.M, self.h, self.cost = M, h, cost
+        self.nbar = len(M) + 2
+
+    def inside(self, th: np.ndarray) -> bool:
         a, b, c = th[0] - 1.0, th[1], th[2] - 1.0
-        da, db, dc = d[0], d[1], d[2]
-        # det(S + s dS) = (a + s da)(c + s dc) - (b + s db)^2 = k2 s^2 + k1 s + k0 > 0
-        k2, k1, k0 = da * dc - db * db, a * dc + c * da - 2 * b * db, a * c - b * b
-        step = min(step, _first_positive_root(k2, k1, k0))
-        for x, dx in ((a, da), (c, dc)):
-            if dx < 0:
-                step = min(step, -x / dx)
-        return step
+        return bool((self.M @ th < self.h).all()) and a > 0 and a * c - b * b > 0
+
+    def value(self, th: np.ndarray, t: float) -> float:
+        return float(t * (self.cost @ th) - np.log(self.h - self.M @ th).sum()
+                     - math.log((th[0] - 1.0) * (th[2] - 1.0) - th[1] ** 2))
+
+    def derivatives(self, th: np.ndarray, t: float):
+        sl = self.h - self.M @ th
+        _, gS, HS = _logdet3(th[0] - 1.0, th[1], th[2] - 1.0)
+        g = self.M.T @ (1.0 / sl)
+        H = (self.M.T * sl**-2) @ self.M
+        g += t * self.cost
+        g[:3] -= gS
+        H[:3, :3] -= HS
+        return g, H
+
+    def max_step(self, th: np.ndarray, d: np.ndarray) -> float:
+        rate = self.M @ d
+        pos = rate > 0
+        step = float(np.min((self.h - self.M @ th)[pos] / rate[pos])) if pos.any() else math.inf
+        return min(step, _psd_step(th, d))
+
+
+def _psd_step(th: np.ndarray, d: np.ndarray) -> float:
+    """Largest s keeping P - I + s dP positive definite (exact for 2 x 2)."""
+    a, b, c = th[0] - 1.0, th[1], th[2] - 1.0
+    da, db, dc = d[0], d[1], d[2]
+    # det(S + s dS) = (a + s da)(c + s dc) - (b + s db)^2 = k2 s^2 + k1 s + k0 > 0
+    k2, k1, k0 = da * dc - db * db, a * dc + c * da - 2 * b * db, a * c - b * b
+    step = _first_positive_root(k2, k1, k0)
+    for x, dx in ((a, da), (c, dc)):
+        if dx < 0:
+            step = min(step, -x / dx)
+    return step
 
 
 def _first_positive_root(a: float, b: float, c: float) -> float:
@@ -139,7 +177,7 @@ def _first_positive_root(a: float, b: float, c: float) -> float:
     return min(roots, default=math.inf)
 
 
-def _centre(bar: _Barrier, th: np.ndarray, t: float) -> tuple[np.ndarray, int, bool]:
+def _centre(bar: _Barrier | _LinearBarrier, th: np.ndarray, t: float) -> tuple[np.ndarray, int, bool]:
     for k in range(1, MAX_NEWTON + 1):
         g, H = bar.derivatives(th, t)
         try:
@@ -197,6 +235,7 @@ def _solve_subset(corners, obstacles, G, gap_tol):
     if th is None:
         return None, 0, "no strictly feasible start", math.inf
     t, iters = T0, 0
+    last: tuple[np.ndarray, float] | None = None   # the last central point and its gap bound
     while True:
         th, k, ok = _centre(bar, th, t)
         iters += k
@@ -205,7 +244,12 @@ def _solve_subset(corners, obstacles, G, gap_tol):
             # feasible for every t > 1 with lambda = nu = 0 while -log det(t P) -> -inf
             return th, iters, "unbounded", math.inf
         if not ok:
+            # Late in the path a few slacks near 0 make the Newton system numerically singular;
+            # the last central point is still a certified answer, with its (larger) gap bound.
+            if last is not None and last[1] <= NEAR_OPTIMAL_GAP * max(1.0, abs(hinge_objective(last[0], G))):
+                return last[0], iters, "near-optimal", last[1]
             return th, iters, "centring failed", math.inf
+        last = (th, bar.nbar / t)
         obj = hinge_objective(th, G)
         if bar.nbar / t <= gap_tol * max(1.0, abs(obj)):
             return th, iters, "optimal", bar.nbar / t
@@ -227,7 +271,7 @@ def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarra
         rounds += 1
         th, k, status, gap = _solve_subset(corners, obstacles[active], G, gap_tol)
         iters += k
-        if th is None or status != "optimal":
+        if th is None or status not in ("optimal", "near-optimal"):
             return StructuredResult(np.full(6, np.nan) if th is None else th, math.nan, math.inf, iters, rounds,
                                     int(active.sum()), time.perf_counter() - t0, status)
         f_all = quadric_rows(obstacles) @ th if len(obstacles) else np.zeros(0)
@@ -236,7 +280,7 @@ def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarra
             # the points left out are strictly feasible at theta, so theta and the multipliers of the
             # subset problem (zero for the others) certify the same gap for the full problem
             return StructuredResult(th, hinge_objective(th, G), gap, iters, rounds, int(active.sum()),
-                                    time.perf_counter() - t0, "optimal")
+                                    time.perf_counter() - t0, status)
         worst = np.argsort(np.where(violated, f_all, np.inf))[: max(16, int(violated.sum() // 4))]
         active[worst[violated[worst]]] = True
 
@@ -255,3 +299,54 @@ def _initial_subset(corners: np.ndarray, obstacles: np.ndarray, subset: int | No
     first[1:] = sector[order][1:] != sector[order][:-1]
     active[order[first]] = True
     return active
+
+
+def solve_min_trace(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray, goal: np.ndarray,
+                    start: np.ndarray, r_lower_bound: float, *, gap_tol: float = 5e-8) -> StructuredResult:
+    """The unbounded-scene program of ``rawsafe.sdp``: min trace P with every grid point, the goal and the
+    corners at f <= -1, the obstacles at f >= 1, r >= -r_lower_bound, P >= I.
+
+    ``start`` must be strictly feasible (the unbounded ray found by ``solve_structured``); the
+    duality-gap bound theta_bar / t certifies the optimum as for the paper's program.
+    """
+    t0 = time.perf_counter()
+    obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 2)
+    rows = [quadric_rows(corners), quadric_rows(grid), quadric_rows(np.asarray(goal, float)[None]),
+            -quadric_rows(obstacles), -np.eye(6)[5:6]]
+    M = np.vstack(rows)
+    h = np.concatenate([-np.ones(len(M) - 1), [r_lower_bound]])
+    bar = _LinearBarrier(M, h, np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0]))
+    th, iters = _phase_one(np.array(start, dtype=float), M[:-1], h[:-1], r_lower_bound)
+    if th is None or not bar.inside(th):
+        return StructuredResult(np.full(6, np.nan), math.nan, math.inf, iters, 1, len(obstacles),
+                                time.perf_counter() - t0, "no strictly feasible start with r > -rb")
+    t, status = bar.nbar / (th[0] + th[2]), "barrier parameter overflow"
+    while t < 1e16:
+        th, k, ok = _centre(bar, th, t)
+        iters += k
+        if not ok:
+            status = "centring failed"
+            break
+        if bar.nbar / t <= gap_tol * (th[0] + th[2]):
+            status = "optimal"
+            break
+        t *= MU
+    return StructuredResult(th, float(th[0] + th[2]), bar.nbar / t if status == "optimal" else math.inf, iters, 1,
+                            len(obstacles), time.perf_counter() - t0, status)
+
+
+def _phase_one(th: np.ndarray, M: np.ndarray, h: np.ndarray, rb: float) -> tuple[np.ndarray | None, int]:
+    """From a strictly feasible ray point, maximise r (same barrier) until r > -rb holds strictly."""
+    f = M @ th
+    lam_min = 0.5 * (th[0] + th[2]) - math.hypot(0.5 * (th[0] - th[2]), th[1])
+    if (f >= h).any() or lam_min <= 0:
+        return None, 0
+    # scale to margins of about 2 (f scales with theta, and so do the margins and P)
+    th = th * 2.0 * max(float(np.max(h / f)), 1.0 / lam_min)
+    bar = _LinearBarrier(M, h, -np.eye(6)[5])
+    t, iters = 1.0, 0
+    while th[5] <= -rb * (1 - 1e-3) and t < 1e12:
+        th, k, _ = _centre(bar, th, t)
+        iters += k
+        t *= MU
+    return (th if th[5] > -rb * (1 - 1e-3) else None), iters
