@@ -1,4 +1,4 @@
-"""The ``rawsafe`` command line: run, filter, verify, bench, train, prove."""
+"""The ``rawsafe`` command line: run, filter, verify, bench, train, prove, reproduce."""
 
 from __future__ import annotations
 
@@ -94,10 +94,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     from .planner import run_episode
     from .scenario import default_scenario_path, load_scenario
+    from .suites import is_suite_file, load_suite
     from .viz import plot_episode
 
     path = Path(args.scenario) if args.scenario else default_scenario_path()
-    sc = load_scenario(path)
+    if args.pair is not None or is_suite_file(path):
+        sc = load_suite(path).scenario(0 if args.pair is None else args.pair)
+    else:
+        sc = load_scenario(path)
     cfg = sc.config(args.mode)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -119,6 +123,28 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"  timing   {summary['step_ms_mean']:.0f} +- {summary['step_ms_sd']:.0f} ms per step")
     print(f"  wrote    {log_path}, {out / 'summary.json'}, {png}")
     return EXIT_OK if result.status == "reached" else EXIT_VIOLATION
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    import importlib.util
+    import time
+
+    from . import reproduce
+    from .suites import SUITES
+
+    if importlib.util.find_spec("ompl") is None:
+        print("rawsafe reproduce: needs OMPL for the RRT baselines: python3 -m pip install \".[experiments]\"",
+              file=sys.stderr)
+        return EXIT_MALFORMED
+    suites = SUITES if args.suite == "all" else (args.suite,)
+    t0 = time.perf_counter()
+    store = reproduce.run(suites, args.out, workers=args.workers,
+                          budget=reproduce.QUICK if args.quick else reproduce.Budget(), progress=not args.quiet)
+    md = Path(args.out) / "results.md"
+    print(md.read_text(), end="")
+    print(f"rawsafe reproduce: {', '.join(suites)} in {time.perf_counter() - t0:.0f} s; results in {store}, "
+          f"tables and figures in {args.out}/")
+    return EXIT_OK
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
@@ -162,7 +188,15 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--mode", choices=["raw", "awgs"], default=None, help="planner (default: the scenario's, raw)")
     p.add_argument("--out", default="rawsafe-out", help="output folder (default: rawsafe-out)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--pair", type=int, default=None, help="start-goal pair of a suite file (default 0)")
     p.set_defaults(func=_cmd_run)
+    p = sub.add_parser("reproduce", help="the paper's experiments (4 worlds, RRT, optimum bounds, AWGS); resumable")
+    p.add_argument("suite", nargs="?", default="all", choices=["convex", "arbitrary", "corridors", "circles", "all"])
+    p.add_argument("--out", default="rawsafe-reproduce", help="output folder (default: rawsafe-reproduce)")
+    p.add_argument("--workers", type=int, default=2, help="parallel processes (default 2)")
+    p.add_argument("--quick", action="store_true", help="pair 0 of each world, 2 short RRT runs (minutes)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("train", help="retrain the waypoint policy (fitted Q iteration in the training world)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="policy_weights.json")
