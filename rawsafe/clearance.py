@@ -39,10 +39,7 @@ class ClearanceMap:
         xs, ys = x0 + cell * np.arange(nx), y0 + cell * np.arange(ny)
         self._distance = obstacle_distance(world, np.stack(np.meshgrid(xs, ys, indexing="ij"), -1).reshape(-1, 2)
                                            ).reshape(nx, ny)
-        v = footprint.vertices
-        w = np.roll(v, -1, axis=0)
-        edge = w - v
-        self.r_in = float(np.min(np.abs(v[:, 0] * edge[:, 1] - v[:, 1] * edge[:, 0]) / np.hypot(*edge.T)))
+        self.r_in = footprint.inradius
         self.r_out = footprint.circumradius
         self.exact_calls = 0
 

@@ -112,6 +112,13 @@ class Footprint:
         """Largest distance in metres from the reference point to a vertex (rho_max of Lemma 2)."""
         return float(np.max(np.hypot(self.vertices[:, 0], self.vertices[:, 1])))
 
+    @property
+    def inradius(self) -> float:
+        """Distance in metres from the reference point to the nearest edge line (the inscribed disc about it)."""
+        v, w = self.vertices, np.roll(self.vertices, -1, axis=0)
+        e = w - v
+        return float(np.min(np.abs(v[:, 0] * e[:, 1] - v[:, 1] * e[:, 0]) / np.hypot(e[:, 0], e[:, 1])))
+
     def contains_origin(self) -> bool:
         """True when the reference point lies strictly inside the polygon (decided exactly)."""
         F = [(Fraction(float(a)), Fraction(float(b))) for a, b in self.vertices]

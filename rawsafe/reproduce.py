@@ -29,6 +29,7 @@ from .footprint import Footprint
 from .suites import SUITES, Suite, build_suite
 
 RRT_RUNS = 10
+STAGES = ("sensing", "features", "sdp", "monitor", "policy", "path", "delta_t")
 UPPER_BOUND_ITERATIONS = 2_000
 #: The paper's figures (§V) for the side-by-side table.
 PAPER = {"convex": {"max_ratio": 1.24}, "arbitrary": {"max_ratio": 1.19},
@@ -117,23 +118,17 @@ _GRAPHS: dict = {}
 
 
 def _bound_task(name: str, k: int) -> dict:
+    from .policy import GOAL_REACHED_M
     from .visibility import VisibilityGraph
 
     suite = build_suite(name)
-    fp = Footprint.square(1.0)
     if name not in _GRAPHS:
-        _GRAPHS[name] = VisibilityGraph(suite.world, _inscribed_radius(fp))
+        _GRAPHS[name] = VisibilityGraph(suite.world, Footprint.square(1.0).inradius)
     start, goal = suite.pairs[k]
-    tol = 0.5
-    # A path ending within the goal tolerance extends by at most tol to the goal (its disc is free).
-    lower = max(0.0, _GRAPHS[name].shortest(start.position, goal) - tol)
+    # A path ending within the goal tolerance extends by at most that much to the goal (the pairs keep
+    # the goal's disc free of grown obstacles), so the bound to the goal minus the tolerance holds.
+    lower = max(0.0, _GRAPHS[name].shortest(start.position, goal) - GOAL_REACHED_M)
     return {"suite": name, "pair": k, "task": "bound", "lower": lower}
-
-
-def _inscribed_radius(fp: Footprint) -> float:
-    v, w = fp.vertices, np.roll(fp.vertices, -1, axis=0)
-    e = w - v
-    return float(np.min(np.abs(v[:, 0] * e[:, 1] - v[:, 1] * e[:, 0]) / np.hypot(*e.T)))
 
 
 def _pool_task(name: str, k: int, task: str, budget: Budget) -> dict:
@@ -215,9 +210,11 @@ def report(out: str | Path) -> Path:
 
     out = Path(out)
     rows = load(out / "results.jsonl")
-    lines = ["| world | pairs | RAW reached | max RAW/opt (lower bound) | max RAW/opt (upper bound) | paper max "
-             "RAW/opt | RAW < mean RRT | RAW < Min-RRT | AWGS reached | collisions RAW / AWGS | RAW ms per step |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| world | pairs | RAW reached | RAW/opt max (median), vs lower bound | RAW/opt max (median), vs upper "
+             "bound | paper max RAW/opt | RAW < mean RRT | RAW < Min-RRT | RRT runs solved | AWGS reached | "
+             "collisions RAW / AWGS | RAW ms per step |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    stages = ["| world | " + " | ".join(STAGES) + " |", "|---|" + "---|" * len(STAGES)]
     for name in SUITES:
         table = pair_table(rows, name)
         if not table:
@@ -227,25 +224,31 @@ def report(out: str | Path) -> Path:
             w.writeheader()
             w.writerows(table)
         ok = [r for r in table if r["raw_status"] == "reached"]
-        steps = [ms for r in rows if r["suite"] == name and r["task"] == "planners" for ms in r["raw"]["step_ms"]]
-        shorter_mean = sum(r["raw_length"] < r["rrt_mean"] for r in ok)
-        shorter_min = sum(r["raw_length"] < r["rrt_min"] for r in ok)
+        planners = [r for r in rows if r["suite"] == name and r["task"] == "planners"]
+        steps = [ms for r in planners for ms in r["raw"]["step_ms"]]
+        solved = [x["solved"] for r in rows if r["suite"] == name and r["task"] == "ompl" for x in r["rrt"]]
         lines.append(
-            f"| {name} | {len(table)} | {len(ok)}/{len(table)} | {_max(r['raw_over_lower'] for r in ok)} | "
-            f"{_max(r['raw_over_upper'] for r in ok)} | {PAPER[name]['max_ratio']} | {shorter_mean}/{len(ok)} | "
-            f"{shorter_min}/{len(ok)} | {sum(r['awgs_status'] == 'reached' for r in table)}/{len(table)} | "
+            f"| {name} | {len(table)} | {len(ok)}/{len(table)} | {_max_median(r['raw_over_lower'] for r in ok)} | "
+            f"{_max_median(r['raw_over_upper'] for r in ok)} | {PAPER[name]['max_ratio']} | "
+            f"{sum(r['raw_length'] < r['rrt_mean'] for r in ok)}/{len(ok)} | "
+            f"{sum(r['raw_length'] < r['rrt_min'] for r in ok)}/{len(ok)} | {sum(solved)}/{len(solved)} | "
+            f"{sum(r['awgs_status'] == 'reached' for r in table)}/{len(table)} | "
             f"{sum(r['raw_collided'] for r in table)} / {sum(r['awgs_collided'] for r in table)} | "
             f"{np.mean(steps):.1f} ± {np.std(steps):.1f} |")
+        n = sum(r["raw"]["steps"] for r in planners)
+        stages.append(f"| {name} | " + " | ".join(
+            f"{sum(r['raw']['stage_ms_mean'].get(st, 0.0) * r['raw']['steps'] for r in planners) / max(n, 1):.1f}"
+            for st in STAGES) + " |")
         _plot_lengths(table, name, out / f"{name}_lengths.png")
         _plot_samples(rows, name, out / f"{name}_trajectories.png")
     md = out / "results.md"
-    md.write_text("\n".join(lines) + "\n")
+    md.write_text("\n".join(lines + ["", "RAW time per step by stage (ms, mean over all steps):", ""] + stages) + "\n")
     return md
 
 
-def _max(values) -> str:
+def _max_median(values) -> str:
     v = [x for x in values if np.isfinite(x)]
-    return f"{max(v):.2f}" if v else "–"
+    return f"{max(v):.2f} ({np.median(v):.2f})" if v else "–"
 
 
 def _plot_lengths(table: list[dict], name: str, path: Path) -> None:
