@@ -29,7 +29,7 @@ from .planner import PlannerConfig, validate_start_goal
 from .world import World, world_from_dict, world_to_dict
 
 _PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
-           "sensor_resolution_deg", "mode"}
+           "sensor_resolution_deg", "mode", "backend", "initial_free_radius"}
 
 
 @dataclass(frozen=True)
