@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 from . import (
     congruence,
+    known_free,
     level_gap,
     metric_gap,
     motion_segments,
@@ -25,7 +26,7 @@ from ._core import Claim, ProofFailed
 
 CLAIMS: tuple[Claim, ...] = tuple(m.CLAIM for m in (
     row_operations, congruence, level_gap, positive_radius, metric_gap, vertex_sufficiency, motion_segments,
-    occlusion, overlap))
+    occlusion, overlap, known_free))
 
 __all__ = ["CLAIMS", "Claim", "Outcome", "ProofFailed", "run_all", "format_table"]
 

@@ -1,6 +1,7 @@
 """pytest collects every claim, and for each a mutation that must make check() fail."""
 
 import functools
+import math
 
 import pytest
 
@@ -8,6 +9,7 @@ import proofs
 from proofs import (
     ProofFailed,
     congruence,
+    known_free,
     level_gap,
     metric_gap,
     motion_segments,
@@ -54,6 +56,8 @@ MUTATIONS = {
     "vertex_sufficiency: weights not summing to 1": lambda: vertex_sufficiency.check(normalise_weights=False),
     "motion_segments: sign of B1 flipped": lambda: motion_segments.check(coefficients=_wrong_arc_coefficients),
     "occlusion: sensor not inside (f(s) < 0 dropped)": lambda: occlusion.check(sensor_inside=False),
+    "known_free: half the corner reach": lambda: known_free.check(
+        penetration=lambda chord: chord / (4 * math.tan(math.radians(20) / 2))),
 }
 
 

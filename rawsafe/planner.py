@@ -28,6 +28,7 @@ from .ellipse import Ellipse
 from .errors import InfeasibleScene, InvalidArgument, SolverFailed
 from .footprint import Footprint, Pose
 from .grid import FieldOfView
+from .known_free import KnownFree, SensorAssumption
 from .monitor import check_step, check_transition, safe_duration
 from .policy import GOAL_REACHED_M, LinearPolicy, features, shipped_policy
 from .reeds_shepp import shortest_path
@@ -35,7 +36,9 @@ from .sdp import LocalScene, safety_filter
 from .sensing import RangeSensor
 from .world import World, motion_collides
 
-MODES = ("raw", "awgs")
+MODES = ("raw", "sound", "awgs")
+#: Rounds of adding frontier cells the ellipse met as obstacle points before sound mode stops.
+SOUND_ROUNDS = 4
 SHORT_OF_WAYPOINT_M = 0.05
 
 
@@ -54,6 +57,10 @@ class PlannerConfig:
     oscillation_window: int = 40
     oscillation_radius: float = 1.0
     backend: str = "structured"
+    #: sound mode: radius (m) of the disc about the start known to be free (the "feasible start")
+    initial_free_radius: float = 1.5
+    known_free_cell: float = 0.1
+    sensor_assumption: SensorAssumption = SensorAssumption()
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -113,6 +120,16 @@ def validate_start_goal(world: World, start: Pose, goal: np.ndarray, fp: Footpri
         raise InvalidArgument("goal", f"{goal.tolist()} lies inside an obstacle or outside the bounds")
 
 
+def _validate_initial_free(world: World, start: Pose, radius: float) -> None:
+    """Sound mode's "feasible start": the disc it assumes free must be free (judged by the ground truth)."""
+    from .clearance import obstacle_distance
+
+    clear = float(obstacle_distance(world, start.position[None])[0])
+    if clear < radius:
+        raise InvalidArgument("initial_free_radius", f"{radius} m, but the nearest obstacle is {clear:.3f} m from "
+                              "the start: sound mode's feasible-start assumption fails in this world")
+
+
 def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig | None = None,
                 policy: LinearPolicy | None = None, on_step: Callable[[StepRecord], None] | None = None
                 ) -> EpisodeResult:
@@ -122,8 +139,17 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
     goal_w = np.array(goal, dtype=float).reshape(2)
     fp = cfg.footprint
     validate_start_goal(world, start, goal_w, fp)
+    if cfg.mode == "sound":
+        _validate_initial_free(world, start, cfg.initial_free_radius)
     sensor = RangeSensor(cfg.fov, cfg.sensor_resolution)
     grid = cfg.fov.grid()
+    known = None
+    if cfg.mode == "sound":
+        reach = cfg.max_steps * cfg.dt_max + cfg.fov.radius + 2.0
+        reach = min(reach, 150.0)
+        known = KnownFree((start.x - reach, start.y - reach, start.x + reach, start.y + reach),
+                          cfg.known_free_cell, cfg.sensor_assumption)
+        known.add_disc(start.position, cfg.initial_free_radius)
     pose = start
     traj = [pose]
     steps: list[StepRecord] = []
@@ -132,7 +158,8 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
     for k in range(cfg.max_steps):
         if math.hypot(*(goal_w - pose.position)) <= cfg.goal_tolerance:
             return EpisodeResult("reached", "within goal tolerance", steps, traj, length)
-        rec, motions, next_ellipse, stop = _one_step(k, world, pose, goal_w, cfg, pol, sensor, grid, prev_ellipse)
+        rec, motions, next_ellipse, stop = _one_step(k, world, pose, goal_w, cfg, pol, sensor, grid, prev_ellipse,
+                                                     known)
         steps.append(rec)
         if on_step:
             on_step(rec)
@@ -155,10 +182,12 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
 
 
 def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: PlannerConfig, pol: LinearPolicy,
-              sensor: RangeSensor, grid: np.ndarray, prev_ellipse: Ellipse | None):
+              sensor: RangeSensor, grid: np.ndarray, prev_ellipse: Ellipse | None, known: KnownFree | None):
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     pts_local = sensor.scan(world, pose)
+    if known is not None:
+        known.add_scan(pose.position, pose.theta, sensor.ray_angles, sensor.ranges(world, pose), cfg.fov.radius)
     timings["sensing"] = (time.perf_counter() - t0) * 1e3
     goal_local = pose.to_local(goal_w)[0]
     candidates = grid
@@ -171,13 +200,30 @@ def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: Planner
     rec = StepRecord(k, pose.as_tuple(), len(pts_local), None, 0.0, None, None, False, [], timings)
     ellipse_w: Ellipse | None = None
     certs: list[dict] = []
-    if cfg.mode == "raw":
+    if cfg.mode in ("raw", "sound"):
         t0 = time.perf_counter()
-        try:
-            res = safety_filter(LocalScene(cfg.footprint, pts_local, grid, goal_local), backend=cfg.backend)
-        except (InfeasibleScene, SolverFailed) as exc:
+        obstacles = pts_local
+        if known is not None:  # the frontier of sensed-free space is an obstacle too
+            obstacles = np.unique(np.vstack([pts_local, pose.to_local(
+                known.frontier_points(pose.position, cfg.fov.radius + 3.0))]), axis=0)
+        for _ in range(SOUND_ROUNDS):
+            try:
+                res = safety_filter(LocalScene(cfg.footprint, obstacles, grid, goal_local), backend=cfg.backend)
+            except (InfeasibleScene, SolverFailed) as exc:
+                timings["sdp"] = (time.perf_counter() - t0) * 1e3
+                return rec, [], None, f"{type(exc).__name__}: {exc}"
+            if known is None:
+                break
+            clear, met = known.ellipse_clear(res.ellipse.transformed(*pose.as_tuple()))
+            rec.note = clear.detail
+            if clear.passed:
+                break
+            met_corners = (met[:, None, :] + known.cell * np.array([[0, 0], [1, 0], [0, 1], [1, 1], [.5, .5]])
+                           ).reshape(-1, 2)
+            obstacles = np.unique(np.vstack([obstacles, pose.to_local(met_corners)]), axis=0)
+        else:
             timings["sdp"] = (time.perf_counter() - t0) * 1e3
-            return rec, [], None, f"{type(exc).__name__}: {exc}"
+            return rec, [], None, f"the ellipse still reaches unsensed space after {SOUND_ROUNDS} rounds"
         timings["sdp"] = (time.perf_counter() - t0) * 1e3
         rec.solve = res.report.to_dict()
         feasible = res.feasible
@@ -186,7 +232,7 @@ def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: Planner
         ellipse_w = res.ellipse.transformed(*pose.as_tuple())
         rec.ellipse = ellipse_w.to_dict()
         t0 = time.perf_counter()
-        step_v = check_step(ellipse_w, cfg.footprint, pose, pose.to_world(pts_local))
+        step_v = check_step(ellipse_w, cfg.footprint, pose, np.unique(pose.to_world(obstacles), axis=0))
         certs.append(certificate(step_v))
         if prev_ellipse is not None:
             tr = check_transition(prev_ellipse, ellipse_w, cfg.footprint, pose)
@@ -222,7 +268,7 @@ def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: Planner
         rec.certificates = certs
         return rec, [], None, "waypoint reached without motion (path too short)"
     t0 = time.perf_counter()
-    if cfg.mode == "raw":
+    if cfg.mode in ("raw", "sound"):
         dt, motion_v = safe_duration(ellipse_w, cfg.footprint, motions, t_max=budget)
         certs.append(certificate(motion_v))
         executed = list(motion_v.inputs["motions"])

@@ -35,6 +35,14 @@ class RangeSensor:
 
     def scan(self, world: World, pose: Pose) -> np.ndarray:
         """Visible obstacle points O_t, shape (m, 2), in the robot frame (metres)."""
+        t = self.ranges(world, pose)
+        hit = np.isfinite(t)
+        angles = pose.theta + self.ray_angles[hit]
+        world_pts = pose.position + t[hit, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        return np.unique(pose.to_local(world_pts), axis=0)
+
+    def ranges(self, world: World, pose: Pose) -> np.ndarray:
+        """Distance (m) to the first hit along each ray of ``ray_angles``; inf when none within the radius."""
         angles = pose.theta + self.ray_angles
         d = np.stack([np.cos(angles), np.sin(angles)], axis=1)
         p = pose.position
@@ -55,6 +63,4 @@ class RangeSensor:
             disc = b * b - (pc @ pc - c.radius**2)
             root = -b - np.sqrt(np.maximum(disc, 0.0))
             t = np.minimum(t, np.where((disc >= 0) & (root >= 0), root, np.inf))
-        hit = t <= self.fov.radius
-        world_pts = p + t[hit, None] * d[hit]
-        return np.unique(pose.to_local(world_pts), axis=0)
+        return np.where(t <= self.fov.radius, t, np.inf)

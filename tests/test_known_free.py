@@ -1,0 +1,120 @@
+"""Sound mode: sensed-free cells are free, the frontier check is exact, and the planner stays in known space."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rawsafe import Circle, Ellipse, Polygon, Pose, World
+from rawsafe.clearance import obstacle_distance
+from rawsafe.errors import InvalidArgument
+from rawsafe.known_free import KnownFree, SensorAssumption
+from rawsafe.planner import run_episode
+from rawsafe.scenario import load_scenario
+from rawsafe.sensing import RangeSensor
+
+COUNTEREXAMPLES = Path(__file__).parent.parent / "property_tests" / "counterexamples"
+
+
+def _boxes_and_discs(rng):
+    obstacles = []
+    for _ in range(8):
+        c = rng.uniform(2, 18, 2)
+        if rng.random() < 0.5:
+            obstacles.append(Circle(c, rng.uniform(0.3, 1.5)))
+        else:
+            w, h = rng.uniform(0.2, 3, 2)
+            a = rng.uniform(0, math.pi)
+            R = np.array([[math.cos(a), -math.sin(a)], [math.sin(a), math.cos(a)]])
+            obstacles.append(Polygon((np.array([[-w, -h], [w, -h], [w, h], [-w, h]]) / 2) @ R.T + c))
+    return World((0, 0, 20, 20), tuple(obstacles))
+
+
+def test_every_cell_marked_known_is_free():
+    """Worlds of boxes (90 degree corners, >= 0.2 m wide) and discs satisfy S(20 deg, 5 cm)."""
+    rng = np.random.default_rng(11)
+    sensor = RangeSensor()
+    marked = 0
+    for _ in range(12):
+        world = _boxes_and_discs(rng)
+        known = KnownFree((0, 0, 20, 20), 0.1)
+        for _ in range(6):
+            pose = Pose(*rng.uniform(1, 19, 2), rng.uniform(-math.pi, math.pi))
+            if obstacle_distance(world, pose.position[None])[0] < 0.2:
+                continue
+            known.add_scan(pose.position, pose.theta, sensor.ray_angles, sensor.ranges(world, pose), 5.0)
+        i, j = np.nonzero(known.known)
+        centres = known.origin + known.cell * (np.stack([i, j], 1) + 0.5)
+        # a cell is free when its centre is farther than half its diagonal from every obstacle
+        assert (obstacle_distance(world, centres) > known.cell / math.sqrt(2)).all()
+        marked += len(i)
+    assert marked > 10_000
+
+
+def _falsely_free(known, world):
+    i, j = np.nonzero(known.known)
+    centres = known.origin + known.cell * (np.stack([i, j], 1) + 0.5)
+    return int((obstacle_distance(world, centres) <= known.cell / math.sqrt(2)).sum())
+
+
+def test_without_the_corner_margin_a_sharp_spike_between_rays_is_marked_free():
+    """The margin is needed: a 4-degree spike whose tip pokes between two rays is called free without it."""
+    sensor = RangeSensor()
+    pose = Pose(0.0, 0.0, 0.0)
+    mid = 0.5 * (sensor.ray_angles[120] + sensor.ray_angles[121])   # between the two rays at the heading
+    ray = np.array([math.cos(mid), math.sin(mid)])
+    side = np.array([-ray[1], ray[0]])
+    spike = Polygon([3.0 * ray, 6.0 * ray - 0.1 * side, 6.0 * ray + 0.1 * side])
+    world = World((-10, -10, 10, 10), (spike,))
+    ranges = sensor.ranges(world, pose)
+    assert ranges[120] > 3.0 and ranges[121] > 3.0   # neither ray sees the tip
+    careless = KnownFree((-10, -10, 10, 10), 0.02, SensorAssumption(math.radians(179.9)))
+    careful = KnownFree((-10, -10, 10, 10), 0.02, SensorAssumption(math.radians(3.0)))
+    for k in (careless, careful):
+        k.add_scan(pose.position, pose.theta, sensor.ray_angles, ranges, 5.0)
+    assert _falsely_free(careless, world) > 0 and _falsely_free(careful, world) == 0
+
+
+def _random_ellipse(rng):
+    L = rng.normal(size=(2, 2))
+    P = L @ L.T + np.eye(2) * rng.uniform(1.0, 3.0)
+    c = rng.uniform(3, 7, 2)
+    q = -2 * P @ c
+    return Ellipse(P, q, float(c @ P @ c - rng.uniform(0.5, 6.0)))
+
+
+def test_frontier_check_is_exact_against_dense_sampling():
+    rng = np.random.default_rng(5)
+    known = KnownFree((0, 0, 10, 10), 0.25)
+    known.add_disc(np.array([5.0, 5.0]), 2.2)
+    cells = known.frontier(np.array([0.0, 0.0]), np.array([10.0, 10.0]))
+    s = np.linspace(0, 0.25, 26)
+    offsets = np.stack(np.meshgrid(s, s), -1).reshape(-1, 2)
+    verdicts = set()
+    for _ in range(60):
+        e = _random_ellipse(rng)
+        check, met = known.ellipse_clear(e)
+        samples = (cells[:, None, :] + offsets[None]).reshape(-1, 2)
+        sampled_hit = (e(samples) <= 0).any()
+        if sampled_hit:
+            assert not check.passed
+        if not check.passed:
+            # every reported cell really meets the ellipse (up to the sampling resolution)
+            for ll in met:
+                assert e(ll + offsets).min() <= 0.25 * np.abs(2 * e.P @ (ll + 0.125) + e.q).sum() + 1e-9
+        verdicts.add(check.passed)
+    assert verdicts == {True, False}
+
+
+def test_sound_mode_avoids_the_unseen_wall_that_the_paper_mode_hits():
+    sc = load_scenario(COUNTEREXAMPLES / "unseen_wall_turning.json")
+    res = run_episode(sc.world, sc.start, sc.goal, sc.config("sound"))
+    assert res.status != "collided"
+    assert all(s.note.endswith("none met") for s in res.steps if s.safe)
+
+
+def test_sound_mode_refuses_a_start_whose_assumed_free_disc_is_not_free():
+    sc = load_scenario(COUNTEREXAMPLES / "reverse_into_unseen.json")
+    with pytest.raises(InvalidArgument, match="initial_free_radius"):
+        run_episode(sc.world, sc.start, sc.goal, sc.config("sound"))
