@@ -1,10 +1,16 @@
-"""Random-world episode campaign for the paper-faithful planner: how often does it collide in ground truth
-while every certificate is valid?  (A precursor of a full fuzzing runner.)
+"""Random-world episode campaign: the same worlds for each planner mode, judged by the ground truth.
 
-    python property_tests/random_world_campaign.py --seed 1000 --episodes 86 --out campaign-out
+    python property_tests/random_world_campaign.py --seed 1000 --episodes 86 --modes raw
+    python property_tests/random_world_campaign.py --seed 2000 --episodes 60 --modes sound,raw,awgs \\
+        --start-clearance 1.5 --workers 2 --out campaign-out
 
-Each episode: a 20 x 20 m world with 3-11 random boxes and discs, a collision-free start and a free goal
-at least 6 m away, at most 40 steps.  Collisions are written as scenario files that `rawsafe run` replays.
+Each episode: a 20 x 20 m world with 3-11 random boxes (0.2-4 m sides, 90 degree corners) and discs
+(radius 0.3-1.5 m), so the sound mode's sensor assumption S(20 deg, 5 cm) holds; a start whose
+nearest obstacle is at least ``--start-clearance`` away (sound mode assumes a 1.5 m free disc at
+the start; 0 = only collision-free), a free goal at least 6 m away, at most 40 steps.  Every
+collision is written as a scenario file that ``rawsafe run FILE --mode MODE`` replays, and the
+summary (per mode: statuses, collisions, whether every certificate was valid, path lengths on
+the episodes every mode reached, the time to the first collision) goes to ``OUT/summary.json``.
 """
 
 from __future__ import annotations
@@ -12,11 +18,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from rawsafe import Circle, Footprint, PlannerConfig, Polygon, Pose, World, run_episode, verify_certificate
+from rawsafe.clearance import obstacle_distance
 from rawsafe.world import world_to_dict
 
 
@@ -35,38 +45,79 @@ def random_world(rng: np.random.Generator) -> World:
     return World((0, 0, 20, 20), tuple(obstacles))
 
 
+def episode_setup(seed: int, start_clearance: float):
+    rng = np.random.default_rng(seed)
+    world = random_world(rng)
+    fp = Footprint.square()
+    for _ in range(200):
+        start = Pose(*rng.uniform(1, 19, 2), rng.uniform(-math.pi, math.pi))
+        goal = rng.uniform(1, 19, 2)
+        if (not world.collides(fp, start) and world.point_is_free(goal) and math.hypot(*(goal - start.position)) > 6
+                and obstacle_distance(world, start.position[None])[0] >= start_clearance):
+            return world, start, goal
+    return None
+
+
+def run_one(seed: int, modes: tuple[str, ...], start_clearance: float) -> dict | None:
+    setup = episode_setup(seed, start_clearance)
+    if setup is None:
+        return None
+    world, start, goal = setup
+    row = {"seed": seed, "world": world_to_dict(world), "start": [start.x, start.y, math.degrees(start.theta)],
+           "goal": goal.tolist()}
+    for mode in modes:
+        t0 = time.perf_counter()
+        res = run_episode(world, start, goal, PlannerConfig(mode=mode, max_steps=40, oscillation_window=15))
+        row[mode] = {"status": res.status, "length": res.path_length, "steps": len(res.steps),
+                     "seconds": time.perf_counter() - t0,
+                     "certificates_valid": all(verify_certificate(c).valid for s in res.steps for c in s.certificates)}
+    return row
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=1000)
     ap.add_argument("--episodes", type=int, default=86)
+    ap.add_argument("--modes", default="raw", help="comma-separated: sound, raw, awgs")
+    ap.add_argument("--start-clearance", type=float, default=0.0)
+    ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--out", default="campaign-out")
     args = ap.parse_args()
+    modes = tuple(args.modes.split(","))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    fp = Footprint.square()
-    ran = collided = valid = 0
-    for k in range(args.episodes):
-        rng = np.random.default_rng(args.seed + k)
-        world = random_world(rng)
-        for _ in range(50):
-            start = Pose(*rng.uniform(1, 19, 2), rng.uniform(-math.pi, math.pi))
-            goal = rng.uniform(1, 19, 2)
-            if not world.collides(fp, start) and world.point_is_free(goal) and math.hypot(*(goal - start.position)) > 6:
-                break
-        else:
-            continue
-        ran += 1
-        res = run_episode(world, start, goal, PlannerConfig(max_steps=40, oscillation_window=15))
-        if res.status == "collided":
-            collided += 1
-            ok = all(verify_certificate(c).valid for s in res.steps for c in s.certificates)
-            valid += ok
-            doc = {"name": f"campaign seed {args.seed + k}", "world": world_to_dict(world),
-                   "start": [start.x, start.y, math.degrees(start.theta)], "goal": goal.tolist(),
-                   "params": {"max_steps": 40}}
-            (out / f"collided_{args.seed + k}.json").write_text(json.dumps(doc, indent=1))
-            print(f"episode {k}: collided after {len(res.steps)} steps; all certificates valid: {ok}", flush=True)
-    print(f"{ran} episodes, {collided} collided in ground truth, {valid} of them with every certificate valid")
+    t_start = time.perf_counter()
+    first_collision: dict[str, float] = {}
+    rows = []
+    seeds = [args.seed + k for k in range(args.episodes)]
+    with ProcessPoolExecutor(max(1, args.workers)) as pool:
+        for row in pool.map(run_one, seeds, [modes] * len(seeds), [args.start_clearance] * len(seeds)):
+            if row is None:
+                continue
+            rows.append(row)
+            for mode in modes:
+                if row[mode]["status"] == "collided":
+                    first_collision.setdefault(mode, time.perf_counter() - t_start)
+                    doc = {"name": f"campaign seed {row['seed']} ({mode} collided)", "world": row["world"],
+                           "start": row["start"], "goal": row["goal"], "params": {"max_steps": 40, "mode": mode}}
+                    (out / f"collided_{mode}_{row['seed']}.json").write_text(json.dumps(doc, indent=1))
+                    print(f"seed {row['seed']}: {mode} collided after {row[mode]['steps']} steps; "
+                          f"all certificates valid: {row[mode]['certificates_valid']}", flush=True)
+    both = [r for r in rows if all(r[m]["status"] == "reached" for m in modes)]
+    summary = {"episodes": len(rows), "seconds": time.perf_counter() - t_start, "start_clearance": args.start_clearance,
+               "modes": {m: {"statuses": dict(Counter(r[m]["status"] for r in rows)),
+                             "collided_with_valid_certificates": sum(r[m]["status"] == "collided"
+                                                                     and r[m]["certificates_valid"] for r in rows),
+                             "seconds_to_first_collision": first_collision.get(m),
+                             "mean_length_where_all_reached": float(np.mean([r[m]["length"] for r in both]))
+                             if both else None,
+                             "mean_seconds_per_episode": float(np.mean([r[m]["seconds"] for r in rows]))}
+                         for m in modes},
+               "episodes_all_reached": len(both)}
+    (out / "summary.json").write_text(json.dumps(summary, indent=1))
+    (out / "episodes.jsonl").write_text("".join(json.dumps({k: v for k, v in r.items() if k != "world"}) + "\n"
+                                                for r in rows))
+    print(json.dumps(summary, indent=1))
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import InvalidArgument
 from .footprint import Footprint
 from .suites import SUITES, Suite, build_suite
 
@@ -41,13 +42,14 @@ PAPER = {"convex": {"max_ratio": 1.24}, "arbitrary": {"max_ratio": 1.19},
 class Budget:
     """How much of each suite to run: all pairs at the paper's budgets, or the ``--quick`` subset."""
 
+    name: str = "full"
     pairs: int | None = None
     rrt_runs: int = RRT_RUNS
     rrt_iterations: int | None = None
     upper_iterations: int = UPPER_BOUND_ITERATIONS
 
 
-QUICK = Budget(pairs=1, rrt_runs=2, rrt_iterations=2_000, upper_iterations=200)
+QUICK = Budget(name="quick", pairs=1, rrt_runs=2, rrt_iterations=2_000, upper_iterations=200)
 
 
 def task_keys(suites: Iterable[str], budget: Budget) -> list[tuple[str, int, str]]:
@@ -66,13 +68,18 @@ def run(suites: Iterable[str], out: str | Path, *, workers: int = 2, budget: Bud
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     store = out / "results.jsonl"
-    done = {(r["suite"], r["pair"], r["task"]) for r in load(store)}
+    rows = load(store)
+    other = {r.get("budget", "full") for r in rows} - {budget.name}
+    if other:
+        raise InvalidArgument("out", f"{out} holds {', '.join(sorted(other))} results; a {budget.name} run needs "
+                              "another folder")
+    done = {(r["suite"], r["pair"], r["task"]) for r in rows}
     todo = [key for key in task_keys(suites, budget) if key not in done]
     # The longest tasks first keeps both cores busy to the end.
     todo.sort(key=lambda k: (k[2] != "ompl", -SUITES.index(k[0]), k[1]))
     with tqdm(total=len(todo), desc="reproduce", unit="task", disable=not progress) as bar:
         for key in [k for k in todo if k[2] == "bound"]:
-            _append(store, _bound_task(*key[:2]))
+            _append(store, {**_bound_task(*key[:2]), "budget": budget.name})
             bar.update()
         pool_tasks = [k for k in todo if k[2] != "bound"]
         if pool_tasks:
@@ -134,7 +141,7 @@ def _bound_task(name: str, k: int) -> dict:
 def _pool_task(name: str, k: int, task: str, budget: Budget) -> dict:
     suite = build_suite(name)
     start, goal = suite.pairs[k]
-    row = {"suite": name, "pair": k, "task": task}
+    row = {"suite": name, "pair": k, "task": task, "budget": budget.name}
     if task == "planners":
         row.update(_planners(suite, k))
     else:

@@ -113,3 +113,5 @@ def test_reproduce_quick_writes_tables_and_resumes_without_recomputing(tmp_path)
         f.write('{"suite": "convex", "pair": 0, "ta')
     assert main(["reproduce", "convex", "--quick", "--quiet", "--out", str(out)]) == 0
     assert load(out / "results.jsonl") == rows
+    # a full run would take quick results for finished ones: refused, naming the folder
+    assert main(["reproduce", "convex", "--quiet", "--out", str(out)]) == 2
