@@ -32,10 +32,8 @@ from .suites import SUITES, Suite, build_suite
 RRT_RUNS = 10
 STAGES = ("sensing", "features", "sdp", "monitor", "policy", "path", "delta_t")
 UPPER_BOUND_ITERATIONS = 2_000
-#: The paper's figures (§V) for the side-by-side table.
-PAPER = {"convex": {"max_ratio": 1.24}, "arbitrary": {"max_ratio": 1.19},
-         "corridors": {"max_ratio": 1.17, "raw_successes": "50/50", "awgs_successes": "34/50"},
-         "circles": {"max_ratio": 1.15, "step_ms": "98.36 ± 8.68"}}
+#: The paper's largest RAW / optimum ratio per world (§V), printed beside ours.
+PAPER_MAX_RATIO = {"convex": 1.24, "arbitrary": 1.19, "corridors": 1.17, "circles": 1.15}
 
 
 @dataclass(frozen=True)
@@ -236,7 +234,7 @@ def report(out: str | Path) -> Path:
         solved = [x["solved"] for r in rows if r["suite"] == name and r["task"] == "ompl" for x in r["rrt"]]
         lines.append(
             f"| {name} | {len(table)} | {len(ok)}/{len(table)} | {_max_median(r['raw_over_lower'] for r in ok)} | "
-            f"{_max_median(r['raw_over_upper'] for r in ok)} | {PAPER[name]['max_ratio']} | "
+            f"{_max_median(r['raw_over_upper'] for r in ok)} | {PAPER_MAX_RATIO[name]} | "
             f"{sum(r['raw_length'] < r['rrt_mean'] for r in ok)}/{len(ok)} | "
             f"{sum(r['raw_length'] < r['rrt_min'] for r in ok)}/{len(ok)} | {sum(solved)}/{len(solved)} | "
             f"{sum(r['awgs_status'] == 'reached' for r in table)}/{len(table)} | "
