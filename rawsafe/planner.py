@@ -145,8 +145,7 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
     grid = cfg.fov.grid()
     known = None
     if cfg.mode == "sound":
-        reach = cfg.max_steps * cfg.dt_max + cfg.fov.radius + 2.0
-        reach = min(reach, 150.0)
+        reach = min(cfg.max_steps * cfg.dt_max + cfg.fov.radius + 2.0, 150.0)  # m: as far as the robot can see
         known = KnownFree((start.x - reach, start.y - reach, start.x + reach, start.y + reach),
                           cfg.known_free_cell, cfg.sensor_assumption)
         known.add_disc(start.position, cfg.initial_free_radius)
@@ -185,9 +184,10 @@ def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: Planner
               sensor: RangeSensor, grid: np.ndarray, prev_ellipse: Ellipse | None, known: KnownFree | None):
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
-    pts_local = sensor.scan(world, pose)
+    ranges = sensor.ranges(world, pose)
+    pts_local = sensor.points(pose, ranges)
     if known is not None:
-        known.add_scan(pose.position, pose.theta, sensor.ray_angles, sensor.ranges(world, pose), cfg.fov.radius)
+        known.add_scan(pose.position, pose.theta, sensor.ray_angles, ranges, cfg.fov.radius)
     timings["sensing"] = (time.perf_counter() - t0) * 1e3
     goal_local = pose.to_local(goal_w)[0]
     candidates = grid

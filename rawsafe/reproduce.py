@@ -284,38 +284,27 @@ def _plot_samples(rows: list[dict], name: str, path: Path, samples: int = 2) -> 
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle as CirclePatch
-    from matplotlib.patches import Polygon as PolygonPatch
-    from matplotlib.patches import Wedge
 
-    from .ellipse import Ellipse
     from .grid import FieldOfView
-    from .world import Circle
+    from .viz import draw_cycle, draw_world
 
     suite = build_suite(name)
-    fov = FieldOfView()
     picked = sorted((r for r in rows if r["suite"] == name and r["task"] == "planners"),
                     key=lambda r: r["pair"])[:samples]
     fig, ax = plt.subplots(figsize=(7, 7), dpi=120)
-    x0, y0, x1, y1 = suite.world.bounds
-    ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], "k-", lw=1)
-    for o in suite.world.obstacles:
-        patch = CirclePatch(tuple(o.centre), o.radius) if isinstance(o, Circle) else PolygonPatch(o.vertices)
-        patch.set(facecolor="#555555", edgecolor="k", alpha=0.85)
-        ax.add_patch(patch)
+    draw_world(ax, suite.world)
     for r, colour in zip(picked, ("#1f77b4", "#d62728", "#2ca02c"), strict=False):
         raw = r["raw"]
         for e in raw["ellipses"]:
-            b = Ellipse(e["P"], e["q"], e["r"]).boundary(0.0)
-            ax.plot(b[:, 0], b[:, 1], "-", color=colour, lw=0.5, alpha=0.5)
-        for px, py, th in raw["fov_poses"]:
-            ax.add_patch(Wedge((px, py), fov.radius, math.degrees(th - fov.half_angle),
-                               math.degrees(th + fov.half_angle), color="#f1c232", alpha=0.08))
+            draw_cycle(ax, e, None, None, colour, ellipse_alpha=0.5, fov_alpha=0.0)
+        for pose in raw["fov_poses"]:
+            draw_cycle(ax, None, pose, FieldOfView(), colour, ellipse_alpha=0.0, fov_alpha=0.08)
         xy = np.array(raw["trajectory"])[:, :2]
         ax.plot(xy[:, 0], xy[:, 1], "-", color=colour, lw=1.8,
                 label=f"pair {r['pair']}: {raw['status']}, {raw['path_length_m']:.1f} m")
         ax.plot(*xy[0], "o", color=colour, ms=7)
         ax.plot(*suite.pairs[r["pair"]][1], "*", color=colour, ms=14)
+    x0, y0, x1, y1 = suite.world.bounds
     ax.set_xlim(x0 - 1, x1 + 1)
     ax.set_ylim(y0 - 1, y1 + 1)
     ax.set_aspect("equal")

@@ -35,7 +35,10 @@ class RangeSensor:
 
     def scan(self, world: World, pose: Pose) -> np.ndarray:
         """Visible obstacle points O_t, shape (m, 2), in the robot frame (metres)."""
-        t = self.ranges(world, pose)
+        return self.points(pose, self.ranges(world, pose))
+
+    def points(self, pose: Pose, t: np.ndarray) -> np.ndarray:
+        """The hit points of per-ray ranges ``t`` (from ``ranges``), robot frame, without duplicates."""
         hit = np.isfinite(t)
         angles = pose.theta + self.ray_angles[hit]
         world_pts = pose.position + t[hit, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)

@@ -57,37 +57,17 @@ def plot_filter(scene: LocalScene, result: FilterResult, path: str | Path, *, ti
 
 def plot_episode(world, result, path: str | Path, *, goal=None, fov=None, every: int = 5, title: str = "") -> Path:
     """PNG of an episode: obstacles, trajectory, the 0-level ellipses and the FOV every ``every`` steps."""
-    import math
-
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle as CirclePatch
-    from matplotlib.patches import Polygon as PolygonPatch
-    from matplotlib.patches import Wedge
-
-    from .ellipse import Ellipse
-    from .world import Circle
 
     fig, ax = plt.subplots(figsize=(8, 6), dpi=120)
     x0, y0, x1, y1 = world.bounds
-    ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], "k-", lw=1)
-    for o in world.obstacles:
-        patch = (CirclePatch(tuple(o.centre), o.radius) if isinstance(o, Circle)
-                 else PolygonPatch(o.vertices, closed=True))
-        patch.set(facecolor="#555555", edgecolor="k", alpha=0.85)
-        ax.add_patch(patch)
+    draw_world(ax, world)
     for k, s in enumerate(result.steps):
-        if s.ellipse is None or k % every:
-            continue
-        e = Ellipse(s.ellipse["P"], s.ellipse["q"], s.ellipse["r"])
-        b = e.boundary(0.0)
-        ax.plot(b[:, 0], b[:, 1], "-", color="#1f77b4", lw=0.7, alpha=0.6)
-        if fov is not None:
-            px, py, th = s.pose
-            ax.add_patch(Wedge((px, py), fov.radius, math.degrees(th - fov.half_angle),
-                               math.degrees(th + fov.half_angle), color="#f1c232", alpha=0.12))
+        if s.ellipse is not None and not k % every:
+            draw_cycle(ax, s.ellipse, s.pose, fov, "#1f77b4", ellipse_alpha=0.6, fov_alpha=0.12)
     xy = [(p.x, p.y) for p in result.trajectory]
     ax.plot(*zip(*xy, strict=True), "-", color="#cc0000", lw=1.6, label="trajectory")
     ax.plot(*xy[0], "go", ms=8, label="start")
@@ -107,3 +87,36 @@ def plot_episode(world, result, path: str | Path, *, goal=None, fov=None, every:
     fig.savefig(out)
     plt.close(fig)
     return out
+
+
+def draw_world(ax, world) -> None:
+    """The bounds and the obstacles of a world on a matplotlib axis (metres)."""
+    from matplotlib.patches import Circle as CirclePatch
+    from matplotlib.patches import Polygon as PolygonPatch
+
+    from .world import Circle
+
+    x0, y0, x1, y1 = world.bounds
+    ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], "k-", lw=1)
+    for o in world.obstacles:
+        patch = CirclePatch(tuple(o.centre), o.radius) if isinstance(o, Circle) else PolygonPatch(o.vertices)
+        patch.set(facecolor="#555555", edgecolor="k", alpha=0.85)
+        ax.add_patch(patch)
+
+
+def draw_cycle(ax, ellipse: dict | None, pose, fov, colour: str, *, ellipse_alpha: float, fov_alpha: float) -> None:
+    """One planning cycle: the 0-level set of a recorded (world-frame) ellipse, and the FOV wedge at ``pose``
+    (each when given)."""
+    import math
+
+    from matplotlib.patches import Wedge
+
+    from .ellipse import Ellipse
+
+    if ellipse is not None:
+        b = Ellipse(ellipse["P"], ellipse["q"], ellipse["r"]).boundary(0.0)
+        ax.plot(b[:, 0], b[:, 1], "-", color=colour, lw=0.6, alpha=ellipse_alpha)
+    if fov is not None:
+        px, py, th = pose
+        ax.add_patch(Wedge((px, py), fov.radius, math.degrees(th - fov.half_angle),
+                           math.degrees(th + fov.half_angle), color="#f1c232", alpha=fov_alpha))
