@@ -215,7 +215,7 @@ def safety_filter(scene: LocalScene, *, backend: str = "reference", r_lower_boun
         from .structured import solve_structured
 
         res = solve_structured(fp.vertices, scene.obstacles, scene.grid, scene.goal)
-        found, reason = ((None, res.status) if res.status not in ("optimal", "near-optimal")
+        found, reason = ((None, res.status) if res.status != "optimal"
                          else _certify(scene, res.theta))
         label = f"gap bound {res.gap_bound:.2g}, {res.rounds} round(s), {res.n_constraints} obstacle rows"
         attempts.append(SolveAttempt("STRUCTURED", label, res.status, res.iterations, res.seconds,

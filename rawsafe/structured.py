@@ -1,24 +1,29 @@
 """A structured solver for exactly the paper's SDP, with a 6 x 6 Newton system per iteration.
 
 The program (see :mod:`rawsafe.sdp`) has six unknowns theta = (p11, p12, p22, q1, q2, r) and a
-slack per grid point.  Log-barrier path following (Boyd & Vandenberghe, §11.3) on
+slack lambda_j per grid point (the goal's nu is the last one):
 
-    Phi_t(theta, lambda, nu) = t (nu + sum_j lambda_j - log det P) - sum_k log(-1 - f(corner_k))
-        - sum_i log(f(z_i) - 1) - sum_j [log(lambda_j - c_j) + log lambda_j] - [same for nu]
-        - log det(P - I),          c_j = f(gamma_j) + 1,
+    minimise   sum_j lambda_j - log det P
+    subject to A theta <= -1 (corners), B theta >= 1 (obstacles), G theta + 1 <= lambda, lambda >= 0,
+               S = P - I >= 0.
 
-eliminates every slack *exactly*: for fixed theta the minimising lambda_j solves
-t = 1/(lambda - c) + 1/lambda, a quadratic with the positive root
-lambda* = ((t c + 2) + sqrt(t^2 c^2 + 4)) / (2 t) (evaluated in a cancellation-free form), and by
-the envelope theorem d/dc [t lambda* - log(lambda* - c) - log lambda*] = 1/(lambda* - c).  What is
-left is a smooth self-concordant function of six variables: Newton's method on it needs one
-6 x 6 solve per step and O(N + m) vectorised work.  At the central point of parameter t the
-barrier multipliers are dual feasible with duality gap theta_bar / t (theta_bar = K + m + 2N + 4,
-the barrier parameter), which is the optimality certificate reported; the hinge objective
-nu + sum max(0, c_j) - log det P of the returned theta is never above the barrier objective.
+A primal-dual interior-point method (Mehrotra predictor-corrector; multipliers z, u, w for the
+linear rows and a 2 x 2 Z for the cone, HKM direction) solves it.  The Newton system is
+(6 + N) + 2N + m + 3 square, but every per-point block is 2 x 2 and diagonal: with
+sigma_j = lambda_j - c_j, a = u/sigma, b = w/lambda, the step in (lambda_j, u_j, w_j) is
+closed-form given dtheta, which leaves
+
+    [H(-log det P) + K_HKM(S, Z) + M^T diag(z/s) M + G^T diag(ab/(a+b)) G] dtheta = rhs
+
+(6 x 6, O(N + m) vectorised work per iteration).  ``optimal`` means the surrogate duality gap
+z.s + u.sigma + w.lambda + <Z, S> is below ``gap_tol`` relative to the objective and the dual
+residual (gradient of the Lagrangian) below 1e-9 relative to its largest term: the reported
+gap is the optimality certificate.
 
 Exact constraint generation: solve with a subset of the obstacle points (the nearest per
 angular sector around the body), add every point with f < 1, repeat until none violates.
+Unbounded scenes (every grid point and the goal strictly at f < -1) are detected on the way;
+their min-trace-P rule is solved by log-barrier path following (``solve_min_trace``).
 """
 
 from __future__ import annotations
@@ -32,10 +37,10 @@ import numpy as np
 from .sdp import quadric_rows
 
 MU = 40.0            # barrier parameter growth per outer iteration
-T0 = 1e-3            # initial barrier parameter
 NEWTON_TOL = 1e-5    # centring stops at Newton decrement^2 / 2 below this (objective error ~ this / t)
 MAX_NEWTON = 200
-NEAR_OPTIMAL_GAP = 1e-4   # relative gap bound accepted when the path cannot be followed to gap_tol
+PD_MAX_ITER = 60
+PD_RESIDUAL_TOL = 1e-9   # dual residual relative to its largest term
 
 
 @dataclass(frozen=True)
@@ -52,72 +57,11 @@ class StructuredResult:
     status: str
 
 
-def _lambda_terms(c: np.ndarray, t: float):
-    """lambda*(c), lambda* - c, d/dc of the eliminated term (1/(lambda* - c)) and its derivative (> 0)."""
-    tc = t * c
-    s = np.sqrt(tc * tc + 4.0)
-    big = s + np.abs(tc)
-    small = 4.0 / big
-    pos = tc >= 0
-    s_minus_tc = np.where(pos, small, big)    # s - tc without cancellation
-    lam = (2.0 + np.where(pos, big, small)) / (2.0 * t)
-    gap = (2.0 + s_minus_tc) / (2.0 * t)      # lambda* - c
-    d1 = 1.0 / gap
-    d2 = (0.5 * s_minus_tc / s) * d1 * d1
-    return lam, gap, d1, d2
-
-
 def _logdet3(a: float, b: float, c: float):
     D = a * c - b * b
     gD = np.array([c, -2.0 * b, a])
     HD = np.array([[0.0, 0.0, 1.0], [0.0, -2.0, 0.0], [1.0, 0.0, 0.0]])
     return math.log(D), gD / D, HD / D - np.outer(gD, gD) / (D * D)
-
-
-class _Barrier:
-    def __init__(self, A: np.ndarray, B: np.ndarray, G: np.ndarray) -> None:
-        self.A, self.B, self.G = A, B, G   # corners, obstacles, grid + goal rows
-        self.GG = (G[:, :, None] * G[:, None, :]).reshape(len(G), 36)  # rows g g^T, for the Hessian
-        self.nbar = len(A) + len(B) + 2 * len(G) + 2
-
-    def inside(self, th: np.ndarray) -> bool:
-        if (self.A @ th >= -1.0).any() or (len(self.B) and (self.B @ th <= 1.0).any()):
-            return False
-        a, b, c = th[0] - 1.0, th[1], th[2] - 1.0
-        return a > 0 and a * c - b * b > 0
-
-    def value(self, th: np.ndarray, t: float) -> float:
-        lam, gap, _, _ = _lambda_terms(self.G @ th + 1.0, t)
-        sc = -1.0 - self.A @ th
-        so = self.B @ th - 1.0
-        return float(t * (lam.sum() - math.log(th[0] * th[2] - th[1] ** 2)) - np.log(sc).sum() - np.log(so).sum()
-                     - np.log(gap).sum() - np.log(lam).sum()
-                     - math.log((th[0] - 1.0) * (th[2] - 1.0) - th[1] ** 2))
-
-    def derivatives(self, th: np.ndarray, t: float):
-        _, _, d1, d2 = _lambda_terms(self.G @ th + 1.0, t)
-        sc = -1.0 - self.A @ th
-        so = self.B @ th - 1.0
-        _, gP, HP = _logdet3(th[0], th[1], th[2])
-        _, gS, HS = _logdet3(th[0] - 1.0, th[1], th[2] - 1.0)
-        g = self.A.T @ (1.0 / sc) - self.B.T @ (1.0 / so) + self.G.T @ d1
-        H = (self.A.T * sc**-2) @ self.A + (self.B.T * so**-2) @ self.B + (d2 @ self.GG).reshape(6, 6)
-        g[:3] += -t * gP - gS
-        H[:3, :3] += -t * HP - HS
-        return g, H
-
-    def max_step(self, th: np.ndarray, d: np.ndarray) -> float:
-        """Largest step keeping the linear hard constraints and P - I > 0 strict (ratio test, exact)."""
-        step = math.inf
-        for M, sign in ((self.A, -1.0), (self.B, 1.0)):
-            if len(M) == 0:
-                continue
-            slack = sign * (M @ th) - 1.0 * 1.0 if sign > 0 else -1.0 - M @ th
-            rate = sign * (M @ d)
-            neg = rate < 0
-            if neg.any():
-                step = min(step, float(np.min(slack[neg] / -rate[neg])))
-        return min(step, _psd_step(th, d))
 
 
 class _LinearBarrier:
@@ -152,6 +96,11 @@ class _LinearBarrier:
         return min(step, _psd_step(th, d))
 
 
+def _psd_inside(th: np.ndarray) -> bool:
+    a, b, c = th[0] - 1.0, th[1], th[2] - 1.0
+    return bool(a > 0 and a * c - b * b > 0)
+
+
 def _psd_step(th: np.ndarray, d: np.ndarray) -> float:
     """Largest s keeping P - I + s dP positive definite (exact for 2 x 2)."""
     a, b, c = th[0] - 1.0, th[1], th[2] - 1.0
@@ -177,7 +126,7 @@ def _first_positive_root(a: float, b: float, c: float) -> float:
     return min(roots, default=math.inf)
 
 
-def _centre(bar: _Barrier | _LinearBarrier, th: np.ndarray, t: float) -> tuple[np.ndarray, int, bool]:
+def _centre(bar: _LinearBarrier, th: np.ndarray, t: float) -> tuple[np.ndarray, int, bool]:
     for k in range(1, MAX_NEWTON + 1):
         g, H = bar.derivatives(th, t)
         try:
@@ -228,34 +177,144 @@ def hinge_objective(th: np.ndarray, G: np.ndarray) -> float:
 
 
 def _solve_subset(corners, obstacles, G, gap_tol):
+    """Primal-dual interior point with Mehrotra's predictor-corrector on the paper's program."""
     A = quadric_rows(corners)
     B = quadric_rows(obstacles) if len(obstacles) else np.zeros((0, 6))
-    bar = _Barrier(A, B, G)
+    M = np.vstack([A, -B])                      # hard rows M theta <= -1
     th = _start(corners, obstacles)
     if th is None:
         return None, 0, "no strictly feasible start", math.inf
-    t, iters = T0, 0
-    last: tuple[np.ndarray, float] | None = None   # the last central point and its gap bound
-    while True:
-        th, k, ok = _centre(bar, th, t)
-        iters += k
-        if (bar.G @ th < -1.0).all() and bar.inside(th):
+    n = len(G)
+    y = _PDPoint(th, np.maximum(G @ th + 1.0, 0.0) + 1.0, 1.0 / (-1.0 - M @ th), np.full(n, 0.5), np.full(n, 0.5),
+                 np.linalg.inv(_mat(th) - np.eye(2)))
+    try:
+        with np.errstate(divide="raise", invalid="raise", over="raise"):
+            return _mehrotra(M, G, y, gap_tol)
+    except (FloatingPointError, np.linalg.LinAlgError) as exc:
+        return None, 0, f"numerical breakdown ({exc})", math.inf
+
+
+def _mehrotra(M: np.ndarray, G: np.ndarray, y: _PDPoint, gap_tol: float):
+    n = len(G)
+    n_pairs = len(M) + 2 * n + 2                # the 2 x 2 cone counted as 2
+    for it in range(1, PD_MAX_ITER + 1):
+        c = G @ y.th + 1.0
+        if (c < -1.0).all():
             # every grid point and the goal at f < -1 with the hard constraints strict: t theta stays
             # feasible for every t > 1 with lambda = nu = 0 while -log det(t P) -> -inf
-            return th, iters, "unbounded", math.inf
-        if not ok:
-            # Late in the path a few slacks near 0 make the Newton system numerically singular;
-            # the last central point is still a certified answer, with its (larger) gap bound.
-            if last is not None and last[1] <= NEAR_OPTIMAL_GAP * max(1.0, abs(hinge_objective(last[0], G))):
-                return last[0], iters, "near-optimal", last[1]
-            return th, iters, "centring failed", math.inf
-        last = (th, bar.nbar / t)
-        obj = hinge_objective(th, G)
-        if bar.nbar / t <= gap_tol * max(1.0, abs(obj)):
-            return th, iters, "optimal", bar.nbar / t
-        t *= MU
-        if t > 1e16:
-            return th, iters, "barrier parameter overflow", math.inf
+            return y.th, it, "unbounded", math.inf
+        eta = y.gap(M, G)
+        r_dual, scale = y.dual_residual(M, G)
+        small_gap = eta <= gap_tol * max(1.0, abs(hinge_objective(y.th, G)))
+        if small_gap and np.abs(r_dual).max() <= PD_RESIDUAL_TOL * scale:
+            return y.th, it, "optimal", eta
+        mu = eta / n_pairs
+        s, sig, S = y.slacks(M, G)
+        zeros_h, zeros_n = np.zeros(len(s)), np.zeros(n)
+        aff = _pd_step(M, G, y, zeros_h, zeros_n, zeros_n, np.zeros((2, 2)))
+        a_aff = _max_step(M, G, y, aff)
+        gap_aff = y.moved(aff, a_aff).gap(M, G)
+        target = mu * min(1.0, (gap_aff / eta) ** 3)
+        ds, dsig, dS = -M @ aff.th, aff.lam - G @ aff.th, _mat(aff.th)
+        d = _pd_step(M, G, y, target - ds * aff.z, target - dsig * aff.u, target - aff.lam * aff.w,
+                     target * np.eye(2) - dS @ aff.Z)
+        step = 0.99 * _max_step(M, G, y, d)
+        y = y.moved(d, step)
+    return y.th, PD_MAX_ITER, "iteration limit", math.inf
+
+
+def _max_step(M, G, y, d) -> float:
+    s, sig, S = y.slacks(M, G)
+    return min(1.0 / 0.99, _ratio(y.z, d.z), _ratio(y.u, d.u), _ratio(y.w, d.w), _psd_ratio(y.Z, d.Z),
+               _ratio(s, -M @ d.th), _ratio(sig, d.lam - G @ d.th), _ratio(y.lam, d.lam), _psd_step(y.th, d.th))
+
+
+def _mat(v: np.ndarray) -> np.ndarray:
+    return np.array([[v[0], v[1]], [v[1], v[2]]])
+
+
+def _pvec(X: np.ndarray) -> np.ndarray:
+    """d/d(p11, p12, p22) of <X, P> for symmetric X."""
+    return np.array([X[0, 0], 2.0 * X[0, 1], X[1, 1]])
+
+
+_BASIS = (np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([[0.0, 1.0], [1.0, 0.0]]), np.array([[0.0, 0.0], [0.0, 1.0]]))
+
+
+@dataclass(frozen=True)
+class _PDPoint:
+    th: np.ndarray    # (p11, p12, p22, q1, q2, r)
+    lam: np.ndarray   # slacks of the grid points and the goal
+    z: np.ndarray     # multipliers of the hard rows M theta <= -1
+    u: np.ndarray     # multipliers of G theta + 1 <= lambda
+    w: np.ndarray     # multipliers of lambda >= 0
+    Z: np.ndarray     # 2 x 2 multiplier of P - I >= 0
+
+    def moved(self, d: _PDPoint, step: float) -> _PDPoint:
+        return _PDPoint(*(a + step * b for a, b in zip(
+            (self.th, self.lam, self.z, self.u, self.w, self.Z), (d.th, d.lam, d.z, d.u, d.w, d.Z), strict=True)))
+
+    def slacks(self, M: np.ndarray, G: np.ndarray):
+        return -1.0 - M @ self.th, self.lam - (G @ self.th + 1.0), _mat(self.th) - np.eye(2)
+
+    def gap(self, M: np.ndarray, G: np.ndarray) -> float:
+        s, sig, S = self.slacks(M, G)
+        return float(s @ self.z + sig @ self.u + self.lam @ self.w + np.trace(S @ self.Z))
+
+    def dual_residual(self, M: np.ndarray, G: np.ndarray) -> tuple[np.ndarray, float]:
+        """grad_x of the Lagrangian (theta part, then lambda part), and the size of its largest term."""
+        parts = (M.T @ self.z, G.T @ self.u, _pvec(np.linalg.inv(_mat(self.th))), _pvec(self.Z))
+        r_th = parts[0] + parts[1]
+        r_th[:3] -= parts[2] + parts[3]
+        return np.concatenate([r_th, 1.0 - self.u - self.w]), 1.0 + max(float(np.abs(p).max()) for p in parts)
+
+
+def _pd_step(M: np.ndarray, G: np.ndarray, y: _PDPoint, tau, kappa, omega, T) -> _PDPoint:
+    """Newton step of the KKT system with complementarity targets mu (z s, u sigma, w lambda, S Z = mu I).
+
+    Per grid point the step in (lambda, u, w) is solved for in closed form (sigma = lambda - c,
+    a = u / sigma, b = w / lambda), the cone's by dZ = mu S^-1 - Z - sym(S^-1 dS Z) (HKM), leaving
+
+        [H(-log det P) + K_HKM + M^T (Z/S) M + G^T diag(ab/(a+b)) G] dtheta = rhs   (6 x 6).
+    """
+    s, sig, S = y.slacks(M, G)
+    Si = np.linalg.inv(S)
+    a, b = y.u / sig, y.w / y.lam
+    D = a + b
+    r_lam = 1.0 - y.u - y.w
+    rho = kappa / sig - y.u + omega / y.lam - y.w - r_lam
+    _, _, HP = _logdet3(y.th[0], y.th[1], y.th[2])
+    K = np.stack([_pvec(0.5 * (Si @ E @ y.Z + y.Z @ E @ Si)) for E in _BASIS], axis=1)
+    H = (M.T * (y.z / s)) @ M + (G.T * (a * b / D)) @ G
+    H[:3, :3] += K - HP
+    r_th = M.T @ y.z + G.T @ y.u
+    r_th[:3] -= _pvec(np.linalg.inv(_mat(y.th))) + _pvec(y.Z)
+    SiT = 0.5 * (Si @ T + T.T @ Si)
+    rhs = -r_th - M.T @ (tau / s - y.z) - G.T @ ((kappa / sig - y.u) - a * rho / D)
+    rhs[:3] += _pvec(SiT - y.Z)
+    dth = _solve_scaled(H, rhs)
+    Md, Gd = M @ dth, G @ dth
+    dS = _mat(dth)
+    dlam = (rho + a * Gd) / D
+    return _PDPoint(dth, dlam, (tau - y.z * s + y.z * Md) / s, (kappa / sig - y.u) - a * (dlam - Gd),
+                    (omega / y.lam - y.w) - b * dlam, SiT - y.Z - 0.5 * (Si @ dS @ y.Z + y.Z @ dS @ Si))
+
+
+def _ratio(x: np.ndarray, dx: np.ndarray) -> float:
+    """Largest step keeping x + step dx > 0."""
+    neg = dx < 0
+    return float(np.min(-x[neg] / dx[neg])) if neg.any() else math.inf
+
+
+def _psd_ratio(X: np.ndarray, dX: np.ndarray) -> float:
+    """Largest step keeping the 2 x 2 matrix X + step dX positive definite."""
+    return _psd_step(np.array([X[0, 0] + 1.0, X[0, 1], X[1, 1] + 1.0]), np.array([dX[0, 0], dX[0, 1], dX[1, 1]]))
+
+
+def _solve_scaled(H: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """H^-1 g with symmetric diagonal scaling (H spans many orders of magnitude near the optimum)."""
+    d = 1.0 / np.sqrt(np.abs(np.diag(H)))
+    return d * np.linalg.solve(H * np.outer(d, d), d * g)
 
 
 def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray, goal: np.ndarray, *,
@@ -271,7 +330,7 @@ def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarra
         rounds += 1
         th, k, status, gap = _solve_subset(corners, obstacles[active], G, gap_tol)
         iters += k
-        if th is None or status not in ("optimal", "near-optimal"):
+        if th is None or status != "optimal":
             return StructuredResult(np.full(6, np.nan) if th is None else th, math.nan, math.inf, iters, rounds,
                                     int(active.sum()), time.perf_counter() - t0, status)
         f_all = quadric_rows(obstacles) @ th if len(obstacles) else np.zeros(0)
