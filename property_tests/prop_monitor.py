@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 
 from rawsafe import _exact, certificate, check_motion, check_step, verify_certificate
 from rawsafe.monitor import motion_geometry
-
-from .strategies import ellipses, footprints, motions, points, poses
+from rawsafe.strategies import convex_footprints as footprints
+from rawsafe.strategies import ellipses, motions, points, poses
 
 
 def exact_f(e, p):

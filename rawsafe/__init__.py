@@ -13,6 +13,8 @@ from .errors import RawsafeError as RawsafeError
 from .errors import SolverFailed as SolverFailed
 from .footprint import Footprint as Footprint
 from .footprint import Pose as Pose
+from .fuzz import Campaign as Campaign
+from .fuzz import run_campaign as run_campaign
 from .grid import FieldOfView as FieldOfView
 from .monitor import Verdict as Verdict
 from .monitor import check_motion as check_motion
@@ -23,6 +25,9 @@ from .motion import ArcMotion as ArcMotion
 from .motion import LineMotion as LineMotion
 from .planner import PlannerConfig as PlannerConfig
 from .planner import run_episode as run_episode
+from .properties import episode_property as episode_property
+from .properties import filter_property as filter_property
+from .properties import step_property as step_property
 from .reeds_shepp import shortest_path as shortest_path
 from .scenario import load_scenario as load_scenario
 from .sdp import FilterResult as FilterResult
@@ -33,9 +38,10 @@ from .world import Polygon as Polygon
 from .world import World as World
 
 __all__ = [
-    "ArcMotion", "Circle", "Ellipse", "FieldOfView", "FilterResult", "Footprint", "InfeasibleScene",
-    "InvalidArgument", "LineMotion", "LocalScene", "PlannerConfig", "Polygon", "Pose", "RawsafeError",
-    "SolverFailed", "Verdict", "World", "certificate", "check_motion", "check_step", "check_transition",
-    "load_scenario", "run_episode", "safe_duration", "safety_filter", "shortest_path", "verify_certificate",
+    "ArcMotion", "Campaign", "certificate", "check_motion", "check_step", "check_transition", "Circle", "Ellipse",
+    "episode_property", "FieldOfView", "filter_property", "FilterResult", "Footprint", "InfeasibleScene",
+    "InvalidArgument", "LineMotion", "load_scenario", "LocalScene", "PlannerConfig", "Polygon", "Pose",
+    "RawsafeError", "run_campaign", "run_episode", "safe_duration", "safety_filter", "shortest_path",
+    "SolverFailed", "step_property", "Verdict", "verify_certificate", "World",
 ]
 __version__ = "0.1.0"

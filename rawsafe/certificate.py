@@ -50,6 +50,8 @@ def exact_decimal(x: float) -> str:
 
 
 def _enc(value: Any) -> Any:
+    if isinstance(value, np.ndarray) and value.ndim == 2 and value.dtype.kind == "f":  # point lists: the bulk
+        return [[exact_decimal(x) for x in row] for row in value.tolist()]
     if isinstance(value, np.ndarray):
         return _enc(value.tolist())
     if isinstance(value, (list, tuple)):

@@ -147,6 +147,20 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_fuzz(args: argparse.Namespace) -> int:
+    from .fuzz import Campaign, run_campaign
+
+    c = Campaign(args.property, args.mode, args.examples, args.seed, args.out, args.chunk, args.max_steps)
+    where = args.scheduler or f"{args.workers} local process(es)"
+    print(f"rawsafe fuzz: {c.level}-level property, {c.mode} mode, {c.examples} examples on {where}")
+    summary = run_campaign(c, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet)
+    print(summary.table())
+    for name in summary.counterexamples:
+        replay = "filter" if c.level == "filter" else "run"
+        print(f"  rawsafe {replay} {Path(c.out) / 'counterexamples' / name}")
+    return EXIT_VIOLATION if summary.failing_chunks else EXIT_OK
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     from .train import train
 
@@ -199,6 +213,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quick", action="store_true", help="pair 0 of each world, 2 short RRT runs (minutes)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
+    p = sub.add_parser("fuzz", help="hypothesis campaign of a named property; saves replayable counterexamples")
+    p.add_argument("--property", choices=["filter", "step", "episode"], default="episode")
+    p.add_argument("--mode", choices=["sound", "paper", "awgs"], default="sound",
+                   help="planner mode (paper = the paper-faithful RAW; default sound)")
+    p.add_argument("--examples", type=int, default=100, help="examples in total (default 100)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=2, help="local processes (default 2)")
+    p.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler (tcp://host:port)")
+    p.add_argument("--chunk", type=int, default=5, help="examples per task (default 5)")
+    p.add_argument("--max-steps", type=int, default=30, help="steps per episode (default 30)")
+    p.add_argument("--out", default="rawsafe-fuzz", help="output folder (default: rawsafe-fuzz)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_fuzz)
     p = sub.add_parser("train", help="retrain the waypoint policy (fitted Q iteration in the training world)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="policy_weights.json")

@@ -135,20 +135,8 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
                 ) -> EpisodeResult:
     """Run one RAW (or AWGS) episode from ``start`` to ``goal`` (world frame, metres)."""
     cfg = config or PlannerConfig()
-    pol = policy or shipped_policy()
-    goal_w = np.array(goal, dtype=float).reshape(2)
     fp = cfg.footprint
-    validate_start_goal(world, start, goal_w, fp)
-    if cfg.mode == "sound":
-        _validate_initial_free(world, start, cfg.initial_free_radius)
-    sensor = RangeSensor(cfg.fov, cfg.sensor_resolution)
-    grid = cfg.fov.grid()
-    known = None
-    if cfg.mode == "sound":
-        reach = min(cfg.max_steps * cfg.dt_max + cfg.fov.radius + 2.0, 150.0)  # m: as far as the robot can see
-        known = KnownFree((start.x - reach, start.y - reach, start.x + reach, start.y + reach),
-                          cfg.known_free_cell, cfg.sensor_assumption)
-        known.add_disc(start.position, cfg.initial_free_radius)
+    goal_w, pol, sensor, grid, known = _prepare(world, start, goal, cfg, policy)
     pose = start
     traj = [pose]
     steps: list[StepRecord] = []
@@ -178,6 +166,27 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
             return EpisodeResult("oscillation", f"stayed within {cfg.oscillation_radius} m for {w} steps",
                                  steps, traj, length)
     return EpisodeResult("step-limit", f"{cfg.max_steps} steps", steps, traj, length)
+
+
+def _prepare(world: World, start: Pose, goal: object, cfg: PlannerConfig, policy: LinearPolicy | None):
+    """Validate an episode's inputs; the goal (world frame), policy, sensor, FOV grid and known-free map."""
+    pol = policy or shipped_policy()
+    goal_w = np.array(goal, dtype=float).reshape(2)
+    validate_start_goal(world, start, goal_w, cfg.footprint)
+    sensor = RangeSensor(cfg.fov, cfg.sensor_resolution)
+    known = None
+    if cfg.mode == "sound":
+        _validate_initial_free(world, start, cfg.initial_free_radius)
+        ray_gap = 2 * cfg.fov.radius * math.sin(cfg.sensor_resolution / 2)
+        if ray_gap > cfg.sensor_assumption.min_width:
+            raise InvalidArgument("sensor_resolution", f"{math.degrees(cfg.sensor_resolution):g} deg leaves "
+                                  f"{ray_gap * 100:.1f} cm between rays at the FOV radius, wider than the sensor "
+                                  f"assumption's {cfg.sensor_assumption.min_width * 100:g} cm (sound mode)")
+        reach = min(cfg.max_steps * cfg.dt_max + cfg.fov.radius + 2.0, 150.0)  # m: as far as the robot can see
+        known = KnownFree((start.x - reach, start.y - reach, start.x + reach, start.y + reach),
+                          cfg.known_free_cell, cfg.sensor_assumption)
+        known.add_disc(start.position, cfg.initial_free_radius)
+    return goal_w, pol, sensor, cfg.fov.grid(), known
 
 
 def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: PlannerConfig, pol: LinearPolicy,

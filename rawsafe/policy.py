@@ -34,8 +34,10 @@ def potential_map(grid: np.ndarray, points: np.ndarray, sigma: float = SIGMA_M) 
     """V in [0, 1]^N from the sensed points (robot frame)."""
     if len(points) == 0:
         return np.zeros(len(grid))
-    d2 = ((grid[:, None, :] - points[None, :, :]) ** 2).sum(axis=2)
-    return np.exp(-d2.min(axis=1) / (2 * sigma * sigma))
+    from scipy.spatial import cKDTree
+
+    d, _ = cKDTree(points).query(grid)   # nearest sensed point of every grid point
+    return np.exp(-d * d / (2 * sigma * sigma))
 
 
 def blocked(grid: np.ndarray, points: np.ndarray, clearance: float = ZETA_CLEARANCE_M) -> np.ndarray:

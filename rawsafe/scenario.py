@@ -8,7 +8,8 @@ JSON::
      "start": [2, 9, 0], "goal": [26, 10],
      "params": {"max_steps": 200, "fov_radius": 5.0, "fov_half_angle_deg": 60, "dr": 0.2, "dtheta_deg": 1}}
 
-``start`` is (x m, y m, heading deg).  Errors name the file, the field and the value.
+``start`` is (x m, y m, heading deg); ``params.footprint`` (optional) the body's vertices [[x, y], ...] in
+metres, robot frame (default the 1 m square).  Errors name the file, the field and the value.
 """
 
 from __future__ import annotations
@@ -23,13 +24,13 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InvalidArgument
-from .footprint import Pose
+from .footprint import Footprint, Pose
 from .grid import FieldOfView
 from .planner import PlannerConfig, validate_start_goal
 from .world import World, world_from_dict, world_to_dict
 
 _PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
-           "sensor_resolution_deg", "mode", "backend", "initial_free_radius"}
+           "sensor_resolution_deg", "mode", "backend", "initial_free_radius", "footprint"}
 
 
 @dataclass(frozen=True)
@@ -45,6 +46,8 @@ class Scenario:
         fov = FieldOfView.from_degrees(p.pop("fov_radius", 5.0), p.pop("dr", 0.2), p.pop("fov_half_angle_deg", 60.0),
                                        p.pop("dtheta_deg", 1.0))
         res = math.radians(p.pop("sensor_resolution_deg", 0.5))
+        if "footprint" in p:
+            p["footprint"] = Footprint(np.array(p["footprint"], dtype=float))
         chosen = mode or p.pop("mode", "raw")
         p.pop("mode", None)
         return PlannerConfig(mode=chosen, fov=fov, sensor_resolution=res, **p)

@@ -318,7 +318,7 @@ def _solve_scaled(H: np.ndarray, g: np.ndarray) -> np.ndarray:
 
 
 def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray, goal: np.ndarray, *,
-                     gap_tol: float = 5e-8, subset: int | None = 48
+                     gap_tol: float = 5e-8, subset: int | None = 512
                      ) -> StructuredResult:
     """The paper's SDP; ``subset`` obstacle points to start constraint generation (None = all)."""
     t0 = time.perf_counter()

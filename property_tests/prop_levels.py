@@ -1,0 +1,36 @@
+"""The three named property levels of ``rawsafe.properties`` on hypothesis worlds (``rawsafe.strategies``).
+
+CI runs the ``ci`` profile (few, derandomised examples); ``rawsafe fuzz`` runs the same checks as large
+campaigns.  The paper-faithful mode is only held to the filter and step levels: at the episode level it
+collides (property_tests/counterexamples), the sound mode must not.
+"""
+
+from hypothesis import given, settings
+
+from rawsafe.properties import episode_property, filter_property, step_property
+from rawsafe.strategies import local_scenes, scenarios
+
+
+@settings(max_examples=15)
+@given(local_scenes())
+def test_filter_level(scene):
+    assert filter_property(scene) == []
+
+
+@settings(max_examples=6)
+@given(scenarios(mode="sound", max_steps=2, random_footprint=True, random_sensor=True))
+def test_step_level_sound(sc):
+    assert step_property(sc) == []
+
+
+@settings(max_examples=6)
+@given(scenarios(mode="raw", max_steps=2, random_footprint=True, random_sensor=True, start_clearance=0.8))
+def test_step_level_paper(sc):
+    assert step_property(sc) == []
+
+
+@settings(max_examples=4)
+@given(scenarios(mode="sound", max_steps=10))
+def test_episode_level_sound(sc):
+    violations, summary = episode_property(sc)
+    assert violations == [], summary
