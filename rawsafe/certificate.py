@@ -15,7 +15,6 @@ import math
 from collections.abc import Iterator
 from dataclasses import dataclass
 from decimal import Decimal
-from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -112,7 +111,7 @@ def _num(value: Any, field: str) -> float:
     if not dec.is_finite():
         raise InvalidArgument(field, f"must be finite, got {value!r}")
     x = float(dec)
-    if not math.isfinite(x) or Fraction(x) != Fraction(dec):
+    if not math.isfinite(x) or Decimal(x) != dec:  # Decimal(float) is exact, so is the comparison
         raise InvalidArgument(field, f"{value!r} is not exactly a double")
     return x
 

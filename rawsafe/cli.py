@@ -199,9 +199,9 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=_cmd_bench)
     p = sub.add_parser("run", help="run one RAW or AWGS episode on a scenario file")
     p.add_argument("scenario", nargs="?", help="scenario JSON/TOML (default: the embedded default world)")
-    p.add_argument("--mode", choices=["sound", "raw", "awgs"], default=None,
-                   help="planner: sound (known-free space), raw (paper-faithful), awgs (no filter); "
-                        "default: the scenario's, else raw")
+    p.add_argument("--mode", choices=["sound", "paper", "raw", "awgs"], default=None,
+                   help="planner: sound (known-free space), paper or raw (paper-faithful), awgs (no filter); "
+                        "default: the scenario's, else sound")
     p.add_argument("--out", default="rawsafe-out", help="output folder (default: rawsafe-out)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--pair", type=int, default=None, help="start-goal pair of a suite file (default 0)")

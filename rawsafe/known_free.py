@@ -93,6 +93,8 @@ class KnownFree:
         depth = self.assumption.penetration(2 * d * np.sin(dphi / 2))
         radius = np.maximum((d - depth / np.cos(dphi / 2)) * np.cos(dphi / 2) - MARGIN_M, 0.0)
         i, j, corners = self._cells_near(sensor, max_range)
+        todo = ~self.known[i, j]  # known cells stay known
+        i, j, corners = i[todo], j[todo], corners[:, todo]
         rel = corners - sensor
         bearing = np.arctan2(rel[..., 1], rel[..., 0]) - heading
         bearing = (bearing + math.pi) % (2 * math.pi) - math.pi

@@ -44,9 +44,13 @@ SHORT_OF_WAYPOINT_M = 0.05
 
 @dataclass(frozen=True)
 class PlannerConfig:
-    """Parameters of an episode (paper §V defaults)."""
+    """Parameters of an episode (paper §V defaults).
 
-    mode: str = "raw"
+    ``mode``: "sound" (the default: the ellipse stays in space sensed free, :mod:`rawsafe.known_free`),
+    "raw" or its alias "paper" (the paper-faithful RAW), "awgs" (no filter, the paper's baseline).
+    """
+
+    mode: str = "sound"
     fov: FieldOfView = FieldOfView()
     sensor_resolution: float = math.radians(0.5)
     footprint: Footprint = field(default_factory=lambda: Footprint.square(1.0))
@@ -63,6 +67,8 @@ class PlannerConfig:
     sensor_assumption: SensorAssumption = SensorAssumption()
 
     def __post_init__(self) -> None:
+        if self.mode == "paper":  # the paper-faithful RAW, also called "raw"
+            object.__setattr__(self, "mode", "raw")
         if self.mode not in MODES:
             raise InvalidArgument("mode", f"must be one of {MODES}, got {self.mode!r}")
         if not 0 < self.dt_max <= 1.0:
@@ -241,7 +247,9 @@ def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: Planner
         ellipse_w = res.ellipse.transformed(*pose.as_tuple())
         rec.ellipse = ellipse_w.to_dict()
         t0 = time.perf_counter()
-        step_v = check_step(ellipse_w, cfg.footprint, pose, np.unique(pose.to_world(obstacles), axis=0))
+        # The monitor certifies against what was sensed; in sound mode the frontier (SDP inputs too) is
+        # judged by the exact known-free check above, not by the level f >= 1 at its corners.
+        step_v = check_step(ellipse_w, cfg.footprint, pose, pose.to_world(pts_local))
         certs.append(certificate(step_v))
         if prev_ellipse is not None:
             tr = check_transition(prev_ellipse, ellipse_w, cfg.footprint, pose)

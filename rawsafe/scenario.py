@@ -48,7 +48,7 @@ class Scenario:
         res = math.radians(p.pop("sensor_resolution_deg", 0.5))
         if "footprint" in p:
             p["footprint"] = Footprint(np.array(p["footprint"], dtype=float))
-        chosen = mode or p.pop("mode", "raw")
+        chosen = mode or p.pop("mode", "sound")
         p.pop("mode", None)
         return PlannerConfig(mode=chosen, fov=fov, sensor_resolution=res, **p)
 

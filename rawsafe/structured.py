@@ -169,7 +169,23 @@ def _start(corners: np.ndarray, obstacles: np.ndarray) -> np.ndarray | None:
         th[5] -= shift
         fc, fo = fc - shift, fo - shift  # now f0 < 0 at the corners and > 0 at the obstacles
         return th * 2.0 * max(1.0 / -fc.max(), 1.0 / fo.min(), 1.0 / min(P[0, 0], P[1, 1]))
-    return None
+    return _start_lp(corners, obstacles)
+
+
+def _start_lp(corners: np.ndarray, obstacles: np.ndarray) -> np.ndarray | None:
+    """The largest margin s of a separating quadric with P diagonally dominant by s (an LP, HiGHS):
+    corners at f <= -s, obstacles at f >= s, p11 - |p12| >= s, p22 - |p12| >= s (so P >= s I);
+    for s > 0, theta scaled by 2 / s meets every margin of the program with room to spare."""
+    from scipy.optimize import linprog
+
+    A, B = quadric_rows(corners), quadric_rows(obstacles) if len(obstacles) else np.zeros((0, 6))
+    dd = np.array([[-1, 1, 0, 0, 0, 0], [-1, -1, 0, 0, 0, 0], [0, 1, -1, 0, 0, 0], [0, -1, -1, 0, 0, 0]], float)
+    rows = np.vstack([A, -B, dd])
+    res = linprog(np.r_[np.zeros(6), -1.0], A_ub=np.hstack([rows, np.ones((len(rows), 1))]), b_ub=np.zeros(len(rows)),
+                  bounds=[(-1e3, 1e3)] * 6 + [(None, 1.0)], method="highs")
+    if res.status != 0 or res.x[6] <= 1e-9:
+        return None
+    return res.x[:6] * (2.0 / res.x[6])
 
 
 def hinge_objective(th: np.ndarray, G: np.ndarray) -> float:
