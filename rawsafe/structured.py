@@ -211,38 +211,27 @@ def _solve_subset(corners, obstacles, G, gap_tol):
 
 
 def _mehrotra(M: np.ndarray, G: np.ndarray, y: _PDPoint, gap_tol: float):
-    n = len(G)
-    n_pairs = len(M) + 2 * n + 2                # the 2 x 2 cone counted as 2
+    n_pairs = len(M) + 2 * len(G) + 2                # the 2 x 2 cone counted as 2
     for it in range(1, PD_MAX_ITER + 1):
-        c = G @ y.th + 1.0
-        if (c < -1.0).all():
+        kkt = _KKT(M, G, y)
+        if (kkt.c < -1.0).all():
             # every grid point and the goal at f < -1 with the hard constraints strict: t theta stays
             # feasible for every t > 1 with lambda = nu = 0 while -log det(t P) -> -inf
             return y.th, it, "unbounded", math.inf
-        eta = y.gap(M, G)
-        r_dual, scale = y.dual_residual(M, G)
+        eta = kkt.gap(y)
         small_gap = eta <= gap_tol * max(1.0, abs(hinge_objective(y.th, G)))
-        if small_gap and np.abs(r_dual).max() <= PD_RESIDUAL_TOL * scale:
+        if small_gap and np.abs(kkt.r_dual).max() <= PD_RESIDUAL_TOL * kkt.r_scale:
             return y.th, it, "optimal", eta
         mu = eta / n_pairs
-        s, sig, S = y.slacks(M, G)
-        zeros_h, zeros_n = np.zeros(len(s)), np.zeros(n)
-        aff = _pd_step(M, G, y, zeros_h, zeros_n, zeros_n, np.zeros((2, 2)))
-        a_aff = _max_step(M, G, y, aff)
-        gap_aff = y.moved(aff, a_aff).gap(M, G)
+        zeros_h, zeros_n = np.zeros(len(M)), np.zeros(len(G))
+        aff, ds, dsig = kkt.step(zeros_h, zeros_n, zeros_n, np.zeros((2, 2)))
+        a_aff = kkt.max_step(aff, ds, dsig)
+        gap_aff = kkt.gap(y.moved(aff, a_aff), ds * a_aff, dsig * a_aff, aff.th * a_aff)
         target = mu * min(1.0, (gap_aff / eta) ** 3)
-        ds, dsig, dS = -M @ aff.th, aff.lam - G @ aff.th, _mat(aff.th)
-        d = _pd_step(M, G, y, target - ds * aff.z, target - dsig * aff.u, target - aff.lam * aff.w,
-                     target * np.eye(2) - dS @ aff.Z)
-        step = 0.99 * _max_step(M, G, y, d)
-        y = y.moved(d, step)
+        d, ds, dsig = kkt.step(target - ds * aff.z, target - dsig * aff.u, target - aff.lam * aff.w,
+                               target * np.eye(2) - _mat(aff.th) @ aff.Z)
+        y = y.moved(d, 0.99 * kkt.max_step(d, ds, dsig))
     return y.th, PD_MAX_ITER, "iteration limit", math.inf
-
-
-def _max_step(M, G, y, d) -> float:
-    s, sig, S = y.slacks(M, G)
-    return min(1.0 / 0.99, _ratio(y.z, d.z), _ratio(y.u, d.u), _ratio(y.w, d.w), _psd_ratio(y.Z, d.Z),
-               _ratio(s, -M @ d.th), _ratio(sig, d.lam - G @ d.th), _ratio(y.lam, d.lam), _psd_step(y.th, d.th))
 
 
 def _mat(v: np.ndarray) -> np.ndarray:
@@ -270,50 +259,62 @@ class _PDPoint:
         return _PDPoint(*(a + step * b for a, b in zip(
             (self.th, self.lam, self.z, self.u, self.w, self.Z), (d.th, d.lam, d.z, d.u, d.w, d.Z), strict=True)))
 
-    def slacks(self, M: np.ndarray, G: np.ndarray):
-        return -1.0 - M @ self.th, self.lam - (G @ self.th + 1.0), _mat(self.th) - np.eye(2)
 
-    def gap(self, M: np.ndarray, G: np.ndarray) -> float:
-        s, sig, S = self.slacks(M, G)
-        return float(s @ self.z + sig @ self.u + self.lam @ self.w + np.trace(S @ self.Z))
-
-    def dual_residual(self, M: np.ndarray, G: np.ndarray) -> tuple[np.ndarray, float]:
-        """grad_x of the Lagrangian (theta part, then lambda part), and the size of its largest term."""
-        parts = (M.T @ self.z, G.T @ self.u, _pvec(np.linalg.inv(_mat(self.th))), _pvec(self.Z))
-        r_th = parts[0] + parts[1]
-        r_th[:3] -= parts[2] + parts[3]
-        return np.concatenate([r_th, 1.0 - self.u - self.w]), 1.0 + max(float(np.abs(p).max()) for p in parts)
-
-
-def _pd_step(M: np.ndarray, G: np.ndarray, y: _PDPoint, tau, kappa, omega, T) -> _PDPoint:
-    """Newton step of the KKT system with complementarity targets mu (z s, u sigma, w lambda, S Z = mu I).
+class _KKT:
+    """The KKT system at a point, linearised once per iteration (predictor and corrector share it).
 
     Per grid point the step in (lambda, u, w) is solved for in closed form (sigma = lambda - c,
-    a = u / sigma, b = w / lambda), the cone's by dZ = mu S^-1 - Z - sym(S^-1 dS Z) (HKM), leaving
+    a = u / sigma, b = w / lambda), the cone's by dZ = S^-1 T - Z - sym(S^-1 dS Z) (HKM), leaving
 
         [H(-log det P) + K_HKM + M^T (Z/S) M + G^T diag(ab/(a+b)) G] dtheta = rhs   (6 x 6).
     """
-    s, sig, S = y.slacks(M, G)
-    Si = np.linalg.inv(S)
-    a, b = y.u / sig, y.w / y.lam
-    D = a + b
-    r_lam = 1.0 - y.u - y.w
-    rho = kappa / sig - y.u + omega / y.lam - y.w - r_lam
-    _, _, HP = _logdet3(y.th[0], y.th[1], y.th[2])
-    K = np.stack([_pvec(0.5 * (Si @ E @ y.Z + y.Z @ E @ Si)) for E in _BASIS], axis=1)
-    H = (M.T * (y.z / s)) @ M + (G.T * (a * b / D)) @ G
-    H[:3, :3] += K - HP
-    r_th = M.T @ y.z + G.T @ y.u
-    r_th[:3] -= _pvec(np.linalg.inv(_mat(y.th))) + _pvec(y.Z)
-    SiT = 0.5 * (Si @ T + T.T @ Si)
-    rhs = -r_th - M.T @ (tau / s - y.z) - G.T @ ((kappa / sig - y.u) - a * rho / D)
-    rhs[:3] += _pvec(SiT - y.Z)
-    dth = _solve_scaled(H, rhs)
-    Md, Gd = M @ dth, G @ dth
-    dS = _mat(dth)
-    dlam = (rho + a * Gd) / D
-    return _PDPoint(dth, dlam, (tau - y.z * s + y.z * Md) / s, (kappa / sig - y.u) - a * (dlam - Gd),
-                    (omega / y.lam - y.w) - b * dlam, SiT - y.Z - 0.5 * (Si @ dS @ y.Z + y.Z @ dS @ Si))
+
+    def __init__(self, M: np.ndarray, G: np.ndarray, y: _PDPoint) -> None:
+        self.M, self.G, self.y = M, G, y
+        self.c = G @ y.th + 1.0
+        self.s, self.sig, self.S = -1.0 - M @ y.th, y.lam - self.c, _mat(y.th) - np.eye(2)
+        self.Si = np.linalg.inv(self.S)
+        self.a, self.b = y.u / self.sig, y.w / y.lam
+        self.D = self.a + self.b
+        _, _, HP = _logdet3(y.th[0], y.th[1], y.th[2])
+        K = np.stack([_pvec(0.5 * (self.Si @ E @ y.Z + y.Z @ E @ self.Si)) for E in _BASIS], axis=1)
+        self.H = (M.T * (y.z / self.s)) @ M + (G.T * (self.a * self.b / self.D)) @ G
+        self.H[:3, :3] += K - HP
+        parts = (M.T @ y.z, G.T @ y.u, _pvec(np.linalg.inv(_mat(y.th))), _pvec(y.Z))
+        self.r_th = parts[0] + parts[1]
+        self.r_th[:3] -= parts[2] + parts[3]
+        self.r_lam = 1.0 - y.u - y.w
+        self.r_dual = np.concatenate([self.r_th, self.r_lam])   # gradient of the Lagrangian
+        self.r_scale = 1.0 + max(float(np.abs(p).max()) for p in parts)
+
+    def gap(self, y: _PDPoint, ds: float | np.ndarray = 0.0, dsig: float | np.ndarray = 0.0,
+            dth: np.ndarray | None = None) -> float:
+        """z.s + u.sigma + w.lambda + <Z, S> at ``y``, the slacks moved by (ds, dsig, dS(dth))."""
+        S = self.S if dth is None else self.S + _mat(dth)
+        return float((self.s + ds) @ y.z + (self.sig + dsig) @ y.u + y.lam @ y.w + np.trace(S @ y.Z))
+
+    def step(self, tau, kappa, omega, T) -> tuple[_PDPoint, np.ndarray, np.ndarray]:
+        """Newton direction for complementarity targets z s = tau, u sigma = kappa, w lambda = omega,
+        S Z = T; also returns the slack steps ds, dsig."""
+        y, s, sig, Si, a, b, D = self.y, self.s, self.sig, self.Si, self.a, self.b, self.D
+        rho = kappa / sig - y.u + omega / y.lam - y.w - self.r_lam
+        SiT = 0.5 * (Si @ T + T.T @ Si)
+        rhs = -self.r_th - self.M.T @ (tau / s - y.z) - self.G.T @ ((kappa / sig - y.u) - a * rho / D)
+        rhs[:3] += _pvec(SiT - y.Z)
+        dth = _solve_scaled(self.H, rhs)
+        Md, Gd = self.M @ dth, self.G @ dth
+        dS = _mat(dth)
+        dlam = (rho + a * Gd) / D
+        dsig = dlam - Gd
+        d = _PDPoint(dth, dlam, (tau - y.z * s + y.z * Md) / s, (kappa / sig - y.u) - a * dsig,
+                     (omega / y.lam - y.w) - b * dlam, SiT - y.Z - 0.5 * (Si @ dS @ y.Z + y.Z @ dS @ Si))
+        return d, -Md, dsig
+
+    def max_step(self, d: _PDPoint, ds: np.ndarray, dsig: np.ndarray) -> float:
+        """Largest step (at most 1 / 0.99) keeping every slack, multiplier, S and Z strictly positive."""
+        y = self.y
+        return min(1.0 / 0.99, _ratio(y.z, d.z), _ratio(y.u, d.u), _ratio(y.w, d.w), _psd_ratio(y.Z, d.Z),
+                   _ratio(self.s, ds), _ratio(self.sig, dsig), _ratio(y.lam, d.lam), _psd_step(y.th, d.th))
 
 
 def _ratio(x: np.ndarray, dx: np.ndarray) -> float:
