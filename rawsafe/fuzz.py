@@ -73,7 +73,7 @@ class CampaignSummary:
     counterexamples: tuple[str, ...]   # distinct shrunk counterexample files
     outcomes: dict               # outcome of each generated example (episode status, or "raised")
     seconds: float
-    seconds_to_first_failure: float | None
+    seconds_to_first_failure: float | None   # from the campaign's start to the first violating example
 
     def table(self) -> str:
         c = self.campaign
@@ -164,7 +164,7 @@ def run_chunk(c: Campaign, index: int, n: int) -> dict:
         if status is not None and stats["first_failure"] is None:
             stats["statuses"][status] += 1
         if violations:
-            stats["first_failure"] = stats["first_failure"] or time.time() - t0
+            stats["first_failure"] = stats["first_failure"] or time.time()  # wall clock, before shrinking
             doc = dict(doc)
             if c.level != "filter":
                 doc["name"] = f"{c.level}-level counterexample ({c.mode} mode): {violations[0]}"
@@ -207,7 +207,6 @@ def run_campaign(c: Campaign, *, workers: int = 1, scheduler: str | None = None,
                 path = out / "counterexamples" / res["failure"]["file"]
                 if not path.exists():
                     _atomic_write(path, res["failure"]["text"])
-                res["failure_after_s"] = time.time() - t0
             log.write(json.dumps({k: v for k, v in res.items() if k != "failure"}
                                  | {"failure": res["failure"] and res["failure"]["file"], "campaign": asdict(c)})
                       + "\n")
@@ -224,7 +223,7 @@ def run_campaign(c: Campaign, *, workers: int = 1, scheduler: str | None = None,
     failing = [r for r in results if r["failure"]]
     summary = CampaignSummary(c, sum(r["generated"] for r in results), sum(r["examples"] for r in results),
                               len(failing), tuple(sorted({r["failure"]["file"] for r in failing})), dict(statuses),
-                              time.time() - t0, min((r["failure_after_s"] for r in failing), default=None))
+                              time.time() - t0, min((r["first_failure"] - t0 for r in failing), default=None))
     _atomic_write(out / f"summary-{c.key}.json", json.dumps(summary.to_dict(), indent=1))
     return summary
 
