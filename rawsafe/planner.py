@@ -40,6 +40,8 @@ MODES = ("raw", "sound", "awgs")
 #: Rounds of adding frontier cells the ellipse met as obstacle points before sound mode stops.
 SOUND_ROUNDS = 4
 SHORT_OF_WAYPOINT_M = 0.05
+#: Scale factors tried on the world-frame ellipse when float rounding of the frame change fails a check.
+WORLD_FRAME_SCALES = (1.0, 1.0 + 1e-7, 1.0 + 1e-4)
 
 
 @dataclass(frozen=True)
@@ -244,12 +246,11 @@ def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: Planner
         feasible = res.feasible
         if goal_in_fov:
             feasible = np.append(feasible, res.ellipse(goal_local) < 0)
-        ellipse_w = res.ellipse.transformed(*pose.as_tuple())
-        rec.ellipse = ellipse_w.to_dict()
         t0 = time.perf_counter()
         # The monitor certifies against what was sensed; in sound mode the frontier (SDP inputs too) is
         # judged by the exact known-free check above, not by the level f >= 1 at its corners.
-        step_v = check_step(ellipse_w, cfg.footprint, pose, pose.to_world(pts_local))
+        ellipse_w, step_v = _world_frame(res.ellipse, pose, cfg.footprint, pose.to_world(pts_local))
+        rec.ellipse = ellipse_w.to_dict()
         certs.append(certificate(step_v))
         if prev_ellipse is not None:
             tr = check_transition(prev_ellipse, ellipse_w, cfg.footprint, pose)
@@ -297,6 +298,23 @@ def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: Planner
     if not ok:
         return rec, [], None, "no safe motion (Delta-T = 0)"
     return rec, executed, ellipse_w, ""
+
+
+def _world_frame(local: Ellipse, pose: Pose, footprint: Footprint, sensed: np.ndarray):
+    """The robot-frame ellipse moved to the world frame, and the monitor's verdict there.
+
+    The move is in floats: far from the world origin the coefficients grow and rounding can push an
+    active body corner (f = -1 - 1e-9 in the robot frame) just past -1.  Scaling (P, q, r) by t > 1
+    keeps {f <= 0} and makes every check easier, so up to two scaled copies are tried; the monitor
+    decides each exactly.
+    """
+    e = local.transformed(*pose.as_tuple())
+    for t in WORLD_FRAME_SCALES:
+        scaled = e if t == 1.0 else Ellipse(e.P * t, e.q * t, e.r * t)
+        verdict = check_step(scaled, footprint, pose, sensed)
+        if verdict.safe:
+            break
+    return scaled, verdict
 
 
 def _in_fov(p: np.ndarray, fov: FieldOfView) -> bool:

@@ -10,8 +10,9 @@ trusting the monitor's verdict alone, so a monitor bug shows up as a violation:
   corner at f_t <= 0 (sampled every 1 cm, each sample decided exactly), the body touches no
   obstacle (ground truth), and the next body C_{t+1} lies in Gamma_t^{t+1}: its corners at
   f_t <= 0 and f_{t+1} <= -1 (the next cycle's ellipse); every certificate re-verifies.
-* ``episode`` -- an episode has no ground-truth collision, every certificate re-verifies, and it
-  ends with a stated status.
+* ``episode`` -- an episode has no ground-truth collision, every certificate of an executed motion
+  re-verifies (a step the monitor rejected must re-verify to the same failed checks), and it ends
+  with a stated status.
 
 An empty list means the property holds.  A stop (``InfeasibleScene``, a fail-safe stop) is a
 safe outcome, never a violation.
@@ -47,6 +48,12 @@ def _cone_exact(e: Ellipse) -> bool:
     """P - I >= 0, exactly."""
     p11, p12, p22 = (Fraction(float(v)) for v in (e.P[0, 0], e.P[0, 1], e.P[1, 1]))
     return p11 >= 1 and p22 >= 1 and (p11 - 1) * (p22 - 1) - p12 * p12 >= 0
+
+
+def _outcomes(checks) -> dict:
+    """{check name: passed} of Check objects or of their JSON records."""
+    return {c["name"] if isinstance(c, dict) else c.name: c["passed"] if isinstance(c, dict) else c.passed
+            for c in checks}
 
 
 def filter_property(scene: LocalScene, backend: str = "structured") -> list[str]:
@@ -117,7 +124,11 @@ def episode_property(sc: Scenario, mode: str | None = None) -> tuple[list[str], 
         out.append(f"ground-truth collision at {res.collision_pose.as_tuple()} after {len(res.steps)} steps")
     elif res.status not in EPISODE_STATUSES:
         out.append(f"unexpected status {res.status!r}")
-    bad = [c.get("kind") for s in res.steps for c in s.certificates if not verify_certificate(c).valid]
-    if bad:
-        out.append(f"{len(bad)} certificate(s) do not re-verify: {bad[:3]}")
+    for s in res.steps:
+        for c in s.certificates:
+            v = verify_certificate(c)
+            if s.safe and not v.valid:
+                out.append(f"step {s.step}: the {c.get('kind')} certificate of an executed motion does not re-verify")
+            elif not s.safe and _outcomes(v.checks) != _outcomes(c.get("checks", [])):
+                out.append(f"step {s.step}: the recorded {c.get('kind')} verdict is not reproduced")
     return out, {"status": res.status, "steps": len(res.steps), "length_m": res.path_length, "reason": res.reason}
