@@ -14,3 +14,8 @@ def test_example_scene_file_solves(tmp_path):
     from rawsafe.cli import main
 
     assert main(["filter", str(EXAMPLES / "wall_with_gap.json"), "--out", str(tmp_path)]) == 0
+
+
+def test_strategy_worlds_example_draws(tmp_path):
+    runpy.run_path(str(EXAMPLES / "strategy_worlds.py"), run_name="not_main")["main"](str(tmp_path / "w.png"))
+    assert (tmp_path / "w.png").stat().st_size > 10_000

@@ -57,3 +57,15 @@ def test_unreachable_goal_ends_with_a_status():
     assert res.collision_pose is None
     assert len(res.steps) <= 25
     assert math.isfinite(res.path_length)
+
+
+def test_world_frame_rounding_does_not_stop_the_robot():
+    """Far from the origin the float frame change pushed an active corner 1.2e-10 past f = -1 (found by a
+    paper-mode campaign); the planner now retries the world-frame ellipse scaled, which keeps {f <= 0}."""
+    from pathlib import Path
+
+    from rawsafe.scenario import load_scenario
+
+    sc = load_scenario(Path(__file__).parent / "data" / "world_frame_rounding.json")
+    res = run_episode(sc.world, sc.start, sc.goal, sc.config())
+    assert res.status == "step-limit" and all(s.safe for s in res.steps)
