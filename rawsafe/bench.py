@@ -154,7 +154,8 @@ STAGES = ("sensing", "features", "sdp", "monitor", "policy", "path", "delta_t")
 
 
 def bench_planner() -> str:
-    """Per-stage medians of every planning cycle of one episode on the default world, RAW vs AWGS."""
+    """Per-stage medians of every planning cycle of one episode on the default world: sound, paper-faithful
+    RAW and AWGS."""
     from .planner import run_episode
     from .scenario import default_scenario_path, load_scenario
 
@@ -162,7 +163,7 @@ def bench_planner() -> str:
     lines = ["| planning cycle (default world) | steps | " + " | ".join(STAGES) + " | total median ms | total p95 ms |",
              "|---|---:|" + "---:|" * (len(STAGES) + 2)]
     totals = {}
-    for mode in ("raw", "awgs"):
+    for mode in ("sound", "raw", "awgs"):
         res = run_episode(sc.world, sc.start, sc.goal, sc.config(mode))
         per = {k: [s.timings_ms.get(k, 0.0) for s in res.steps] for k in STAGES}
         tot = [sum(s.timings_ms.values()) for s in res.steps]
@@ -170,7 +171,8 @@ def bench_planner() -> str:
         lines.append(f"| {mode} ({res.status}) | {len(res.steps)} | "
                      + " | ".join(f"{np.median(per[k]):.1f}" for k in STAGES)
                      + f" | {np.median(tot):.1f} | {np.percentile(tot, 95):.1f} |")
-    lines.append(f"RAW / AWGS cycle time (same run): {totals['raw'] / totals['awgs']:.1f}x; "
+    lines.append(f"RAW / AWGS cycle time (same run): {totals['raw'] / totals['awgs']:.1f}x, sound / RAW "
+                 f"{totals['sound'] / totals['raw']:.1f}x; "
                  "the paper reports 98.36 +- 8.68 ms per RAW step (MATLAB/CVX).")
     return "\n".join(lines)
 
