@@ -1,14 +1,18 @@
 """Counterexamples to the paper's guarantee: the paper-faithful planner collides in ground truth while
-every one of its own per-step certificates is valid.  Found by a random-world campaign and shrunk by
-removing obstacles while the collision persists (README, "Safety argument")."""
+every one of its own per-step certificates is valid (README, "Safety argument").  Each is a scenario
+file (``rawsafe run FILE`` replays it) with a PNG; the sound mode must not collide on any of them."""
 
+import dataclasses
 from pathlib import Path
 
 import pytest
+from hypothesis import example, given, settings
 
 from rawsafe import verify_certificate
 from rawsafe.planner import run_episode
+from rawsafe.properties import episode_property
 from rawsafe.scenario import load_scenario
+from rawsafe.strategies import scenarios
 
 CASES = sorted((Path(__file__).parent / "counterexamples").glob("*.json"))
 
@@ -25,3 +29,27 @@ def test_paper_mode_collides_with_every_certificate_valid(path):
 
 def test_counterexamples_exist():
     assert len(CASES) >= 2
+
+
+def as_sound(path: Path):
+    """The counterexample for the sound mode, its free start disc cut to the clearance the world has."""
+    from rawsafe.clearance import obstacle_distance
+
+    sc = load_scenario(path)
+    clear = float(obstacle_distance(sc.world, sc.start.position[None])[0])
+    radius = min(1.5, round(clear - 0.01, 2))
+    return dataclasses.replace(sc, params={**sc.params, "mode": "sound", "initial_free_radius": radius})
+
+
+def sound_examples(test):
+    for path in CASES:
+        test = example(as_sound(path))(test)
+    return test
+
+
+@settings(max_examples=2)
+@given(scenarios(mode="sound", max_steps=8))
+@sound_examples
+def test_sound_mode_episode_property_holds_on_every_counterexample(sc):
+    violations, summary = episode_property(sc)
+    assert violations == [], summary
