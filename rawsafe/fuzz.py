@@ -30,7 +30,7 @@ from pathlib import Path
 from .errors import InvalidArgument
 from .properties import PROPERTIES, episode_property, filter_property, step_property
 
-MODES = {"sound": "sound", "paper": "raw", "raw": "raw", "awgs": "awgs"}
+MODES = ("sound", "paper", "awgs")   # "paper" is PlannerConfig's alias of the paper-faithful "raw"
 #: Episode campaigns: steps per episode (the sound mode's 2000-episode campaign uses this).
 EPISODE_STEPS = 30
 
@@ -52,8 +52,8 @@ class Campaign:
         if self.level not in PROPERTIES:
             raise InvalidArgument("property", f"must be one of {PROPERTIES}, got {self.level!r}")
         if self.mode not in MODES:
-            raise InvalidArgument("mode", f"must be one of {sorted(MODES)}, got {self.mode!r}")
-        if self.level == "step" and MODES[self.mode] == "awgs":
+            raise InvalidArgument("mode", f"must be one of {MODES}, got {self.mode!r}")
+        if self.level == "step" and self.mode == "awgs":
             raise InvalidArgument("mode", "the step-level property needs an ellipse: 'sound' or 'paper'")
         for name in ("examples", "chunk", "max_steps"):
             if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
@@ -98,7 +98,7 @@ class CampaignSummary:
 def _strategy(c: Campaign):
     from .strategies import scenarios, scene_documents
 
-    mode = MODES[c.mode]
+    mode = c.mode  # sound, paper or awgs: PlannerConfig knows all three
     if c.level == "filter":
         return scene_documents()
     if c.level == "step":

@@ -96,11 +96,6 @@ class _LinearBarrier:
         return min(step, _psd_step(th, d))
 
 
-def _psd_inside(th: np.ndarray) -> bool:
-    a, b, c = th[0] - 1.0, th[1], th[2] - 1.0
-    return bool(a > 0 and a * c - b * b > 0)
-
-
 def _psd_step(th: np.ndarray, d: np.ndarray) -> float:
     """Largest s keeping P - I + s dP positive definite (exact for 2 x 2)."""
     a, b, c = th[0] - 1.0, th[1], th[2] - 1.0
