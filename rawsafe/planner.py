@@ -63,6 +63,8 @@ class PlannerConfig:
     oscillation_window: int = 40
     oscillation_radius: float = 1.0
     backend: str = "structured"
+    #: start each cycle's solve from the previous cycle's ellipse moved into the new frame (same optimum)
+    warm_start: bool = False
     #: sound mode: radius (m) of the disc about the start known to be free (the "feasible start")
     initial_free_radius: float = 1.5
     known_free_cell: float = 0.1
@@ -223,9 +225,11 @@ def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: Planner
         if known is not None:  # the frontier of sensed-free space is an obstacle too
             obstacles = np.unique(np.vstack([pts_local, pose.to_local(
                 known.frontier_points(pose.position, cfg.fov.radius + 3.0))]), axis=0)
+        warm = _in_frame(prev_ellipse, pose) if cfg.warm_start and prev_ellipse is not None else None
         for _ in range(SOUND_ROUNDS):
             try:
-                res = safety_filter(LocalScene(cfg.footprint, obstacles, grid, goal_local), backend=cfg.backend)
+                res = safety_filter(LocalScene(cfg.footprint, obstacles, grid, goal_local), backend=cfg.backend,
+                                    warm_start=warm)
             except (InfeasibleScene, SolverFailed) as exc:
                 timings["sdp"] = (time.perf_counter() - t0) * 1e3
                 return rec, [], None, f"{type(exc).__name__}: {exc}"
@@ -238,6 +242,7 @@ def _one_step(k: int, world: World, pose: Pose, goal_w: np.ndarray, cfg: Planner
             met_corners = (met[:, None, :] + known.cell * np.array([[0, 0], [1, 0], [0, 1], [1, 1], [.5, .5]])
                            ).reshape(-1, 2)
             obstacles = np.unique(np.vstack([obstacles, pose.to_local(met_corners)]), axis=0)
+            warm = res.ellipse if cfg.warm_start else None
         else:
             timings["sdp"] = (time.perf_counter() - t0) * 1e3
             return rec, [], None, f"the ellipse still reaches unsensed space after {SOUND_ROUNDS} rounds"
@@ -315,6 +320,12 @@ def _world_frame(local: Ellipse, pose: Pose, footprint: Footprint, sensed: np.nd
         if verdict.safe:
             break
     return scaled, verdict
+
+
+def _in_frame(world: Ellipse, pose: Pose) -> Ellipse:
+    """A world-frame ellipse in the frame of ``pose`` (the inverse of ``Ellipse.transformed``)."""
+    c, s = math.cos(pose.theta), math.sin(pose.theta)
+    return world.transformed(-(c * pose.x + s * pose.y), s * pose.x - c * pose.y, -pose.theta)
 
 
 def _in_fov(p: np.ndarray, fov: FieldOfView) -> bool:

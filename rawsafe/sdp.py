@@ -180,12 +180,14 @@ BACKENDS = ("reference", "structured")
 
 
 def safety_filter(scene: LocalScene, *, backend: str = "reference", r_lower_bound: float = R_LOWER_BOUND,
-                  chain: Sequence[Backend] = DEFAULT_CHAIN) -> FilterResult:
+                  chain: Sequence[Backend] = DEFAULT_CHAIN, warm_start: Ellipse | None = None) -> FilterResult:
     """Solve the paper's SDP for ``scene`` and return a monitor-certified ellipse.
 
     ``backend="reference"`` is cvxpy + Clarabel (the fallback chain below);
     ``"structured"`` is :mod:`rawsafe.structured` (same program, 6 x 6 Newton systems), which
     falls back to the reference on any failure.  Either answer is certified by the monitor.
+    ``warm_start`` (structured only) is a guess of the answer in the scene's frame, e.g. the
+    previous cycle's ellipse moved into it: it changes the work done, never the optimum.
 
     Raises
     ------
@@ -203,6 +205,8 @@ def safety_filter(scene: LocalScene, *, backend: str = "reference", r_lower_boun
     """
     if backend not in BACKENDS:
         raise InvalidArgument("backend", f"must be one of {BACKENDS}, got {backend!r}")
+    if warm_start is not None and not isinstance(warm_start, Ellipse):
+        raise InvalidArgument("warm_start", f"must be an Ellipse or None, got {type(warm_start).__name__}")
     rb = as_scalar(r_lower_bound, "r_lower_bound", low=1.0, high=1e8)
     fp = scene.footprint
     inside = fp.contains(scene.obstacles)
@@ -214,10 +218,12 @@ def safety_filter(scene: LocalScene, *, backend: str = "reference", r_lower_boun
     if backend == "structured":
         from .structured import solve_structured
 
-        res = solve_structured(fp.vertices, scene.obstacles, scene.grid, scene.goal)
+        res = solve_structured(fp.vertices, scene.obstacles, scene.grid, scene.goal,
+                               warm=None if warm_start is None else np.array(warm_start.coefficients))
         found, reason = ((None, res.status) if res.status != "optimal"
                          else _certify(scene, res.theta))
-        label = f"gap bound {res.gap_bound:.2g}, {res.rounds} round(s), {res.n_constraints} obstacle rows"
+        label = (f"gap bound {res.gap_bound:.2g}, {res.rounds} round(s), {res.n_constraints} obstacle rows, "
+                 f"{res.n_hinges} hinge rows" + (", warm start" if warm_start is not None else ""))
         attempts.append(SolveAttempt("STRUCTURED", label, res.status, res.iterations, res.seconds,
                                      found is not None, reason))
         if found is not None:

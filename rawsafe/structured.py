@@ -8,22 +8,25 @@ slack lambda_j per grid point (the goal's nu is the last one):
                S = P - I >= 0.
 
 A primal-dual interior-point method (Mehrotra predictor-corrector; multipliers z, u, w for the
-linear rows and a 2 x 2 Z for the cone, HKM direction) solves it.  The Newton system is
-(6 + N) + 2N + m + 3 square, but every per-point block is 2 x 2 and diagonal: with
-sigma_j = lambda_j - c_j, a = u/sigma, b = w/lambda, the step in (lambda_j, u_j, w_j) is
-closed-form given dtheta, which leaves
-
-    [H(-log det P) + K_HKM(S, Z) + M^T diag(z/s) M + G^T diag(ab/(a+b)) G] dtheta = rhs
-
-(6 x 6, O(N + m) vectorised work per iteration).  ``optimal`` means the surrogate duality gap
+linear rows and a 2 x 2 Z for the cone, HKM direction) solves it.  Every per-row block of its
+Newton system is 2 x 2 and diagonal, so the step in (lambda_j, u_j, w_j) is closed-form given
+dtheta, which leaves a 6 x 6 system per iteration.  ``optimal`` means the surrogate duality gap
 z.s + u.sigma + w.lambda + <Z, S> is below ``gap_tol`` relative to the objective and the dual
-residual (gradient of the Lagrangian) below 1e-9 relative to its largest term: the reported
-gap is the optimality certificate.
+residual (gradient of the Lagrangian) below 1e-9 relative to its largest term: the reported gap
+is the optimality certificate.
 
-Exact constraint generation: solve with a subset of the obstacle points (the nearest per
-angular sector around the body), add every point with f < 1, repeat until none violates.
-Unbounded scenes (every grid point and the goal strictly at f < -1) are detected on the way;
-their min-trace-P rule is solved by log-barrier path following (``solve_min_trace``).
+Exact row generation keeps the iterations small (a few hundred rows of the ~3000 + m):
+
+* obstacles: solve with a subset (the nearest point per angular sector, plus every point a guess
+  puts below f = WARM_LEVEL), add every point with f <= 1, repeat until none;
+* grid: a guess of theta splits the grid rows by the sign of c_j = f(gamma_j) + 1: rows near 0
+  stay hinges, rows guessed inside are dropped, rows guessed outside merge into one hinge
+  (see :class:`_Reduced`, a lower bound of the objective that is tight where the signs hold);
+  rows whose sign was wrong at the answer become hinges, repeat until every sign holds.
+The guess is the optimum on every COARSE-th grid row (weighted), started from ``warm`` (the previous
+cycle's ellipse moved into this frame) when one is given.  Unbounded scenes (every grid point and
+the goal strictly at f < -1) are detected on the way; their min-trace-P rule is solved by
+log-barrier path following (``solve_min_trace``).
 """
 
 from __future__ import annotations
@@ -40,7 +43,12 @@ MU = 40.0            # barrier parameter growth per outer iteration
 NEWTON_TOL = 1e-5    # centring stops at Newton decrement^2 / 2 below this (objective error ~ this / t)
 MAX_NEWTON = 200
 PD_MAX_ITER = 60
+WARM_STEP = 0.9
 PD_RESIDUAL_TOL = 1e-9   # dual residual relative to its largest term
+WARM_LEVEL = 3.0        # obstacle rows seeded from a guess: f_guess below this
+HINGE_BAND = 1.0        # grid rows kept as hinges: |f_guess + 1| below this
+COARSE = 7              # the cold guess keeps every COARSE-th grid row
+COARSE_TOL = 1e-4       # its relative duality gap
 
 
 @dataclass(frozen=True)
@@ -53,6 +61,7 @@ class StructuredResult:
     iterations: int
     rounds: int
     n_constraints: int
+    n_hinges: int
     seconds: float
     status: str
 
@@ -97,10 +106,15 @@ class _LinearBarrier:
 
 
 def _psd_step(th: np.ndarray, d: np.ndarray) -> float:
-    """Largest s keeping P - I + s dP positive definite (exact for 2 x 2)."""
-    a, b, c = th[0] - 1.0, th[1], th[2] - 1.0
-    da, db, dc = d[0], d[1], d[2]
-    # det(S + s dS) = (a + s da)(c + s dc) - (b + s db)^2 = k2 s^2 + k1 s + k0 > 0
+    """Largest s keeping P - I + s dP positive definite."""
+    return _pd_step((th[0] - 1.0, th[1], th[2] - 1.0), d)
+
+
+def _pd_step(X, dX) -> float:
+    """Largest s keeping the 2 x 2 matrix X + s dX positive definite (exact), both as (x11, x12, x22)."""
+    a, b, c = X[0], X[1], X[2]
+    da, db, dc = dX[0], dX[1], dX[2]
+    # det(X + s dX) = (a + s da)(c + s dc) - (b + s db)^2 = k2 s^2 + k1 s + k0 > 0
     k2, k1, k0 = da * dc - db * db, a * dc + c * da - 2 * b * db, a * c - b * b
     step = _first_positive_root(k2, k1, k0)
     for x, dx in ((a, da), (c, dc)):
@@ -187,173 +201,298 @@ def hinge_objective(th: np.ndarray, G: np.ndarray) -> float:
     return float(np.maximum(0.0, G @ th + 1.0).sum() - math.log(th[0] * th[2] - th[1] ** 2))
 
 
-def _solve_subset(corners, obstacles, G, gap_tol):
-    """Primal-dual interior point with Mehrotra's predictor-corrector on the paper's program."""
-    A = quadric_rows(corners)
-    B = quadric_rows(obstacles) if len(obstacles) else np.zeros((0, 6))
-    M = np.vstack([A, -B])                      # hard rows M theta <= -1
+@dataclass(frozen=True)
+class _Reduced:
+    """The program with the grid rows split by a guessed sign of c_j = f(gamma_j) + 1: rows kept as
+    hinges lambda_j >= max(0, c_j), rows guessed inside (c_j <= 0) dropped, and rows guessed outside
+    (c_j >= 0) merged into one hinge max(0, sum_j c_j), i.e. the mean row with weight |outside|.
+
+    Since max(0, c) >= 0 and sum_j max(0, c_j) >= max(0, sum_j c_j), the reduced objective is a lower
+    bound of the paper's at every theta, equal to it where the guessed signs hold.  So a reduced
+    optimum at which the guessed signs hold is an optimum of the paper's program, and the reduced
+    duality gap bounds the paper's (exact grid generation).
+    """
+
+    M: np.ndarray        # hard rows M theta <= -1 (corners, -obstacles)
+    G: np.ndarray        # hinge rows, c = G theta + 1
+    weight: np.ndarray   # their weights in the objective
+
+    def objective(self, th: np.ndarray) -> float:
+        hinge = self.weight @ np.maximum(0.0, self.G @ th + 1.0)
+        return float(hinge - math.log(th[0] * th[2] - th[1] ** 2))
+
+
+def _solve_reduced(corners: np.ndarray, prob: _Reduced, gap_tol: float, obstacles: np.ndarray,
+                   guess: np.ndarray | None = None):
+    """Primal-dual interior point with Mehrotra's predictor-corrector on a reduced program, started
+    from a strictly feasible theta moved towards ``guess`` (WARM_STEP of the way, at most)."""
     th = _start(corners, obstacles)
     if th is None:
         return None, 0, "no strictly feasible start", math.inf
-    n = len(G)
-    y = _PDPoint(th, np.maximum(G @ th + 1.0, 0.0) + 1.0, 1.0 / (-1.0 - M @ th), np.full(n, 0.5), np.full(n, 0.5),
-                 np.linalg.inv(_mat(th) - np.eye(2)))
+    if guess is not None:
+        d = guess - th
+        rate = prob.M @ d
+        room = -1.0 - prob.M @ th
+        up = rate > 0
+        t = min(1.0, _psd_step(th, d), float((room[up] / rate[up]).min()) if up.any() else 1.0)
+        th = th + WARM_STEP * t * d
     try:
         with np.errstate(divide="raise", invalid="raise", over="raise"):
-            return _mehrotra(M, G, y, gap_tol)
-    except (FloatingPointError, np.linalg.LinAlgError) as exc:
+            return _mehrotra(prob, th, gap_tol)
+    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError, ValueError) as exc:
         return None, 0, f"numerical breakdown ({exc})", math.inf
 
 
-def _mehrotra(M: np.ndarray, G: np.ndarray, y: _PDPoint, gap_tol: float):
-    n_pairs = len(M) + 2 * len(G) + 2                # the 2 x 2 cone counted as 2
-    for it in range(1, PD_MAX_ITER + 1):
-        kkt = _KKT(M, G, y)
-        if (kkt.c < -1.0).all():
-            # every grid point and the goal at f < -1 with the hard constraints strict: t theta stays
-            # feasible for every t > 1 with lambda = nu = 0 while -log det(t P) -> -inf
-            return y.th, it, "unbounded", math.inf
-        eta = kkt.gap(y)
-        small_gap = eta <= gap_tol * max(1.0, abs(hinge_objective(y.th, G)))
-        if small_gap and np.abs(kkt.r_dual).max() <= PD_RESIDUAL_TOL * kkt.r_scale:
-            return y.th, it, "optimal", eta
-        mu = eta / n_pairs
-        zeros_h, zeros_n = np.zeros(len(M)), np.zeros(len(G))
-        aff, ds, dsig = kkt.step(zeros_h, zeros_n, zeros_n, np.zeros((2, 2)))
-        a_aff = kkt.max_step(aff, ds, dsig)
-        gap_aff = kkt.gap(y.moved(aff, a_aff), ds * a_aff, dsig * a_aff, aff.th * a_aff)
-        target = mu * min(1.0, (gap_aff / eta) ** 3)
-        d, ds, dsig = kkt.step(target - ds * aff.z, target - dsig * aff.u, target - aff.lam * aff.w,
-                               target * np.eye(2) - _mat(aff.th) @ aff.Z)
-        y = y.moved(d, 0.99 * kkt.max_step(d, ds, dsig))
-    return y.th, PD_MAX_ITER, "iteration limit", math.inf
+def _mehrotra(prob: _Reduced, th: np.ndarray, gap_tol: float):
+    """The iterations.  Complementary pairs: slacks X = (s, sigma, lambda) of the hard rows
+    (s = -1 - M theta), the hinge rows (sigma = lambda - c) and lambda >= 0, with multipliers
+    Y = (z, u, w); and the cone pair S = P - I, Z.  Every per-row block of the Newton system is
+    closed-form given dtheta (a = u / sigma, b = w / lambda, D = a + b), the cone's is HKM
+    (dZ = S^-1 T - Z - sym(S^-1 dS Z)), leaving
 
+        [H(-log det P) + K_HKM(S, Z) + M^T diag(z/s) M + G^T diag(ab/D) G] dtheta = rhs   (6 x 6).
 
-def _mat(v: np.ndarray) -> np.ndarray:
-    return np.array([[v[0], v[1]], [v[1], v[2]]])
-
-
-def _pvec(X: np.ndarray) -> np.ndarray:
-    """d/d(p11, p12, p22) of <X, P> for symmetric X."""
-    return np.array([X[0, 0], 2.0 * X[0, 1], X[1, 1]])
-
-
-_BASIS = (np.array([[1.0, 0.0], [0.0, 0.0]]), np.array([[0.0, 1.0], [1.0, 0.0]]), np.array([[0.0, 0.0], [0.0, 1.0]]))
-
-
-@dataclass(frozen=True)
-class _PDPoint:
-    th: np.ndarray    # (p11, p12, p22, q1, q2, r)
-    lam: np.ndarray   # slacks of the grid points and the goal
-    z: np.ndarray     # multipliers of the hard rows M theta <= -1
-    u: np.ndarray     # multipliers of G theta + 1 <= lambda
-    w: np.ndarray     # multipliers of lambda >= 0
-    Z: np.ndarray     # 2 x 2 multiplier of P - I >= 0
-
-    def moved(self, d: _PDPoint, step: float) -> _PDPoint:
-        return _PDPoint(*(a + step * b for a, b in zip(
-            (self.th, self.lam, self.z, self.u, self.w, self.Z), (d.th, d.lam, d.z, d.u, d.w, d.Z), strict=True)))
-
-
-class _KKT:
-    """The KKT system at a point, linearised once per iteration (predictor and corrector share it).
-
-    Per grid point the step in (lambda, u, w) is solved for in closed form (sigma = lambda - c,
-    a = u / sigma, b = w / lambda), the cone's by dZ = S^-1 T - Z - sym(S^-1 dS Z) (HKM), leaving
-
-        [H(-log det P) + K_HKM + M^T (Z/S) M + G^T diag(ab/(a+b)) G] dtheta = rhs   (6 x 6).
+    2 x 2 matrices are tuples (x11, x12, x22) of Python floats: numpy's per-call cost dominates here.
     """
+    M, G, wt = prob.M, prob.G, prob.weight
+    m, n = len(M), len(G)
+    MG = np.vstack([M, G])
+    MGt = np.ascontiguousarray(MG.T)
+    f = MG @ th
+    p11, p12, p22 = th[:3].tolist()
+    Z = _inv2(p11 - 1.0, p12, p22 - 1.0)
+    lam = np.maximum(f[m:] + 1.0, 0.0) + 1.0
+    Y = np.concatenate([1.0 / (-1.0 - f[:m]), 0.5 * wt, 0.5 * wt])
+    n_pairs = m + 2 * n + 2                # the 2 x 2 cone counted as 2
+    tv0 = np.zeros(m + 2 * n)
+    for it in range(1, PD_MAX_ITER + 1):
+        f = MG @ th
+        c = f[m:] + 1.0
+        if n == 0 or c.max() < -1.0:
+            # every hinge row at f < -1 with the hard constraints strict: t theta stays feasible for
+            # every t > 1 with lambda = 0 while -log det(t P) -> -inf (the caller checks the other rows)
+            return th, it, "unbounded", math.inf
+        X = np.concatenate([-1.0 - f[:m], lam - c, lam])
+        p11, p12, p22 = th[:3].tolist()
+        S = (p11 - 1.0, p12, p22 - 1.0)
+        Si, Pi = _inv2(*S), _inv2(p11, p12, p22)
+        eta = float(X @ Y) + _dot2(S, Z)
+        Mz, Gu = MGt[:, :m] @ Y[:m], MGt[:, m:] @ Y[m:m + n]
+        r_th = Mz + Gu
+        r_th[:3] -= _pvec(Pi) + _pvec(Z)
+        r_lam = wt - Y[m:m + n] - Y[m + n:]
+        if eta <= gap_tol * max(1.0, abs(prob.objective(th))):
+            scale = 1.0 + max(np.abs(Mz).max(), np.abs(Gu).max(), np.abs(_pvec(Pi)).max(), np.abs(_pvec(Z)).max())
+            if max(np.abs(r_th).max(), np.abs(r_lam).max()) <= PD_RESIDUAL_TOL * scale:
+                return th, it, "optimal", eta
+        R = Y / X                              # (z/s, a, b)
+        D = R[m:m + n] + R[m + n:]
+        W = R[:m + n].copy()
+        W[m:] *= R[m + n:] / D                 # (z/s, ab/D)
+        H = (MGt * W) @ MG
+        H[:3, :3] += _cone_hessian(Si, Z, Pi)
+        dsc = 1.0 / np.sqrt(np.abs(np.diag(H)))   # H spans many orders of magnitude near the optimum
+        nt = _Newton(MG, MGt, m, X, Y, R, D, r_th, r_lam, S, Si, Z, dsc, H * np.outer(dsc, dsc))
+        aff = nt.step(tv0, (0.0, 0.0, 0.0, 0.0))
+        al = nt.max_step(*aff[1:])
+        gap_aff = float((X + al * aff[1]) @ (Y + al * aff[2])) + _dot2(_axpy2(al, aff[3], S), _axpy2(al, aff[4], Z))
+        target = eta / n_pairs * min(1.0, (gap_aff / eta) ** 3)
+        dSdZ = _prod(aff[3], aff[4])
+        dth, dX, dY, dS, dZ = nt.step(target - aff[1] * aff[2],
+                                      (target - dSdZ[0], -dSdZ[1], -dSdZ[2], target - dSdZ[3]))
+        al = 0.99 * nt.max_step(dX, dY, dS, dZ)
+        th = th + al * dth
+        Y = Y + al * dY
+        lam = lam + al * dX[m + n:]
+        Z = _axpy2(al, dZ, Z)
+    return th, PD_MAX_ITER, "iteration limit", math.inf
 
-    def __init__(self, M: np.ndarray, G: np.ndarray, y: _PDPoint) -> None:
-        self.M, self.G, self.y = M, G, y
-        self.c = G @ y.th + 1.0
-        self.s, self.sig, self.S = -1.0 - M @ y.th, y.lam - self.c, _mat(y.th) - np.eye(2)
-        self.Si = np.linalg.inv(self.S)
-        self.a, self.b = y.u / self.sig, y.w / y.lam
-        self.D = self.a + self.b
-        _, _, HP = _logdet3(y.th[0], y.th[1], y.th[2])
-        K = np.stack([_pvec(0.5 * (self.Si @ E @ y.Z + y.Z @ E @ self.Si)) for E in _BASIS], axis=1)
-        self.H = (M.T * (y.z / self.s)) @ M + (G.T * (self.a * self.b / self.D)) @ G
-        self.H[:3, :3] += K - HP
-        parts = (M.T @ y.z, G.T @ y.u, _pvec(np.linalg.inv(_mat(y.th))), _pvec(y.Z))
-        self.r_th = parts[0] + parts[1]
-        self.r_th[:3] -= parts[2] + parts[3]
-        self.r_lam = 1.0 - y.u - y.w
-        self.r_dual = np.concatenate([self.r_th, self.r_lam])   # gradient of the Lagrangian
-        self.r_scale = 1.0 + max(float(np.abs(p).max()) for p in parts)
 
-    def gap(self, y: _PDPoint, ds: float | np.ndarray = 0.0, dsig: float | np.ndarray = 0.0,
-            dth: np.ndarray | None = None) -> float:
-        """z.s + u.sigma + w.lambda + <Z, S> at ``y``, the slacks moved by (ds, dsig, dS(dth))."""
-        S = self.S if dth is None else self.S + _mat(dth)
-        return float((self.s + ds) @ y.z + (self.sig + dsig) @ y.u + y.lam @ y.w + np.trace(S @ y.Z))
+class _Newton:
+    """The Newton system at one iterate, factored once for the predictor and the corrector."""
 
-    def step(self, tau, kappa, omega, T) -> tuple[_PDPoint, np.ndarray, np.ndarray]:
-        """Newton direction for complementarity targets z s = tau, u sigma = kappa, w lambda = omega,
-        S Z = T; also returns the slack steps ds, dsig."""
-        y, s, sig, Si, a, b, D = self.y, self.s, self.sig, self.Si, self.a, self.b, self.D
-        rho = kappa / sig - y.u + omega / y.lam - y.w - self.r_lam
-        SiT = 0.5 * (Si @ T + T.T @ Si)
-        rhs = -self.r_th - self.M.T @ (tau / s - y.z) - self.G.T @ ((kappa / sig - y.u) - a * rho / D)
-        rhs[:3] += _pvec(SiT - y.Z)
-        dth = _solve_scaled(self.H, rhs)
-        Md, Gd = self.M @ dth, self.G @ dth
-        dS = _mat(dth)
-        dlam = (rho + a * Gd) / D
-        dsig = dlam - Gd
-        d = _PDPoint(dth, dlam, (tau - y.z * s + y.z * Md) / s, (kappa / sig - y.u) - a * dsig,
-                     (omega / y.lam - y.w) - b * dlam, SiT - y.Z - 0.5 * (Si @ dS @ y.Z + y.Z @ dS @ Si))
-        return d, -Md, dsig
+    def __init__(self, MG, MGt, m, X, Y, R, D, r_th, r_lam, S, Si, Z, dsc, Hs) -> None:
+        self.MG, self.MGt, self.m, self.n = MG, MGt, m, len(MG) - m
+        self.X, self.Y, self.R, self.D, self.r_th, self.r_lam = X, Y, R, D, r_th, r_lam
+        self.S, self.Si, self.Z, self.dsc, self.Hs = S, Si, Z, dsc, Hs
+        self.a = R[m:m + self.n]
+        self.aD = self.a / D
 
-    def max_step(self, d: _PDPoint, ds: np.ndarray, dsig: np.ndarray) -> float:
-        """Largest step (at most 1 / 0.99) keeping every slack, multiplier, S and Z strictly positive."""
-        y = self.y
-        return min(1.0 / 0.99, _ratio(y.z, d.z), _ratio(y.u, d.u), _ratio(y.w, d.w), _psd_ratio(y.Z, d.Z),
-                   _ratio(self.s, ds), _ratio(self.sig, dsig), _ratio(y.lam, d.lam), _psd_step(y.th, d.th))
+    def step(self, tv: np.ndarray, T: tuple):
+        """Direction for X Y = tv (elementwise) and S Z = T (t11, t12, t21, t22): (dtheta, dX, dY, dS, dZ)."""
+        m, n = self.m, self.n
+        q = tv / self.X - self.Y               # (tau/s - z, kappa/sigma - u, omega/lambda - w)
+        rho = q[m:m + n] + q[m + n:] - self.r_lam
+        v = q[:m + n].copy()
+        v[m:] -= self.aD * rho
+        SiT = _sym_mul(self.Si, T)
+        rhs = -self.r_th - self.MGt @ v
+        rhs[:3] += _pvec(_sub2(SiT, self.Z))
+        dth = self.dsc * np.linalg.solve(self.Hs, self.dsc * rhs)
+        fd = self.MG @ dth
+        Gd = fd[m:]
+        dlam = (rho + self.a * Gd) / self.D
+        dX = np.concatenate([-fd[:m], dlam - Gd, dlam])
+        dS = tuple(dth[:3].tolist())
+        dZ = _sub2(_sub2(SiT, self.Z), _sym_mul3(self.Si, dS, self.Z))
+        return dth, dX, q - self.R * dX, dS, dZ
+
+    def max_step(self, dX, dY, dS, dZ) -> float:
+        """Largest step (at most 1 / 0.99) keeping X, Y, S and Z strictly positive."""
+        return min(1.0 / 0.99, _ratio(self.X, dX), _ratio(self.Y, dY), _pd_step(self.S, dS), _pd_step(self.Z, dZ))
+
+
+def _inv2(a: float, b: float, c: float) -> tuple[float, float, float]:
+    det = a * c - b * b
+    if not det > 0:
+        raise np.linalg.LinAlgError(f"2 x 2 block not positive definite (det {det:.3g})")
+    return (c / det, -b / det, a / det)
+
+
+def _pvec(X: tuple) -> np.ndarray:
+    """d/d(p11, p12, p22) of <X, P> for symmetric X."""
+    return np.array([X[0], 2.0 * X[1], X[2]])
+
+
+def _dot2(A: tuple, B: tuple) -> float:
+    """<A, B> = tr(A B) for symmetric A, B."""
+    return A[0] * B[0] + 2.0 * A[1] * B[1] + A[2] * B[2]
+
+
+def _sub2(A: tuple, B: tuple) -> tuple:
+    return (A[0] - B[0], A[1] - B[1], A[2] - B[2])
+
+
+def _axpy2(t: float, A: tuple, B: tuple) -> tuple:
+    return (B[0] + t * A[0], B[1] + t * A[1], B[2] + t * A[2])
+
+
+def _prod(A: tuple, B: tuple) -> tuple[float, float, float, float]:
+    """A B as (x11, x12, x21, x22) (not symmetric in general)."""
+    return (A[0] * B[0] + A[1] * B[1], A[0] * B[1] + A[1] * B[2], A[1] * B[0] + A[2] * B[1], A[1] * B[1] + A[2] * B[2])
+
+
+def _sym_mul(Si: tuple, T: tuple) -> tuple:
+    """sym(S^-1 T) for T = (t11, t12, t21, t22), not necessarily symmetric."""
+    x11, x12 = Si[0] * T[0] + Si[1] * T[2], Si[0] * T[1] + Si[1] * T[3]
+    x21, x22 = Si[1] * T[0] + Si[2] * T[2], Si[1] * T[1] + Si[2] * T[3]
+    return (x11, 0.5 * (x12 + x21), x22)
+
+
+def _sym_mul3(Si: tuple, dS: tuple, Z: tuple) -> tuple:
+    """sym(S^-1 dS Z)."""
+    x = _prod(Si, dS)
+    x11 = x[0] * Z[0] + x[1] * Z[1]
+    x12 = x[0] * Z[1] + x[1] * Z[2]
+    x21 = x[2] * Z[0] + x[3] * Z[1]
+    x22 = x[2] * Z[1] + x[3] * Z[2]
+    return (x11, 0.5 * (x12 + x21), x22)
+
+
+def _cone_hessian(Si: tuple, Z: tuple, Pi: tuple) -> np.ndarray:
+    """The (p11, p12, p22) block K_HKM + H(-log det P): entry (k, l) is
+    <E_k, sym(S^-1 E_l Z)> + tr(P^-1 E_k P^-1 E_l), with E_k = dP / dp_k (see ``_trace_form``)."""
+    return np.array(_trace_form(Si, Z)) + np.array(_trace_form(Pi, Pi))
+
+
+def _trace_form(A: tuple, B: tuple) -> list:
+    """T_kl = tr(E_k A E_l B) for symmetric 2 x 2 A = (a0, a1, a2), B, and E_1 = e1 e1^T,
+    E_2 = e1 e2^T + e2 e1^T, E_3 = e2 e2^T (symmetric in k, l and in A, B)."""
+    a0, a1, a2 = A
+    b0, b1, b2 = B
+    t12, t23 = a0 * b1 + a1 * b0, a2 * b1 + a1 * b2
+    return [[a0 * b0, t12, a1 * b1], [t12, 2.0 * a1 * b1 + a0 * b2 + a2 * b0, t23], [a1 * b1, t23, a2 * b2]]
 
 
 def _ratio(x: np.ndarray, dx: np.ndarray) -> float:
-    """Largest step keeping x + step dx > 0."""
-    neg = dx < 0
-    return float(np.min(-x[neg] / dx[neg])) if neg.any() else math.inf
-
-
-def _psd_ratio(X: np.ndarray, dX: np.ndarray) -> float:
-    """Largest step keeping the 2 x 2 matrix X + step dX positive definite."""
-    return _psd_step(np.array([X[0, 0] + 1.0, X[0, 1], X[1, 1] + 1.0]), np.array([dX[0, 0], dX[0, 1], dX[1, 1]]))
-
-
-def _solve_scaled(H: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """H^-1 g with symmetric diagonal scaling (H spans many orders of magnitude near the optimum)."""
-    d = 1.0 / np.sqrt(np.abs(np.diag(H)))
-    return d * np.linalg.solve(H * np.outer(d, d), d * g)
+    """Largest step keeping x + step dx > 0, for x > 0: -1 / min(dx / x) if that is negative."""
+    if not len(x):
+        return math.inf
+    lo = float((dx / x).min())
+    return -1.0 / lo if lo < 0 else math.inf
 
 
 def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray, goal: np.ndarray, *,
-                     gap_tol: float = 5e-8, subset: int | None = 512
+                     gap_tol: float = 5e-8, subset: int | None = 64, warm: np.ndarray | None = None
                      ) -> StructuredResult:
-    """The paper's SDP; ``subset`` obstacle points to start constraint generation (None = all)."""
+    """The paper's SDP by exact constraint and grid generation around reduced programs.
+
+    ``warm`` is a guess of theta (the previous cycle's ellipse in this frame): it seeds the obstacle
+    rows (every point it puts below f = WARM_LEVEL) and starts the coarse solve whose optimum guesses
+    the signs of the grid rows.  ``subset`` sectors seed the obstacle rows too (None = all points).
+    Neither changes the answer, only the work done.
+    """
     t0 = time.perf_counter()
     G = np.vstack([quadric_rows(grid), quadric_rows(np.asarray(goal, dtype=float)[None])])
     obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 2)
+    B_all = quadric_rows(obstacles) if len(obstacles) else np.zeros((0, 6))
+    A = quadric_rows(corners)
     active = _initial_subset(corners, obstacles, subset)
-    iters = rounds = 0
+    warm = None if warm is None or not np.all(np.isfinite(warm)) else np.asarray(warm, dtype=float)
+    if warm is not None and len(obstacles):
+        active |= B_all @ warm < WARM_LEVEL
+    guess, k = _coarse_guess(A, B_all, active, G, corners, obstacles, warm)
+    if guess is not None and len(obstacles):
+        active |= B_all @ guess < WARM_LEVEL
+    return _generate(corners, obstacles, A, B_all, G, active, guess, gap_tol, k, t0)
+
+
+def _generate(corners, obstacles, A, B_all, G, active, guess, gap_tol, iters, t0) -> StructuredResult:
+    """Row generation from a guess of theta: solve the reduced program, add the obstacle rows it violates
+    and the grid rows whose guessed sign is wrong, repeat until none (see the module docstring)."""
+    c = G @ guess + 1.0 if guess is not None else np.zeros(len(G))
+    hinge = np.abs(c) < HINGE_BAND
+    outside = ~hinge & (c > 0)
+    rounds = 0
+
+    def result(th, status, objective=math.nan, gap=math.inf):
+        return StructuredResult(th, objective, gap, iters, rounds, int(active.sum()), int(hinge.sum()),
+                                time.perf_counter() - t0, status)
+
     while True:
         rounds += 1
-        th, k, status, gap = _solve_subset(corners, obstacles[active], G, gap_tol)
+        prob = _reduced(A, B_all[active], G, hinge, outside)
+        th, k, status, gap = _solve_reduced(corners, prob, gap_tol, obstacles[active], guess)
         iters += k
-        if th is None or status != "optimal":
-            return StructuredResult(np.full(6, np.nan) if th is None else th, math.nan, math.inf, iters, rounds,
-                                    int(active.sum()), time.perf_counter() - t0, status)
-        f_all = quadric_rows(obstacles) @ th if len(obstacles) else np.zeros(0)
+        if th is None or status not in ("optimal", "unbounded"):
+            return result(np.full(6, np.nan) if th is None else th, status)
+        c = G @ th + 1.0
+        f_all = B_all @ th
         violated = (f_all <= 1.0) & ~active
-        if not violated.any():
-            # the points left out are strictly feasible at theta, so theta and the multipliers of the
-            # subset problem (zero for the others) certify the same gap for the full problem
-            return StructuredResult(th, hinge_objective(th, G), gap, iters, rounds, int(active.sum()),
-                                    time.perf_counter() - t0, status)
-        worst = np.argsort(np.where(violated, f_all, np.inf))[: max(16, int(violated.sum() // 4))]
-        active[worst[violated[worst]]] = True
+        if status == "unbounded":
+            wrong = ~hinge & (c >= -1.0)
+        else:
+            wrong = ~hinge & np.where(outside, c < 0.0, c > 0.0)
+        if not violated.any() and not wrong.any():
+            # every point left out is strictly feasible at theta and every guessed sign holds, so the
+            # reduced program's certificate holds for the paper's: theta and its multipliers (zero for
+            # the rows left out) give the same duality gap; an unbounded ray stays one
+            if status == "unbounded":
+                return result(th, status)
+            return result(th, status, hinge_objective(th, G), gap)
+        hinge |= wrong | (np.abs(c) < HINGE_BAND)
+        outside &= ~hinge
+        if violated.any():
+            worst = np.argsort(np.where(violated, f_all, np.inf))[: max(16, int(violated.sum() // 4))]
+            active[worst[violated[worst]]] = True
+
+
+def _reduced(A: np.ndarray, B: np.ndarray, G: np.ndarray, hinge: np.ndarray, outside: np.ndarray) -> _Reduced:
+    rows, weight = G[hinge], np.ones(int(hinge.sum()))
+    if outside.any():
+        rows, weight = np.vstack([rows, G[outside].mean(axis=0)]), np.r_[weight, float(outside.sum())]
+    return _Reduced(np.vstack([A, -B]), rows, weight)
+
+
+def _coarse_guess(A, B_all, active, G, corners, obstacles, warm):
+    """theta optimal for a weighted subsample of the grid (every COARSE-th row), the seeded obstacle rows
+    and the goal at full weight: a guess of the signs of the grid rows, nothing more."""
+    n = len(G) - 1
+    pick = np.r_[np.arange(0, n, COARSE), n]
+    weight = np.r_[np.full(len(pick) - 1, n / (len(pick) - 1)), 1.0]
+    prob = _Reduced(np.vstack([A, -B_all[active]]), G[pick], weight)
+    th, k, status, _ = _solve_reduced(corners, prob, COARSE_TOL, obstacles[active], warm)
+    return (th if th is not None and np.all(np.isfinite(th)) else None), k
 
 
 def _initial_subset(corners: np.ndarray, obstacles: np.ndarray, subset: int | None) -> np.ndarray:
@@ -389,7 +528,7 @@ def solve_min_trace(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray
     bar = _LinearBarrier(M, h, np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0]))
     th, iters = _phase_one(np.array(start, dtype=float), M[:-1], h[:-1], r_lower_bound)
     if th is None or not bar.inside(th):
-        return StructuredResult(np.full(6, np.nan), math.nan, math.inf, iters, 1, len(obstacles),
+        return StructuredResult(np.full(6, np.nan), math.nan, math.inf, iters, 1, len(obstacles), len(grid) + 1,
                                 time.perf_counter() - t0, "no strictly feasible start with r > -rb")
     t, status = bar.nbar / (th[0] + th[2]), "barrier parameter overflow"
     while t < 1e16:
@@ -403,7 +542,7 @@ def solve_min_trace(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray
             break
         t *= MU
     return StructuredResult(th, float(th[0] + th[2]), bar.nbar / t if status == "optimal" else math.inf, iters, 1,
-                            len(obstacles), time.perf_counter() - t0, status)
+                            len(obstacles), len(grid) + 1, time.perf_counter() - t0, status)
 
 
 def _phase_one(th: np.ndarray, M: np.ndarray, h: np.ndarray, rb: float) -> tuple[np.ndarray | None, int]:

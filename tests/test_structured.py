@@ -4,16 +4,8 @@ import numpy as np
 import pytest
 
 from rawsafe import InfeasibleScene, LocalScene, safety_filter
+from rawsafe._agreement import compare_many
 from rawsafe._scenes import corpus, random_scene
-
-
-def assert_agree(ref, st, scene):
-    assert st.verdict.safe and ref.verdict.safe
-    rel = abs(st.objective - ref.objective) / max(1.0, abs(ref.objective))
-    assert rel <= 1e-7, rel
-    differ = ref.feasible != st.feasible
-    near_one = (np.abs(ref.lam - 1) <= 1e-6) | (np.abs(st.lam - 1) <= 1e-6)
-    assert not (differ & ~near_one).any()
 
 
 def degenerate_scenes(rng):
@@ -36,24 +28,32 @@ AGREEMENT_CORPUS = 500
 
 @pytest.mark.slow
 def test_agreement_on_a_seeded_corpus():
-    """500 scenes (0-1500 points plus degenerate ones): the structured back-end agrees with the reference."""
+    """500 scenes (0-5000 points plus degenerate ones): the structured back-end agrees with the reference
+    (objective within 1e-7 relative, masks equal except at lambda_j within 1e-6 of 1), both certified.
+    Where the reference chain fell back to SCS its objective is only ~1e-6 accurate (scene 384:
+    9.0e-7 above a structured answer certified to 6e-9), so there the structured one must not be worse."""
     rng = np.random.default_rng(7007)
     scenes = degenerate_scenes(rng)
-    scenes += corpus(7007, AGREEMENT_CORPUS - len(scenes), low=0, high=1500)
+    scenes += corpus(7007, AGREEMENT_CORPUS - len(scenes), low=0, high=5000)
     assert len(scenes) == AGREEMENT_CORPUS
-    for scene in scenes:
-        try:
-            ref = safety_filter(scene)
-        except InfeasibleScene:
-            with pytest.raises(InfeasibleScene):
-                safety_filter(scene, backend="structured")
+    results = compare_many(scenes, workers=2)
+    assert max(r.points for r in results) > 4500
+    for k, r in enumerate(results):
+        assert r.infeasible in ("", "both"), (k, r)
+        if r.infeasible:
             continue
-        st = safety_filter(scene, backend="structured")
-        assert st.verdict.safe
-        if ref.report.paper_optimum:
-            assert_agree(ref, st, scene)
+        assert r.safe, (k, r)
+        if r.paper_optimum:
+            if r.reference_solver == "CLARABEL":
+                assert abs(r.relative_error) <= 1e-7 and r.mask_mismatch == 0, (k, r)
+            else:  # SCS, the chain's last resort, is accurate to ~1e-6: the structured answer may be better
+                assert r.relative_error <= 1e-7, (k, r)
+            assert r.structured_answered, (k, r)     # a fallback to the reference would agree trivially
         else:  # no minimiser of the paper's program (unbounded): nothing to agree on but safety
-            assert st.report.attempts[0].status == "unbounded" and not st.report.paper_optimum
+            assert r.first_status == "unbounded", (k, r)
+    # unbounded scenes whose goal lies too far for r >= -100 are the one case left to the reference
+    left = [k for k, r in enumerate(results) if not r.infeasible and not r.structured_answered]
+    assert all(not results[k].paper_optimum for k in left)
 
 
 def test_structured_reports_gap_and_constraint_generation():
@@ -75,3 +75,51 @@ def test_unknown_backend():
 
     with pytest.raises(InvalidArgument, match="backend"):
         safety_filter(LocalScene.build([], goal=[1.0, 0.0]), backend="fast")
+
+
+def test_a_warm_start_changes_the_work_not_the_answer():
+    """Good, poor and absurd guesses (the previous cycle's ellipse, another scene's, a far-off circle)
+    give the same optimum; grid rows whose guessed sign was wrong are added until every sign holds."""
+    from rawsafe import Ellipse
+
+    rng = np.random.default_rng(11)
+    scenes = [random_scene(rng, n) for n in (20, 300, 1500)]
+    cold = [safety_filter(s, backend="structured") for s in scenes]
+    far = Ellipse([[1.0, 0.0], [0.0, 1.0]], [-40.0, 0.0], 399.0)    # a unit circle about (20, 0)
+    for k, (scene, c) in enumerate(zip(scenes, cold, strict=True)):
+        for guess in (c.ellipse, cold[(k + 1) % 3].ellipse, far):
+            w = safety_filter(scene, backend="structured", warm_start=guess)
+            a = w.report.attempts[0]
+            assert a.solver == "STRUCTURED" and a.accepted and "warm start" in a.settings
+            assert abs(w.objective - c.objective) <= 1e-7 * abs(c.objective)
+            assert (w.feasible == c.feasible).all()
+
+
+def test_grid_generation_repairs_a_wrong_guess():
+    """Row generation from guesses whose grid signs are wrong (every row outside; the unit circle about the
+    body; a far-off circle): wrong rows become hinges, violated obstacles rows, until the answer is the
+    paper's optimum, the same as from the coarse guess."""
+    import time
+
+    from rawsafe.sdp import quadric_rows
+    from rawsafe.structured import _generate, _initial_subset, solve_structured
+
+    scene = random_scene(np.random.default_rng(5), 200)
+    fp = scene.footprint.vertices
+    full = solve_structured(fp, scene.obstacles, scene.grid, scene.goal)
+    A, B = quadric_rows(fp), quadric_rows(scene.obstacles)
+    G = np.vstack([quadric_rows(scene.grid), quadric_rows(scene.goal[None])])
+    guesses = ([0, 0, 0, 0, 0, 50.0], [1, 0, 1, 0, 0, -1.0], [1, 0, 1, -40.0, 0, 399.0])
+    for guess in map(np.array, guesses):
+        active = _initial_subset(fp, scene.obstacles, 8)
+        res = _generate(fp, scene.obstacles, A, B, G, active, guess, 5e-8, 0, time.perf_counter())
+        assert res.status == full.status == "optimal"
+        assert res.rounds > 1
+        assert abs(res.objective - full.objective) <= 1e-7 * abs(full.objective)
+
+
+def test_warm_start_must_be_an_ellipse():
+    from rawsafe import InvalidArgument
+
+    with pytest.raises(InvalidArgument, match="warm_start"):
+        safety_filter(LocalScene.build([], goal=[1.0, 0.0]), backend="structured", warm_start=[1.0, 0.0])
