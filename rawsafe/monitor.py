@@ -308,11 +308,12 @@ def _decide(e: Ellipse, g: Geometry) -> tuple[str, int | None]:
     return _arc_decision(e, g)
 
 
-def decide_geometry(e: Ellipse, geometries: Sequence[Geometry]) -> Check:
-    """Check f on already-built geometries (what a certificate records)."""
+def decide_geometry(e: Ellipse, geometries: Sequence[Geometry], _safe: frozenset[int] = frozenset()) -> Check:
+    """Check f on already-built geometries (what a certificate records).  ``_safe``: indices this
+    module has just decided "safe" on these very objects (``safe_duration``), not decided twice."""
     worst = -math.inf
     for i, g in enumerate(geometries):
-        status, k = _decide(e, g)
+        status, k = ("safe", None) if i in _safe else _decide(e, g)
         worst = max(worst, float(_float_profile(e, g).max()))
         if status != "safe":
             return Check("motion_inside", False, -max(worst, 0.0), "f units (-max f, sampled)", True,
@@ -368,36 +369,41 @@ def safe_duration(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Moti
     body is already outside f <= 0 at the start.
     """
     motions = _as_motions(motions)
-    kept: list[Motion] = []
+    kept: list[tuple[Motion, Geometry]] = []
     elapsed = 0.0
     for m in motions:
         budget = t_max - elapsed
         if budget <= 0:
             break
         cand = m.truncated(budget)
-        if cand.length > 0 and not _geometry_safe(ellipse, footprint, cand):
-            cand = _certified_prefix(ellipse, footprint, cand)
+        g = motion_geometry(footprint, cand)
+        if cand.length > 0 and _decide(ellipse, g)[0] != "safe":
+            cand, g = _certified_prefix(ellipse, footprint, cand)
             if cand.length > 0:
-                kept.append(cand)
+                kept.append((cand, g))
                 elapsed += cand.duration
             break
-        kept.append(cand)
+        kept.append((cand, g))
         elapsed += cand.duration
     if not kept:
-        kept = [motions[0].truncated(0.0)]
-    return elapsed, check_motion(ellipse, footprint, kept)
+        return elapsed, check_motion(ellipse, footprint, [motions[0].truncated(0.0)])
+    # the verdict of check_motion on the kept motions, without deciding each geometry a second time
+    # (zero-length candidates were not decided: they are decided now)
+    done = frozenset(i for i, (m, _) in enumerate(kept) if m.length > 0)
+    ms, geoms = [m for m, _ in kept], [g for _, g in kept]
+    checks = (_continuity(ms), decide_geometry(ellipse, geoms, done))
+    return elapsed, Verdict("motion", checks, {"ellipse": ellipse, "footprint": footprint, "motions": ms,
+                                               "geometries": geoms})
 
 
-def _geometry_safe(e: Ellipse, fp: Footprint, m: Motion) -> bool:
-    return _decide(e, motion_geometry(fp, m))[0] == "safe"
-
-
-def _certified_prefix(e: Ellipse, fp: Footprint, m: Motion) -> Motion:
-    """The longest prefix of m found safe: first float crossing of f = 0, shrunk until exactly certified."""
+def _certified_prefix(e: Ellipse, fp: Footprint, m: Motion) -> tuple[Motion, Geometry]:
+    """The longest prefix of m found safe (and its geometry): first float crossing of f = 0, shrunk until
+    exactly certified; the zero-length prefix if none."""
     prof = _float_profile(e, motion_geometry(fp, m), samples=257)
     above = np.flatnonzero((prof > 0).any(axis=0))
     if prof[:, 0].max() > 0 or (above.size and above[0] == 0):
-        return m.truncated(0.0)
+        zero = m.truncated(0.0)
+        return zero, motion_geometry(fp, zero)
     hi_idx = int(above[0]) if above.size else 256
     lo, hi = m.length * (hi_idx - 1) / 256, m.length * hi_idx / 256
     for _ in range(60):  # float bisection of the first crossing between two samples
@@ -410,7 +416,9 @@ def _certified_prefix(e: Ellipse, fp: Footprint, m: Motion) -> Motion:
     length = lo * (1 - ROOT_SHRINK)
     for _ in range(64):
         cand = m.truncated(length)
-        if _geometry_safe(e, fp, cand):
-            return cand
+        g = motion_geometry(fp, cand)
+        if _decide(e, g)[0] == "safe":
+            return cand, g
         length *= 0.5
-    return m.truncated(0.0)
+    zero = m.truncated(0.0)
+    return zero, motion_geometry(fp, zero)
