@@ -155,7 +155,9 @@ STAGES = ("sensing", "features", "sdp", "monitor", "policy", "path", "delta_t")
 
 def bench_planner() -> str:
     """Per-stage medians of every planning cycle of one episode on the default world: sound, paper-faithful
-    RAW and AWGS."""
+    RAW (also with the previous cycle's ellipse as warm start) and AWGS."""
+    import dataclasses
+
     from .planner import run_episode
     from .scenario import default_scenario_path, load_scenario
 
@@ -163,16 +165,18 @@ def bench_planner() -> str:
     lines = ["| planning cycle (default world) | steps | " + " | ".join(STAGES) + " | total median ms | total p95 ms |",
              "|---|---:|" + "---:|" * (len(STAGES) + 2)]
     totals = {}
-    for mode in ("sound", "raw", "awgs"):
-        res = run_episode(sc.world, sc.start, sc.goal, sc.config(mode))
+    for label, mode, warm in (("sound", "sound", False), ("raw", "raw", False), ("raw, warm start", "raw", True),
+                              ("awgs", "awgs", False)):
+        res = run_episode(sc.world, sc.start, sc.goal, dataclasses.replace(sc.config(mode), warm_start=warm))
         per = {k: [s.timings_ms.get(k, 0.0) for s in res.steps] for k in STAGES}
         tot = [sum(s.timings_ms.values()) for s in res.steps]
-        totals[mode] = float(np.median(tot))
-        lines.append(f"| {mode} ({res.status}) | {len(res.steps)} | "
+        totals[label] = float(np.median(tot))
+        lines.append(f"| {label} ({res.status}) | {len(res.steps)} | "
                      + " | ".join(f"{np.median(per[k]):.1f}" for k in STAGES)
                      + f" | {np.median(tot):.1f} | {np.percentile(tot, 95):.1f} |")
+    warm = totals["raw, warm start"] / totals["raw"]
     lines.append(f"RAW / AWGS cycle time (same run): {totals['raw'] / totals['awgs']:.1f}x, sound / RAW "
-                 f"{totals['sound'] / totals['raw']:.1f}x; "
+                 f"{totals['sound'] / totals['raw']:.1f}x, warm / cold start {warm:.2f}x; "
                  "the paper reports 98.36 +- 8.68 ms per RAW step (MATLAB/CVX).")
     return "\n".join(lines)
 

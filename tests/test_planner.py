@@ -69,3 +69,26 @@ def test_world_frame_rounding_does_not_stop_the_robot():
     sc = load_scenario(Path(__file__).parent / "data" / "world_frame_rounding.json")
     res = run_episode(sc.world, sc.start, sc.goal, sc.config())
     assert res.status == "step-limit" and all(s.safe for s in res.steps)
+
+
+def test_warm_start_drives_the_same_episode():
+    """The previous cycle's ellipse as warm start changes the solver's work, not the answers: same poses."""
+    import dataclasses
+
+    sc = load_scenario(default_scenario_path())
+    cold = run_episode(sc.world, sc.start, sc.goal, sc.config("raw"))
+    warm = run_episode(sc.world, sc.start, sc.goal, dataclasses.replace(sc.config("raw"), warm_start=True))
+    assert warm.status == cold.status == "reached" and len(warm.steps) == len(cold.steps)
+    for a, b in zip(cold.steps, warm.steps, strict=True):
+        assert max(abs(u - v) for u, v in zip(a.pose, b.pose, strict=True)) <= 1e-6
+    assert any("warm start" in s.solve["attempts"][0]["settings"] for s in warm.steps[1:] if s.solve)
+
+
+def test_an_ellipse_moved_into_a_pose_frame_and_back_is_unchanged():
+    from rawsafe import Ellipse
+    from rawsafe.planner import _in_frame
+
+    e = Ellipse([[2.0, 0.3], [0.3, 1.5]], [0.1, -0.2], -3.0)
+    pose = Pose(3.0, -1.5, 0.7)
+    back = _in_frame(e.transformed(*pose.as_tuple()), pose)
+    assert abs(back.P - e.P).max() < 1e-12 and abs(back.q - e.q).max() < 1e-12 and abs(back.r - e.r) < 1e-12
