@@ -30,15 +30,20 @@ def random_scene(rng: np.random.Generator, n_points: int, *, fov: FieldOfView | 
         b = a + rng.uniform(-3, 3, 2)
         t = rng.uniform(0, 1, cnt)[:, None]
         pts.append(a + t * (b - a))
-    while sum(len(p) for p in pts) < n_points:
-        pts.append(_sector_point(rng, fov)[None])
+    have = sum(len(p) for p in pts)
+    if have < n_points:
+        pts.append(_sector_points(rng, fov, n_points - have))
     cloud = np.concatenate(pts)[:n_points] if n_points else np.zeros((0, 2))
     keep = (np.abs(cloud) > 0.5 + clearance).any(axis=1)
     cloud = cloud[keep]
-    while len(cloud) < n_points:
-        p = _sector_point(rng, fov)
-        if (np.abs(p) > 0.5 + clearance).any():
-            cloud = np.vstack([cloud, p])
+    while len(cloud) < n_points:  # refill with the first draws outside the clearance box
+        state = rng.bit_generator.state
+        trial = _sector_points(rng, fov, 2 * (n_points - len(cloud)) + 8)
+        ok = np.flatnonzero((np.abs(trial) > 0.5 + clearance).any(axis=1))[: n_points - len(cloud)]
+        rng.bit_generator.state = state       # draw exactly as many as the point-by-point loop did
+        used = int(ok[-1]) + 1 if len(ok) == n_points - len(cloud) else len(trial)
+        trial = _sector_points(rng, fov, used)
+        cloud = np.vstack([cloud, trial[(np.abs(trial) > 0.5 + clearance).any(axis=1)]])
     cloud = np.unique(cloud, axis=0)
     dist = rng.uniform(5, 60)
     ang = rng.uniform(-math.pi, math.pi)
@@ -47,9 +52,14 @@ def random_scene(rng: np.random.Generator, n_points: int, *, fov: FieldOfView | 
 
 
 def _sector_point(rng: np.random.Generator, fov: FieldOfView) -> np.ndarray:
-    r = rng.uniform(0.6, 1.2 * fov.radius)
-    a = rng.uniform(-fov.half_angle, fov.half_angle)
-    return np.array([r * math.cos(a), r * math.sin(a)])
+    return _sector_points(rng, fov, 1)[0]
+
+
+def _sector_points(rng: np.random.Generator, fov: FieldOfView, k: int) -> np.ndarray:
+    """k points uniform in (range, bearing) over the sector, drawn range then bearing per point."""
+    draws = rng.uniform(np.tile([0.6, -fov.half_angle], k), np.tile([1.2 * fov.radius, fov.half_angle], k))
+    r, a = draws[0::2], draws[1::2]
+    return np.stack([r * np.cos(a), r * np.sin(a)], axis=1)
 
 
 def corpus(seed: int, count: int, low: int = 20, high: int = 1000) -> list[LocalScene]:

@@ -229,15 +229,18 @@ def safety_filter(scene: LocalScene, *, backend: str = "reference", r_lower_boun
         if found is not None:
             return _result(scene, found[0], found[1], SolveReport(tuple(attempts), "paper", True, found[2]))
         if res.status == "unbounded":
-            from .structured import solve_min_trace
+            from .structured import R_BOUND_INFEASIBLE, solve_min_trace
 
-            program = "unbounded scene: min trace P"
-            res = solve_min_trace(fp.vertices, scene.obstacles, scene.grid, scene.goal, res.theta, rb)
-            found, reason = (None, res.status) if res.status != "optimal" else _certify(scene, res.theta)
-            attempts.append(SolveAttempt("STRUCTURED", f"{program}; gap bound {res.gap_bound:.2g}", res.status,
-                                         res.iterations, res.seconds, found is not None, reason))
-            if found is not None:
-                return _result(scene, found[0], found[1], SolveReport(tuple(attempts), program, False, found[2]))
+            ray = res.theta
+            for program, soft in (("unbounded scene: min trace P", False), ("unbounded scene: min trace P + nu", True)):
+                res = solve_min_trace(fp.vertices, scene.obstacles, scene.grid, scene.goal, ray, rb, soft_goal=soft)
+                found, reason = (None, res.status) if res.status != "optimal" else _certify(scene, res.theta)
+                attempts.append(SolveAttempt("STRUCTURED", f"{program}; gap bound {res.gap_bound:.2g}", res.status,
+                                             res.iterations, res.seconds, found is not None, reason))
+                if found is not None:
+                    return _result(scene, found[0], found[1], SolveReport(tuple(attempts), program, False, found[2]))
+                if res.status != R_BOUND_INFEASIBLE:  # the soft rule is for a goal too far for r >= -rb only
+                    break
             return _reference(scene, rb, chain, attempts, known_unbounded=True)
         return _reference(scene, rb, chain, attempts)
     return _reference(scene, rb, chain, attempts)

@@ -31,6 +31,7 @@ log-barrier path following (``solve_min_trace``).
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -39,13 +40,11 @@ import numpy as np
 
 from .sdp import quadric_rows
 
-MU = 40.0            # barrier parameter growth per outer iteration
-NEWTON_TOL = 1e-5    # centring stops at Newton decrement^2 / 2 below this (objective error ~ this / t)
-MAX_NEWTON = 200
 PD_MAX_ITER = 60
 WARM_STEP = 0.9
 PD_RESIDUAL_TOL = 1e-9   # dual residual relative to its largest term
-WARM_LEVEL = 3.0        # obstacle rows seeded from a guess: f_guess below this
+WARM_LEVEL = 3.0        # obstacle rows seeded from a guess: f_guess below this,
+WARM_ROWS = 128         # at most this many of the lowest
 HINGE_BAND = 1.0        # grid rows kept as hinges: |f_guess + 1| below this
 COARSE = 7              # the cold guess keeps every COARSE-th grid row
 COARSE_TOL = 1e-4       # its relative duality gap
@@ -64,45 +63,6 @@ class StructuredResult:
     n_hinges: int
     seconds: float
     status: str
-
-
-def _logdet3(a: float, b: float, c: float):
-    D = a * c - b * b
-    gD = np.array([c, -2.0 * b, a])
-    HD = np.array([[0.0, 0.0, 1.0], [0.0, -2.0, 0.0], [1.0, 0.0, 0.0]])
-    return math.log(D), gD / D, HD / D - np.outer(gD, gD) / (D * D)
-
-
-class _LinearBarrier:
-    """Barrier for min cost . theta s.t. M theta < h, P - I > 0 (the unbounded-scene rule of ``rawsafe.sdp``)."""
-
-    def __init__(self, M: np.ndarray, h: np.ndarray, cost: np.ndarray) -> None:
-        self.M, self.h, self.cost = M, h, cost
-        self.nbar = len(M) + 2
-
-    def inside(self, th: np.ndarray) -> bool:
-        a, b, c = th[0] - 1.0, th[1], th[2] - 1.0
-        return bool((self.M @ th < self.h).all()) and a > 0 and a * c - b * b > 0
-
-    def value(self, th: np.ndarray, t: float) -> float:
-        return float(t * (self.cost @ th) - np.log(self.h - self.M @ th).sum()
-                     - math.log((th[0] - 1.0) * (th[2] - 1.0) - th[1] ** 2))
-
-    def derivatives(self, th: np.ndarray, t: float):
-        sl = self.h - self.M @ th
-        _, gS, HS = _logdet3(th[0] - 1.0, th[1], th[2] - 1.0)
-        g = self.M.T @ (1.0 / sl)
-        H = (self.M.T * sl**-2) @ self.M
-        g += t * self.cost
-        g[:3] -= gS
-        H[:3, :3] -= HS
-        return g, H
-
-    def max_step(self, th: np.ndarray, d: np.ndarray) -> float:
-        rate = self.M @ d
-        pos = rate > 0
-        step = float(np.min((self.h - self.M @ th)[pos] / rate[pos])) if pos.any() else math.inf
-        return min(step, _psd_step(th, d))
 
 
 def _psd_step(th: np.ndarray, d: np.ndarray) -> float:
@@ -133,33 +93,6 @@ def _first_positive_root(a: float, b: float, c: float) -> float:
     q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
     roots = [r for r in (q / a, c / q if q != 0 else math.inf) if r > 0]
     return min(roots, default=math.inf)
-
-
-def _centre(bar: _LinearBarrier, th: np.ndarray, t: float) -> tuple[np.ndarray, int, bool]:
-    for k in range(1, MAX_NEWTON + 1):
-        g, H = bar.derivatives(th, t)
-        try:
-            d = -np.linalg.solve(H, g)
-        except np.linalg.LinAlgError:
-            return th, k, False
-        dec2 = float(-(g @ d))
-        if dec2 / 2 <= NEWTON_TOL:
-            return th, k, True
-        step = min(1.0, 0.99 * bar.max_step(th, d))
-        f0 = bar.value(th, t)
-        while step > 1e-12:
-            cand = th + step * d
-            if bar.inside(cand):
-                f1 = bar.value(cand, t)
-                if f1 <= f0 - 0.01 * step * dec2 or abs(f1 - f0) <= 1e-13 * abs(f0):
-                    break
-            step *= 0.5
-        else:
-            return th, k, dec2 / 2 <= 1e-6
-        th = cand
-        if np.abs(th).max() > 1e12:
-            return th, k, False
-    return th, MAX_NEWTON, False
 
 
 def _start(corners: np.ndarray, obstacles: np.ndarray) -> np.ndarray | None:
@@ -213,26 +146,35 @@ class _Reduced:
     duality gap bounds the paper's (exact grid generation).
     """
 
-    M: np.ndarray        # hard rows M theta <= -1 (corners, -obstacles)
+    M: np.ndarray        # hard rows M theta <= h (corners, -obstacles)
     G: np.ndarray        # hinge rows, c = G theta + 1
     weight: np.ndarray   # their weights in the objective
+    h: np.ndarray | None = None             # None: all -1
+    cost: np.ndarray | None = None          # a linear term cost . theta (the unbounded-scene rules)
+    log_det: bool = True                    # the -log det P term
+
+    def bounds(self) -> np.ndarray:
+        return np.full(len(self.M), -1.0) if self.h is None else self.h
 
     def objective(self, th: np.ndarray) -> float:
-        hinge = self.weight @ np.maximum(0.0, self.G @ th + 1.0)
-        return float(hinge - math.log(th[0] * th[2] - th[1] ** 2))
+        value = float(self.weight @ np.maximum(0.0, self.G @ th + 1.0))
+        if self.cost is not None:
+            value += float(self.cost @ th)
+        return value - math.log(th[0] * th[2] - th[1] ** 2) if self.log_det else value
 
 
 def _solve_reduced(corners: np.ndarray, prob: _Reduced, gap_tol: float, obstacles: np.ndarray,
-                   guess: np.ndarray | None = None):
+                   guess: np.ndarray | None = None, start: np.ndarray | None = None):
     """Primal-dual interior point with Mehrotra's predictor-corrector on a reduced program, started
-    from a strictly feasible theta moved towards ``guess`` (WARM_STEP of the way, at most)."""
-    th = _start(corners, obstacles)
+    from a strictly feasible theta (``start``, or a separating ellipse) moved towards ``guess``
+    (WARM_STEP of the way, at most)."""
+    th = _start(corners, obstacles) if start is None else start
     if th is None:
         return None, 0, "no strictly feasible start", math.inf
     if guess is not None:
         d = guess - th
         rate = prob.M @ d
-        room = -1.0 - prob.M @ th
+        room = prob.bounds() - prob.M @ th
         up = rate > 0
         t = min(1.0, _psd_step(th, d), float((room[up] / rate[up]).min()) if up.any() else 1.0)
         th = th + WARM_STEP * t * d
@@ -253,44 +195,50 @@ def _mehrotra(prob: _Reduced, th: np.ndarray, gap_tol: float):
         [H(-log det P) + K_HKM(S, Z) + M^T diag(z/s) M + G^T diag(ab/D) G] dtheta = rhs   (6 x 6).
 
     2 x 2 matrices are tuples (x11, x12, x22) of Python floats: numpy's per-call cost dominates here.
+    The iterate is x = theta - (1, 0, 1, 0, 0, 0), so S = P - I is x[:3] itself: computed as P - I it
+    would lose every digit once the cone is active (P -> I, as in the min-trace rule).
     """
     M, G, wt = prob.M, prob.G, prob.weight
     m, n = len(M), len(G)
     MG = np.vstack([M, G])
     MGt = np.ascontiguousarray(MG.T)
-    f = MG @ th
-    p11, p12, p22 = th[:3].tolist()
-    Z = _inv2(p11 - 1.0, p12, p22 - 1.0)
-    lam = np.maximum(f[m:] + 1.0, 0.0) + 1.0
-    Y = np.concatenate([1.0 / (-1.0 - f[:m]), 0.5 * wt, 0.5 * wt])
+    cost = np.zeros(6) if prob.cost is None else prob.cost
+    ld = 1.0 if prob.log_det else 0.0
+    h = prob.bounds() - M @ _IDENTITY           # rows in x: M x <= h - M e, c = G x + (G e + 1)
+    c0 = G @ _IDENTITY + 1.0
+    x = th - _IDENTITY
+    f = MG @ x
+    Z = _inv2(*x[:3].tolist())
+    lam = np.maximum(f[m:] + c0, 0.0) + 1.0
+    Y = np.concatenate([1.0 / (h - f[:m]), 0.5 * wt, 0.5 * wt])
     n_pairs = m + 2 * n + 2                # the 2 x 2 cone counted as 2
     tv0 = np.zeros(m + 2 * n)
     for it in range(1, PD_MAX_ITER + 1):
-        f = MG @ th
-        c = f[m:] + 1.0
-        if n == 0 or c.max() < -1.0:
+        f = MG @ x
+        c = f[m:] + c0
+        if prob.log_det and (n == 0 or c.max() < -1.0):
             # every hinge row at f < -1 with the hard constraints strict: t theta stays feasible for
             # every t > 1 with lambda = 0 while -log det(t P) -> -inf (the caller checks the other rows)
-            return th, it, "unbounded", math.inf
-        X = np.concatenate([-1.0 - f[:m], lam - c, lam])
-        p11, p12, p22 = th[:3].tolist()
-        S = (p11 - 1.0, p12, p22 - 1.0)
-        Si, Pi = _inv2(*S), _inv2(p11, p12, p22)
+            return x + _IDENTITY, it, "unbounded", math.inf
+        X = np.concatenate([h - f[:m], lam - c, lam])
+        S = tuple(x[:3].tolist())
+        Si, Pi = _inv2(*S), tuple(ld * v for v in _inv2(S[0] + 1.0, S[1], S[2] + 1.0))
         eta = float(X @ Y) + _dot2(S, Z)
         Mz, Gu = MGt[:, :m] @ Y[:m], MGt[:, m:] @ Y[m:m + n]
-        r_th = Mz + Gu
+        r_th = Mz + Gu + cost
         r_th[:3] -= _pvec(Pi) + _pvec(Z)
         r_lam = wt - Y[m:m + n] - Y[m + n:]
-        if eta <= gap_tol * max(1.0, abs(prob.objective(th))):
-            scale = 1.0 + max(np.abs(Mz).max(), np.abs(Gu).max(), np.abs(_pvec(Pi)).max(), np.abs(_pvec(Z)).max())
-            if max(np.abs(r_th).max(), np.abs(r_lam).max()) <= PD_RESIDUAL_TOL * scale:
-                return th, it, "optimal", eta
+        if eta <= gap_tol * max(1.0, abs(prob.objective(x + _IDENTITY))):
+            scale = 1.0 + max(np.abs(Mz).max(), np.abs(Gu).max(), np.abs(_pvec(Pi)).max(), np.abs(_pvec(Z)).max(),
+                              np.abs(cost).max())
+            if max(np.abs(r_th).max(), np.abs(r_lam).max() if n else 0.0) <= PD_RESIDUAL_TOL * scale:
+                return x + _IDENTITY, it, "optimal", eta
         R = Y / X                              # (z/s, a, b)
         D = R[m:m + n] + R[m + n:]
         W = R[:m + n].copy()
         W[m:] *= R[m + n:] / D                 # (z/s, ab/D)
         H = (MGt * W) @ MG
-        H[:3, :3] += _cone_hessian(Si, Z, Pi)
+        H[:3, :3] += _cone_hessian(Si, Z, Pi)       # Pi is 0 without the log det term
         dsc = 1.0 / np.sqrt(np.abs(np.diag(H)))   # H spans many orders of magnitude near the optimum
         nt = _Newton(MG, MGt, m, X, Y, R, D, r_th, r_lam, S, Si, Z, dsc, H * np.outer(dsc, dsc))
         aff = nt.step(tv0, (0.0, 0.0, 0.0, 0.0))
@@ -301,11 +249,14 @@ def _mehrotra(prob: _Reduced, th: np.ndarray, gap_tol: float):
         dth, dX, dY, dS, dZ = nt.step(target - aff[1] * aff[2],
                                       (target - dSdZ[0], -dSdZ[1], -dSdZ[2], target - dSdZ[3]))
         al = 0.99 * nt.max_step(dX, dY, dS, dZ)
-        th = th + al * dth
+        x = x + al * dth
         Y = Y + al * dY
         lam = lam + al * dX[m + n:]
         Z = _axpy2(al, dZ, Z)
-    return th, PD_MAX_ITER, "iteration limit", math.inf
+    return x + _IDENTITY, PD_MAX_ITER, "iteration limit", math.inf
+
+
+_IDENTITY = np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])   # theta of f = |x|^2, i.e. P = I
 
 
 class _Newton:
@@ -430,10 +381,10 @@ def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarra
     active = _initial_subset(corners, obstacles, subset)
     warm = None if warm is None or not np.all(np.isfinite(warm)) else np.asarray(warm, dtype=float)
     if warm is not None and len(obstacles):
-        active |= B_all @ warm < WARM_LEVEL
+        active |= _seed_rows(B_all, warm)
     guess, k = _coarse_guess(A, B_all, active, G, corners, obstacles, warm)
     if guess is not None and len(obstacles):
-        active |= B_all @ guess < WARM_LEVEL
+        active |= _seed_rows(B_all, guess)
     return _generate(corners, obstacles, A, B_all, G, active, guess, gap_tol, k, t0)
 
 
@@ -496,67 +447,151 @@ def _coarse_guess(A, B_all, active, G, corners, obstacles, warm):
 
 
 def _initial_subset(corners: np.ndarray, obstacles: np.ndarray, subset: int | None) -> np.ndarray:
+    """The nearest obstacle point in each of ``subset`` angular sectors about the body (all if None)."""
     m = len(obstacles)
     if subset is None or m <= subset:
         return np.ones(m, dtype=bool)
-    c = corners.mean(axis=0)
-    rel = obstacles - c
+    rel = obstacles - corners.mean(axis=0)
     dist = np.hypot(rel[:, 0], rel[:, 1])
     sector = ((np.arctan2(rel[:, 1], rel[:, 0]) + math.pi) / (2 * math.pi) * subset).astype(int) % subset
-    active = np.zeros(m, dtype=bool)
-    order = np.lexsort((dist, sector))
-    first = np.ones(m, dtype=bool)
-    first[1:] = sector[order][1:] != sector[order][:-1]
-    active[order[first]] = True
-    return active
+    nearest = np.full(subset, np.inf)
+    np.minimum.at(nearest, sector, dist)
+    return dist == nearest[sector]
+
+
+def _seed_rows(B_all: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Obstacle rows a guess puts below f = WARM_LEVEL, at most WARM_ROWS of the lowest."""
+    f = B_all @ theta
+    low = np.flatnonzero(f < WARM_LEVEL)
+    if len(low) > WARM_ROWS:
+        low = low[np.argpartition(f[low], WARM_ROWS)[:WARM_ROWS]]
+    seed = np.zeros(len(B_all), dtype=bool)
+    seed[low] = True
+    return seed
 
 
 def solve_min_trace(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray, goal: np.ndarray,
-                    start: np.ndarray, r_lower_bound: float, *, gap_tol: float = 5e-8) -> StructuredResult:
-    """The unbounded-scene program of ``rawsafe.sdp``: min trace P with every grid point, the goal and the
-    corners at f <= -1, the obstacles at f >= 1, r >= -r_lower_bound, P >= I.
+                    start: np.ndarray, r_lower_bound: float, *, soft_goal: bool = False,
+                    gap_tol: float = 5e-8) -> StructuredResult:
+    """The unbounded-scene programs of ``rawsafe.sdp``: min trace P with every grid point, the goal and the
+    corners at f <= -1, the obstacles at f >= 1, r >= -r_lower_bound, P >= I; with ``soft_goal``,
+    min trace P + nu with the goal at f <= -1 + nu, nu >= 0 instead (a goal too far for r >= -rb).
 
-    ``start`` must be strictly feasible (the unbounded ray found by ``solve_structured``); the
-    duality-gap bound theta_bar / t certifies the optimum as for the paper's program.
+    ``start`` is the unbounded ray found by ``solve_structured`` (every grid point and the goal
+    strictly inside); scaled, or pushed up in r by a barrier phase one, it starts the same
+    primal-dual method (without the log det term, with a linear cost), whose gap certifies the optimum.
     """
     t0 = time.perf_counter()
     obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 2)
-    rows = [quadric_rows(corners), quadric_rows(grid), quadric_rows(np.asarray(goal, float)[None]),
-            -quadric_rows(obstacles), -np.eye(6)[5:6]]
-    M = np.vstack(rows)
-    h = np.concatenate([-np.ones(len(M) - 1), [r_lower_bound]])
-    bar = _LinearBarrier(M, h, np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0]))
-    th, iters = _phase_one(np.array(start, dtype=float), M[:-1], h[:-1], r_lower_bound)
-    if th is None or not bar.inside(th):
-        return StructuredResult(np.full(6, np.nan), math.nan, math.inf, iters, 1, len(obstacles), len(grid) + 1,
-                                time.perf_counter() - t0, "no strictly feasible start with r > -rb")
-    t, status = bar.nbar / (th[0] + th[2]), "barrier parameter overflow"
-    while t < 1e16:
-        th, k, ok = _centre(bar, th, t)
+    goal_row = quadric_rows(np.asarray(goal, float)[None])
+    G_all = quadric_rows(np.asarray(grid, dtype=float))
+    rows = [quadric_rows(corners)] + ([] if soft_goal else [goal_row]) + [-quadric_rows(obstacles)]
+    fixed = np.vstack(rows + [-np.eye(6)[5:6]])
+    h_fixed = np.concatenate([-np.ones(len(fixed) - 1), [r_lower_bound]])
+    hard = np.vstack([fixed, G_all])
+    h_hard = np.concatenate([h_fixed, -np.ones(len(G_all))])
+    # {f <= -1} is convex: it holds the grid iff it holds the grid's hull vertices; rows the float hull
+    # missed (points within rounding of a facet) are added below when they are violated
+    active = np.zeros(len(G_all), dtype=bool)
+    active[_hull_vertices(np.asarray(grid, dtype=float))] = True
+    ray = np.array(start, dtype=float)
+    th, iters = _scaled_start(ray, hard, h_hard), 0
+    why = "no strictly feasible start"
+    if th is None:   # raise r above -rb: max r over the other rows, from the ray
+        th, iters, why = _highest_r(corners, obstacles, ray, np.vstack([fixed[:-1], G_all[active]]), r_lower_bound)
+    if th is None or not _strictly_feasible(th, hard, h_hard):
+        return StructuredResult(np.full(6, np.nan), math.nan, math.inf, iters, 1, len(obstacles), int(active.sum()),
+                                time.perf_counter() - t0, why)
+    trace = np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])
+    rounds = 0
+    while True:
+        rounds += 1
+        prob = _Reduced(np.vstack([fixed, G_all[active]]), goal_row if soft_goal else np.zeros((0, 6)),
+                        np.ones(1 if soft_goal else 0), np.concatenate([h_fixed, -np.ones(int(active.sum()))]),
+                        trace, False)
+        sol, k, status, gap = _solve_reduced(corners, prob, gap_tol, obstacles, start=th)
         iters += k
-        if not ok:
-            status = "centring failed"
-            break
-        if bar.nbar / t <= gap_tol * (th[0] + th[2]):
-            status = "optimal"
-            break
-        t *= MU
-    return StructuredResult(th, float(th[0] + th[2]), bar.nbar / t if status == "optimal" else math.inf, iters, 1,
-                            len(obstacles), len(grid) + 1, time.perf_counter() - t0, status)
+        ok = sol is not None and status == "optimal"
+        violated = ~active & (G_all @ sol > -1.0) if ok else np.zeros(len(G_all), dtype=bool)
+        if not violated.any():
+            return StructuredResult(sol if sol is not None else np.full(6, np.nan),
+                                    prob.objective(sol) if ok else math.nan, gap if ok else math.inf, iters, rounds,
+                                    len(obstacles), int(active.sum()), time.perf_counter() - t0, status)
+        active |= violated
 
 
-def _phase_one(th: np.ndarray, M: np.ndarray, h: np.ndarray, rb: float) -> tuple[np.ndarray | None, int]:
-    """From a strictly feasible ray point, maximise r (same barrier) until r > -rb holds strictly."""
-    f = M @ th
-    lam_min = 0.5 * (th[0] + th[2]) - math.hypot(0.5 * (th[0] - th[2]), th[1])
-    if (f >= h).any() or lam_min <= 0:
-        return None, 0
-    # scale to margins of about 2 (f scales with theta, and so do the margins and P)
-    th = th * 2.0 * max(float(np.max(h / f)), 1.0 / lam_min)
-    bar = _LinearBarrier(M, h, -np.eye(6)[5])
-    t, iters = 1.0, 0
-    while th[5] <= -rb * (1 - 1e-3) and t < 1e12:
-        th, k, _ = _centre(bar, th, t)
+@functools.lru_cache(maxsize=8)
+def _hull_vertices_cached(key: bytes, n: int) -> np.ndarray:
+    """Andrew's monotone chain; collinear points on an edge are dropped (rows missed through
+    rounding are added back by the caller's check)."""
+    pts = np.frombuffer(key, dtype=float).reshape(n, 2)
+    order = np.lexsort((pts[:, 1], pts[:, 0])).tolist()
+    if n < 3:
+        return np.array(order, dtype=int)
+    xy = pts.tolist()
+
+    def chain(indices: list[int]) -> list[int]:
+        out: list[int] = []
+        for i in indices:
+            while len(out) >= 2:
+                (ax, ay), (bx, by), (cx, cy) = xy[out[-2]], xy[out[-1]], xy[i]
+                if (bx - ax) * (cy - ay) - (by - ay) * (cx - ax) > 0:
+                    break
+                out.pop()
+            out.append(i)
+        return out
+
+    lower, upper = chain(order), chain(order[::-1])
+    return np.array(lower[:-1] + upper[:-1], dtype=int)
+
+
+def _hull_vertices(points: np.ndarray) -> np.ndarray:
+    """Indices of the convex-hull vertices of ``points`` (cached: the FOV grid rarely changes)."""
+    return _hull_vertices_cached(np.ascontiguousarray(points, dtype=float).tobytes(), len(points))
+
+
+def _strictly_feasible(th: np.ndarray, M: np.ndarray, h: np.ndarray) -> bool:
+    return bool((M @ th < h).all()) and th[0] > 1.0 and (th[0] - 1.0) * (th[2] - 1.0) > th[1] ** 2
+
+
+def _scaled_start(ray: np.ndarray, M: np.ndarray, h: np.ndarray) -> np.ndarray | None:
+    """t ray strictly inside {M theta < h, P > I} for some t > 0, or None.  Rows with h < 0 need
+    t > h / (M ray) (M ray < 0 on the ray), rows with h > 0 and M ray > 0 need t < h / (M ray),
+    P > I needs t > 1 / lambda_min(P); the geometric mean of the bounds, with margin, is taken."""
+    f = M @ ray
+    lam_min = 0.5 * (ray[0] + ray[2]) - math.hypot(0.5 * (ray[0] - ray[2]), ray[1])
+    neg = h < 0
+    if lam_min <= 0 or (f[neg] >= 0).any():
+        return None
+    lo = max(float(np.max(h[neg] / f[neg])), 1.0 / lam_min)
+    up = (~neg) & (f > 0)
+    hi = float(np.min(h[up] / f[up])) if up.any() else math.inf
+    if not hi > 4.0 * lo:
+        return None
+    th = ray * (2.0 * lo if math.isinf(hi) else math.sqrt(lo * hi))
+    return th if _strictly_feasible(th, M, h) else None
+
+
+R_BOUND_INFEASIBLE = "r cannot exceed -rb"
+
+
+def _highest_r(corners, obstacles, ray: np.ndarray, M: np.ndarray, rb: float):
+    """Phase one: maximise r subject to M theta <= -1 and P >= I (the same primal-dual method, from the
+    ray scaled to margins of about 2).  Returns (theta strictly feasible with r > -rb (1 - 1e-3), iterations,
+    "") or (None, iterations, why); why is R_BOUND_INFEASIBLE when the maximum, certified to a relative
+    gap of 1e-6, is below that.  r <= f(0) <= -1 since the body holds the origin: the maximum exists."""
+    f = M @ ray
+    lam_min = 0.5 * (ray[0] + ray[2]) - math.hypot(0.5 * (ray[0] - ray[2]), ray[1])
+    if (f >= -1.0).any() or lam_min <= 0:
+        return None, 0, "the ray is not strictly feasible"
+    th = ray * 2.0 * max(float(np.max(-1.0 / f)), 1.0 / lam_min)
+    prob = _Reduced(M, np.zeros((0, 6)), np.zeros(0), None, -np.eye(6)[5], False)
+    iters = 0
+    for tol in (1e-2, 1e-6):   # a loose solve stays central (P - I well away from 0): a good start
+        sol, k, status, _ = _solve_reduced(corners, prob, tol, obstacles, start=th)
         iters += k
-        t *= MU
-    return (th if th[5] > -rb * (1 - 1e-3) else None), iters
+        if sol is None or status != "optimal":
+            return None, iters, f"phase one: {status}"
+        if sol[5] > -rb * (1 - 1e-3):
+            return sol, iters, ""
+    return None, iters, R_BOUND_INFEASIBLE

@@ -43,17 +43,14 @@ def test_agreement_on_a_seeded_corpus():
         if r.infeasible:
             continue
         assert r.safe, (k, r)
+        assert r.structured_answered, (k, r)     # a fallback to the reference would agree trivially
         if r.paper_optimum:
             if r.reference_solver == "CLARABEL":
                 assert abs(r.relative_error) <= 1e-7 and r.mask_mismatch == 0, (k, r)
             else:  # SCS, the chain's last resort, is accurate to ~1e-6: the structured answer may be better
                 assert r.relative_error <= 1e-7, (k, r)
-            assert r.structured_answered, (k, r)     # a fallback to the reference would agree trivially
         else:  # no minimiser of the paper's program (unbounded): nothing to agree on but safety
             assert r.first_status == "unbounded", (k, r)
-    # unbounded scenes whose goal lies too far for r >= -100 are the one case left to the reference
-    left = [k for k, r in enumerate(results) if not r.infeasible and not r.structured_answered]
-    assert all(not results[k].paper_optimum for k in left)
 
 
 def test_structured_reports_gap_and_constraint_generation():
@@ -123,3 +120,20 @@ def test_warm_start_must_be_an_ellipse():
 
     with pytest.raises(InvalidArgument, match="warm_start"):
         safety_filter(LocalScene.build([], goal=[1.0, 0.0]), backend="structured", warm_start=[1.0, 0.0])
+
+
+def test_unbounded_scenes_take_the_reference_rule_with_the_same_value():
+    """Empty clouds: the structured back-end detects the unbounded program and solves the same rule as the
+    reference (min trace P, or min trace P + nu where the goal is too far for r >= -100) to the same value."""
+    rng = np.random.default_rng(7)
+    programs = set()
+    for _ in range(10):
+        scene = random_scene(rng, 0)
+        st, ref = safety_filter(scene, backend="structured"), safety_filter(scene)
+        assert st.report.attempts[-1].solver == "STRUCTURED" and st.report.attempts[0].status == "unbounded"
+        assert st.report.program == ref.report.program and not st.report.paper_optimum
+        soft = "nu" in st.report.program
+        value = [np.trace(r.ellipse.P) + (r.nu if soft else 0.0) for r in (st, ref)]
+        assert abs(value[0] - value[1]) <= 1e-7 * value[1]
+        programs.add(st.report.program)
+    assert programs == {"unbounded scene: min trace P", "unbounded scene: min trace P + nu"}
