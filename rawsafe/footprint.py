@@ -133,10 +133,15 @@ class Footprint:
         """Boolean mask: which body-frame points lie in the closed polygon (float test, for diagnostics)."""
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         a = self.vertices
+        lo, hi = a.min(axis=0), a.max(axis=0)
+        near = np.flatnonzero(((pts >= lo) & (pts <= hi)).all(axis=1))   # only these can be inside
         b = np.roll(a, -1, axis=0)
-        cross = (b[:, 0] - a[:, 0])[None, :] * (pts[:, 1:2] - a[:, 1][None, :]) - \
-                (b[:, 1] - a[:, 1])[None, :] * (pts[:, 0:1] - a[:, 0][None, :])
-        return np.all(cross >= 0, axis=1)
+        p = pts[near]
+        cross = (b[:, 0] - a[:, 0])[None, :] * (p[:, 1:2] - a[:, 1][None, :]) - \
+                (b[:, 1] - a[:, 1])[None, :] * (p[:, 0:1] - a[:, 0][None, :])
+        out = np.zeros(len(pts), dtype=bool)
+        out[near] = np.all(cross >= 0, axis=1)
+        return out
 
 
 def _cross(a: tuple, b: tuple, c: tuple) -> Fraction:

@@ -194,7 +194,11 @@ def check_step(ellipse: Ellipse, footprint: Footprint, pose: Pose, obstacles: np
     >>> check_step(e, Footprint.square(1.0), Pose(0, 0, 0), [[3.0, 0.0]]).safe
     True
     """
-    pts = as_points(obstacles, "obstacles")
+    return _step_verdict(ellipse, footprint, pose, as_points(obstacles, "obstacles"))
+
+
+def _step_verdict(ellipse: Ellipse, footprint: Footprint, pose: Pose, pts: np.ndarray) -> Verdict:
+    """``check_step`` on obstacle points already validated by ``as_points`` (e.g. a LocalScene's)."""
     verts = footprint.at(pose)
     checks = step_checks(ellipse, verts, pts)
     inputs = {"ellipse": ellipse, "footprint": footprint, "pose": pose, "vertices": verts, "obstacles": pts}

@@ -49,7 +49,7 @@ from .ellipse import Ellipse
 from .errors import InfeasibleScene, InvalidArgument, SolverFailed
 from .footprint import Footprint, Pose
 from .grid import FieldOfView
-from .monitor import BODY_LEVEL, OBSTACLE_LEVEL, Verdict, check_step
+from .monitor import BODY_LEVEL, OBSTACLE_LEVEL, Verdict, _step_verdict
 from .tolerances import R_LOWER_BOUND, SCALE_BACKOFF
 
 
@@ -375,7 +375,7 @@ def _certify(scene: LocalScene, theta: np.ndarray) -> tuple[tuple[Ellipse, Verdi
             ellipse = Ellipse([[c[0], c[1]], [c[1], c[2]]], c[3:5], c[5])
         except InvalidArgument as exc:
             return None, f"scaled answer is not an ellipse ({exc})"
-        verdict = check_step(ellipse, scene.footprint, Pose(0.0, 0.0, 0.0), scene.obstacles)
+        verdict = _step_verdict(ellipse, scene.footprint, Pose(0.0, 0.0, 0.0), scene.obstacles)  # validated
         if verdict.safe:
             return (ellipse, verdict, ts), f"scaled by t = 1 + {ts - 1:.3g}"
     return None, "monitor rejected: " + "; ".join(f"{c.name} {c.margin:+.3g}" for c in verdict.failures)

@@ -25,8 +25,9 @@ Exact row generation keeps the iterations small (a few hundred rows of the ~3000
   rows whose sign was wrong at the answer become hinges, repeat until every sign holds.
 The guess is the optimum on every COARSE-th grid row (weighted), started from ``warm`` (the previous
 cycle's ellipse moved into this frame) when one is given.  Unbounded scenes (every grid point and
-the goal strictly at f < -1) are detected on the way; their min-trace-P rule is solved by
-log-barrier path following (``solve_min_trace``).
+the goal strictly at f < -1) are detected on the way; their rules of :mod:`rawsafe.sdp` (min trace P,
+or min trace P + nu for a goal too far for r >= -rb) are solved by the same method with a linear
+cost and no log det term (``solve_min_trace``).
 """
 
 from __future__ import annotations
@@ -478,7 +479,7 @@ def solve_min_trace(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray
     min trace P + nu with the goal at f <= -1 + nu, nu >= 0 instead (a goal too far for r >= -rb).
 
     ``start`` is the unbounded ray found by ``solve_structured`` (every grid point and the goal
-    strictly inside); scaled, or pushed up in r by a barrier phase one, it starts the same
+    strictly inside); scaled, or pushed up in r by a phase one (max r), it starts the same
     primal-dual method (without the log det term, with a linear cost), whose gap certifies the optimum.
     """
     t0 = time.perf_counter()
