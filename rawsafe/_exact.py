@@ -149,6 +149,33 @@ def quadric_sign(P: np.ndarray, q: np.ndarray, r: float, points: np.ndarray, lev
     return values, signs, undecided
 
 
+def filtered_sign(value: Any, magnitude: Any, depth: int) -> Any:
+    """Sign of an expression from its float value and its absolute-value evaluation: +1 / -1 where the
+    error bound gamma_depth * magnitude cannot reach the value, 0 where the caller must decide exactly.
+    ``depth`` must be at least the rounded operations on any path (+1 for rounding the magnitude)."""
+    err = gamma(depth) * magnitude + _TINY
+    return np.where(value > err, 1, np.where(value < -err, -1, 0))
+
+
+#: rounded operations per path, counted in the formulas below, plus slack
+DET2_DEPTH = 6           # p11 * p22 - p12 * p12: 2
+SHIFTED_DET2_DEPTH = 8   # (p11 - 1)(p22 - 1) - p12^2: 3
+SCHUR_GAP_DEPTH = 10     # 4 det(P)(r - level) - q^T adj(P) q: 6
+LINE_END_DEPTH = 14      # a L^2 + b L + c with line_coefficients: 10
+
+
+def schur_gap(p11: Any, p12: Any, p22: Any, q1: Any, q2: Any, r: Any, level: Any) -> Any:
+    """4 det(P) (r - level) - q^T adj(P) q: for det P > 0 it has the sign of Lambda - level
+    (Lambda = r - q^T P^-1 q / 4 = schur_offset), without a division."""
+    return 4 * det2(p11, p12, p22) * (r - level) - (p22 * q1 * q1 - 2 * p12 * q1 * q2 + p11 * q2 * q2)
+
+
+def schur_gap_magnitude(p11: Any, p12: Any, p22: Any, q1: Any, q2: Any, r: Any, level: Any) -> Any:
+    """``schur_gap`` on absolute values (its rounding-error scale)."""
+    a11, a12, a22, b1, b2 = abs(p11), abs(p12), abs(p22), abs(q1), abs(q2)
+    return 4 * (a11 * a22 + a12 * a12) * (abs(r) + abs(level)) + (a22 * b1 * b1 + 2 * a12 * b1 * b2 + a11 * b2 * b2)
+
+
 def fraction_sign(v: Fraction) -> int:
     return (v > 0) - (v < 0)
 

@@ -38,9 +38,11 @@ def as_points(value: object, field: str, *, allow_empty: bool = True, unique: bo
 
 
 def _check_no_duplicates(arr: np.ndarray, field: str) -> None:
-    order = np.lexsort((arr[:, 1], arr[:, 0]))
-    s = arr[order]
-    same = np.all(s[1:] == s[:-1], axis=1)
+    # rows as complex numbers x + iy: numpy sorts those by (x, y), and == compares both parts
+    key = np.ascontiguousarray(arr, dtype=float).view(np.complex128).ravel()
+    order = np.argsort(key, kind="stable")
+    s = key[order]
+    same = s[1:] == s[:-1]
     if same.any():
         k = int(np.argmax(same))
         i, j = sorted((int(order[k]), int(order[k + 1])))

@@ -117,12 +117,23 @@ def _json_float(x: float) -> float | str:
 
 # ------------------------------------------------------------------------ point checks
 def _ellipse_check(e: Ellipse) -> Check:
-    p11, p12, p22 = (Fraction(float(v)) for v in (e.P[0, 0], e.P[0, 1], e.P[1, 1]))
-    pd = p11 > 0 and _exact.det2(p11, p12, p22) > 0
-    geq_identity = p11 - 1 >= 0 and p22 - 1 >= 0 and _exact.det2(p11 - 1, p12, p22 - 1) >= 0
+    """P > 0 and P >= I: p11 > 0, det P > 0, p11 - 1 >= 0, p22 - 1 >= 0 (float subtraction keeps the
+    sign exactly), det(P - I) >= 0 (filtered, rationals where the bound cannot decide)."""
+    p11, p12, p22 = (float(v) for v in (e.P[0, 0], e.P[0, 1], e.P[1, 1]))
+    det_s = _exact.filtered_sign(_exact.det2(p11, p12, p22), abs(p11 * p22) + p12 * p12, _exact.DET2_DEPTH)
+    shifted = (p11 - 1.0) * (p22 - 1.0) - p12 * p12
+    shifted_s = _exact.filtered_sign(shifted, (abs(p11) + 1.0) * (abs(p22) + 1.0) + p12 * p12,
+                                     _exact.SHIFTED_DET2_DEPTH)
+    rational = det_s == 0 or shifted_s == 0
+    if rational:
+        F11, F12, F22 = (Fraction(v) for v in (p11, p12, p22))
+        det_s = _exact.fraction_sign(_exact.det2(F11, F12, F22))
+        shifted_s = _exact.fraction_sign(_exact.det2(F11 - 1, F12, F22 - 1))
+    pd = p11 > 0 and det_s > 0
+    geq_identity = p11 - 1.0 >= 0 and p22 - 1.0 >= 0 and shifted_s >= 0
     margin = float(e.eigenvalues[0]) - 1.0
-    return Check("ellipse_well_formed", bool(pd and geq_identity), margin, "1/m^2 (lambda_min(P) - 1)", True,
-                 "" if geq_identity else "P >= I violated")
+    return Check("ellipse_well_formed", bool(pd and geq_identity), margin, "1/m^2 (lambda_min(P) - 1)",
+                 bool(rational), "" if geq_identity else "P >= I violated")
 
 
 def _inside_check(name: str, e: Ellipse, vertices: np.ndarray, level: float) -> Check:
@@ -150,13 +161,18 @@ def _obstacle_check(e: Ellipse, points: np.ndarray) -> Check:
 
 
 def _gap_check(e: Ellipse) -> Check:
-    lam = e.exact_schur()
-    ok = lam <= BODY_LEVEL  # R2^2 = BODY_LEVEL - Lambda >= 0, hence R1 > R2 >= 0
-    R1sq, R2sq = SAFE_LEVEL - lam, BODY_LEVEL - lam
-    detail = (f"R1={e.R1:.6g}, R2={e.R2:.6g}, R1^2-R2^2={float(R1sq - R2sq):g}"
-              if ok else f"Lambda={float(lam):.6g} > {BODY_LEVEL:g}: that level set is empty")
+    """Lambda <= -1, i.e. (det P > 0, checked at construction) 4 det(P)(r + 1) - q^T adj(P) q <= 0:
+    filtered, rationals where the bound cannot decide."""
+    c = e.coefficients
+    sign = _exact.filtered_sign(_exact.schur_gap(*c, BODY_LEVEL), _exact.schur_gap_magnitude(*c, BODY_LEVEL),
+                                _exact.SCHUR_GAP_DEPTH)
+    rational = sign == 0
+    ok = (e.exact_schur() <= BODY_LEVEL) if rational else bool(sign < 0)  # R2^2 = -1 - Lambda >= 0: R1 > R2 >= 0
+    lam = e.schur
+    detail = (f"R1={e.R1:.6g}, R2={e.R2:.6g}, R1^2-R2^2={SAFE_LEVEL - BODY_LEVEL:g}"
+              if ok else f"Lambda={lam:.6g} > {BODY_LEVEL:g}: that level set is empty")
     margin = e.metric_gap(BODY_LEVEL, SAFE_LEVEL) if ok else -math.inf
-    return Check("level_set_gap", bool(ok), margin, "m (metric gap, levels -1..0)", True, detail)
+    return Check("level_set_gap", bool(ok), margin, "m (metric gap, levels -1..0)", bool(rational), detail)
 
 
 def step_checks(ellipse: Ellipse, vertices: np.ndarray, obstacles: np.ndarray) -> tuple[Check, ...]:
@@ -264,12 +280,26 @@ def _exact_pqr(e: Ellipse) -> tuple[tuple, tuple, Fraction]:
 
 
 def _line_decision(e: Ellipse, g: LineGeometry) -> tuple[bool, int | None]:
-    P, q, r = _exact_pqr(e)
-    d = _exact.to_fractions(g.direction)
-    L = Fraction(g.length)
-    for k, w in enumerate(g.vertices):
-        a, b, c = _exact.line_coefficients(P, q, r, _exact.to_fractions(w), d)
-        if c > 0 or a * L * L + b * L + c > 0:  # convex in s: the maximum sits at an endpoint
+    """f along w_k + s d is convex in s, so it is <= 0 on [0, L] iff c = f(w_k) <= 0 and
+    a L^2 + b L + c <= 0.  Both signs filtered for all vertices at once (the same formula on
+    absolute values bounds the rounding, _exact), rationals for a vertex the bound cannot decide."""
+    p11, p12, p22, q1, q2, r = e.coefficients
+    w, d, L = g.vertices, g.direction, float(g.length)
+    a, b, c = _exact.line_coefficients(((p11, p12), (None, p22)), (q1, q2), r, (w[:, 0], w[:, 1]), d)
+    A, B, C = _exact.line_coefficients(((abs(p11), abs(p12)), (None, abs(p22))), (abs(q1), abs(q2)), abs(r),
+                                       (np.abs(w[:, 0]), np.abs(w[:, 1])), np.abs(d))
+    start = _exact.filtered_sign(c, C, _exact.LINE_END_DEPTH)
+    end = _exact.filtered_sign(a * L * L + b * L + c, A * L * L + B * L + C, _exact.LINE_END_DEPTH)
+    exact = None
+    for k in range(len(w)):
+        if start[k] < 0 and end[k] < 0:
+            continue
+        if start[k] > 0 or end[k] > 0:
+            return False, k
+        exact = exact or (_exact_pqr(e), _exact.to_fractions(d), Fraction(L))
+        (P, q, rf), df, Lf = exact
+        a_, b_, c_ = _exact.line_coefficients(P, q, rf, _exact.to_fractions(w[k]), df)
+        if c_ > 0 or a_ * Lf * Lf + b_ * Lf + c_ > 0:
             return False, k
     return True, None
 

@@ -81,3 +81,48 @@ def test_bernstein_decisions():
     # strictly negative quartic with a positive-looking power basis
     c = [Fraction(-1), Fraction(3), Fraction(-3), Fraction(0), Fraction(0)]
     assert _exact.bernstein_max_nonpositive(c, Fraction(1)) == "safe"  # -1 + 3u - 3u^2 < 0 for all u
+
+
+def test_filtered_matrix_and_gap_checks_fall_back_on_the_boundary():
+    """P = I (det(P - I) = 0) and Lambda = -1 exactly: the float bound cannot decide, rationals do."""
+    import math
+
+    from rawsafe import Ellipse
+    from rawsafe.monitor import _ellipse_check, _gap_check
+
+    on = Ellipse([[1.0, 0.0], [0.0, 1.0]], [0.0, 0.0], -1.0)
+    assert _ellipse_check(on).passed and _ellipse_check(on).exact
+    assert _gap_check(on).passed and _gap_check(on).exact
+    above = Ellipse([[1.0, 0.0], [0.0, 1.0]], [0.0, 0.0], math.nextafter(-1.0, 0.0))  # Lambda just above -1
+    assert not _gap_check(above).passed
+    skew = Ellipse([[2.0, 1.0], [1.0, 2.0]], [0.0, 0.0], -5.0)   # det(P - I) = 0 with P != I
+    assert _ellipse_check(skew).passed and _ellipse_check(skew).exact
+    tilt = Ellipse([[2.0, math.nextafter(1.0, 2.0)], [math.nextafter(1.0, 2.0), 2.0]], [0.0, 0.0], -5.0)
+    assert not _ellipse_check(tilt).passed                           # det(P - I) < 0 by ~2e-16
+    easy = Ellipse([[3.0, 0.5], [0.5, 2.0]], [0.1, -0.2], -9.0)
+    assert _ellipse_check(easy).passed and not _ellipse_check(easy).exact and not _gap_check(easy).exact
+
+
+def test_schur_gap_has_the_sign_of_lambda_minus_level():
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        A = rng.normal(size=(2, 2))
+        P = A @ A.T + 0.1 * np.eye(2)
+        q, r, level = rng.normal(size=2) * 3, float(rng.normal() * 5), float(rng.choice([-1.0, 0.0, 2.5]))
+        F = [Fraction(float(v)) for v in (P[0, 0], P[0, 1], P[1, 1], q[0], q[1], r)]
+        lam = _exact.schur_offset(*F)
+        assert np.sign(_exact.schur_gap(*F, Fraction(level))) == np.sign(lam - Fraction(level))
+
+
+def test_ellipse_positive_definiteness_is_decided_exactly_near_singular():
+    import math
+
+    import pytest
+
+    from rawsafe import Ellipse, InvalidArgument
+
+    with pytest.raises(InvalidArgument, match="positive definite"):
+        Ellipse([[1.0, 1.0], [1.0, 1.0]], [0.0, 0.0], -1.0)               # det = 0
+    Ellipse([[1.0, 1.0], [1.0, math.nextafter(1.0, 2.0)]], [0.0, 0.0], -1.0)  # det = 2^-52 > 0
+    with pytest.raises(InvalidArgument, match="positive definite"):
+        Ellipse([[1.0, math.nextafter(1.0, 2.0)], [math.nextafter(1.0, 2.0), 1.0]], [0.0, 0.0], -1.0)

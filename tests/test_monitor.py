@@ -163,3 +163,44 @@ def test_bad_motion_input():
         ArcMotion(Pose(0, 0, 0), 1.0, 1, 1, 0.0)
     with pytest.raises(InvalidArgument, match="motions"):
         check_motion(Ellipse(np.eye(2), [0, 0], -9), Footprint.square(), [])
+
+
+def _rational_line_decision(e, g):
+    """The line decision in rationals only (what the filtered one must equal)."""
+    from fractions import Fraction
+
+    from rawsafe import _exact
+
+    F = e.exact_coefficients()
+    P, q, r = ((F[0], F[1]), (None, F[2])), (F[3], F[4]), F[5]
+    d, L = _exact.to_fractions(g.direction), Fraction(g.length)
+    for k, w in enumerate(g.vertices):
+        a, b, c = _exact.line_coefficients(P, q, r, _exact.to_fractions(w), d)
+        if c > 0 or a * L * L + b * L + c > 0:
+            return False, k
+    return True, None
+
+
+def test_filtered_line_decision_equals_the_rational_one(unit_square):
+    """Random lines, lines cut at the certified boundary, and lines whose end vertex lies exactly on f = 0."""
+    import math
+
+    from rawsafe.monitor import _line_decision
+
+    rng = np.random.default_rng(8)
+    cases = []
+    for _ in range(200):
+        A = rng.normal(size=(2, 2))
+        e = Ellipse(A @ A.T + np.eye(2), rng.normal(size=2), float(-rng.uniform(2, 30)))
+        m = LineMotion(Pose(*rng.normal(size=2) * 0.3, float(rng.uniform(-math.pi, math.pi))), float(rng.uniform(0, 4)))
+        cases.append((e, m))
+        T, _ = safe_duration(e, unit_square, [m], t_max=10.0)
+        cases += [(e, m.truncated(T)), (e, m.truncated(math.nextafter(T, 10.0)))]
+    touching = Ellipse(np.eye(2), [0.0, 0.0], -1.25)          # (0.5, +-0.5) -> (1, +-0.5): f = 0 exactly
+    beyond = Ellipse(np.eye(2), [0.0, 0.0], math.nextafter(-1.25, 0.0))
+    cases += [(touching, LineMotion(Pose(0, 0, 0), 0.5)), (beyond, LineMotion(Pose(0, 0, 0), 0.5))]
+    for e, m in cases:
+        g = motion_geometry(unit_square, m)
+        assert _line_decision(e, g) == _rational_line_decision(e, g)
+    assert _line_decision(touching, motion_geometry(unit_square, LineMotion(Pose(0, 0, 0), 0.5)))[0]
+    assert not _line_decision(beyond, motion_geometry(unit_square, LineMotion(Pose(0, 0, 0), 0.5)))[0]
