@@ -120,6 +120,38 @@ def arc_quartic(form: Sequence[Any]) -> tuple[Any, Any, Any, Any, Any]:
     return (a11 + b1 + c0, 4 * a12 + 2 * b2, -2 * a11 + 4 * a22 + 2 * c0, -4 * a12 + 2 * b2, a11 - b1 + c0)
 
 
+def bernstein12(k: Sequence[Any], U: Any) -> tuple[Any, Any, Any, Any, Any]:
+    """12 x the Bernstein coefficients on [0, U] of the quartic sum_i k_i u^i (weights C(j,i)/C(4,i)
+    times 12 are integers, so floats carry no rounded constant).  All <= 0 => the quartic is <= 0 on
+    [0, U] (convex-hull property) - the first test of ``bernstein_max_nonpositive``."""
+    s0, s1, s2, s3, s4 = k[0], k[1] * U, k[2] * U * U, k[3] * U * U * U, k[4] * U * U * U * U
+    return (12 * s0, 12 * s0 + 3 * s1, 12 * s0 + 6 * s1 + 2 * s2, 12 * s0 + 9 * s1 + 6 * s2 + 3 * s3,
+            12 * (s0 + s1 + s2 + s3 + s4))
+
+
+def arc_quartic_magnitude(P: Any, q: Any, r: Any, centre: Any, w: Any) -> tuple[Any, ...]:
+    """``arc_quartic(arc_quadratic_form(P, q, r, centre, w - centre, sigma))`` with every input replaced by
+    its absolute value and every subtraction by an addition: the rounding-error scale of its float
+    evaluation (Higham §3.1).  Depth: d = w - c 1, e2 = sigma d 2, forms 7, b 6, c0 9, quartic 11."""
+    (p11, p12), (_, p22) = P
+    a11_, a12_, a22_ = abs(p11), abs(p12), abs(p22)
+    d0, d1 = abs(w[0]) + abs(centre[0]), abs(w[1]) + abs(centre[1])     # |e1| = (d0, d1), |e2| = (d1, d0)
+    c0, c1 = abs(centre[0]), abs(centre[1])
+
+    def form(u0: Any, u1: Any, v0: Any, v1: Any) -> Any:
+        return a11_ * u0 * v0 + a12_ * (u0 * v1 + u1 * v0) + a22_ * u1 * v1
+
+    g0 = 2 * (a11_ * c0 + a12_ * c1) + abs(q[0])
+    g1 = 2 * (a12_ * c0 + a22_ * c1) + abs(q[1])
+    f0 = quadric_value(a11_, a12_, a22_, abs(q[0]), abs(q[1]), abs(r), c0, c1)
+    a11, a12, a22 = form(d0, d1, d0, d1), form(d0, d1, d1, d0), form(d1, d0, d1, d0)
+    b1, b2 = g0 * d0 + g1 * d1, g0 * d1 + g1 * d0
+    return (a11 + b1 + f0, 4 * a12 + 2 * b2, 2 * a11 + 4 * a22 + 2 * f0, 4 * a12 + 2 * b2, a11 + b1 + f0)
+
+
+ARC_BERNSTEIN_DEPTH = 24   # quartic 11, U^4 3, k_i U^i 12, integer combination 17, + slack
+
+
 # --------------------------------------------------------------------------- predicates
 def quadric_sign(P: np.ndarray, q: np.ndarray, r: float, points: np.ndarray, level: float
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -153,8 +185,13 @@ def filtered_sign(value: Any, magnitude: Any, depth: int) -> Any:
     """Sign of an expression from its float value and its absolute-value evaluation: +1 / -1 where the
     error bound gamma_depth * magnitude cannot reach the value, 0 where the caller must decide exactly.
     ``depth`` must be at least the rounded operations on any path (+1 for rounding the magnitude)."""
-    err = gamma(depth) * magnitude + _TINY
+    err = gamma(depth) * magnitude + _UNDERFLOW_SLACK
     return np.where(value > err, 1, np.where(value < -err, -1, 0))
+
+
+#: absolute slack of ``filtered_sign``: covers underflow errors (each <= 2^-1075) amplified by later
+#: products of bounded inputs; any value this small is decided in rationals instead
+_UNDERFLOW_SLACK = 2.0**-900
 
 
 #: rounded operations per path, counted in the formulas below, plus slack

@@ -304,13 +304,36 @@ def _line_decision(e: Ellipse, g: LineGeometry) -> tuple[bool, int | None]:
     return True, None
 
 
+def _arc_certainly_safe(e: Ellipse, g: ArcGeometry) -> np.ndarray:
+    """Per vertex of a one-piece arc: the 12 x Bernstein coefficients of its quartic, evaluated in floats
+    with the a-priori bound of ``_exact.arc_quartic_magnitude``, all certainly < 0 (then the exact
+    subdivision would say "safe" at its first step).  False decides nothing."""
+    if g.pieces != 1:
+        return np.zeros(len(g.vertices), dtype=bool)
+    p11, p12, p22, q1, q2, r = e.coefficients
+    P, q, ctr, U = ((p11, p12), (None, p22)), (q1, q2), (float(g.centre[0]), float(g.centre[1])), g.half_tan
+    w = (g.vertices[:, 0], g.vertices[:, 1])
+    form = _exact.arc_quadratic_form(P, q, r, ctr, (w[0] - ctr[0], w[1] - ctr[1]), g.sense)
+    values = _exact.bernstein12(_exact.arc_quartic(form), U)
+    scales = _exact.bernstein12(_exact.arc_quartic_magnitude(P, q, r, ctr, w), U)
+    safe = np.ones(len(g.vertices), dtype=bool)
+    for v, m in zip(values, scales, strict=True):
+        safe &= _exact.filtered_sign(v, m, _exact.ARC_BERNSTEIN_DEPTH) < 0
+    return safe
+
+
 def _arc_decision(e: Ellipse, g: ArcGeometry) -> tuple[str, int | None]:
+    certain = _arc_certainly_safe(e, g)
+    if certain.all():
+        return "safe", None
     P, q, r = _exact_pqr(e)
     ctr = _exact.to_fractions(g.centre)
     U = Fraction(g.half_tan)
     cs, sn = (1 - U * U) / (1 + U * U), 2 * U / (1 + U * U)
     sigma = g.sense
     for k, w in enumerate(g.vertices):
+        if certain[k]:
+            continue
         dx, dy = Fraction(float(w[0])) - ctr[0], Fraction(float(w[1])) - ctr[1]
         for _ in range(g.pieces):
             form = _exact.arc_quadratic_form(P, q, r, ctr, (dx, dy), sigma)

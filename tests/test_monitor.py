@@ -1,4 +1,5 @@
 import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -204,3 +205,68 @@ def test_filtered_line_decision_equals_the_rational_one(unit_square):
         assert _line_decision(e, g) == _rational_line_decision(e, g)
     assert _line_decision(touching, motion_geometry(unit_square, LineMotion(Pose(0, 0, 0), 0.5)))[0]
     assert not _line_decision(beyond, motion_geometry(unit_square, LineMotion(Pose(0, 0, 0), 0.5)))[0]
+
+
+def _rational_arc_decision(e, g):
+    """The arc decision in rationals only (what the filtered one must equal)."""
+    from fractions import Fraction
+
+    from rawsafe import _exact
+
+    F = e.exact_coefficients()
+    P, q, r = ((F[0], F[1]), (None, F[2])), (F[3], F[4]), F[5]
+    ctr, U = _exact.to_fractions(g.centre), Fraction(g.half_tan)
+    cs, sn = (1 - U * U) / (1 + U * U), 2 * U / (1 + U * U)
+    for k, w in enumerate(g.vertices):
+        dx, dy = Fraction(float(w[0])) - ctr[0], Fraction(float(w[1])) - ctr[1]
+        for _ in range(g.pieces):
+            status = _exact.bernstein_max_nonpositive(
+                _exact.arc_quartic(_exact.arc_quadratic_form(P, q, r, ctr, (dx, dy), g.sense)), U)
+            if status != "safe":
+                return status, k
+            dx, dy = cs * dx - g.sense * sn * dy, g.sense * sn * dx + cs * dy
+    return "safe", None
+
+
+def test_filtered_arc_decision_equals_the_rational_one(unit_square):
+    """Random arcs (one and several pieces), arcs cut at the certified boundary and one ulp beyond, and
+    arcs along which two vertices stay exactly on f = 0 (the quartic is 0: only rationals decide)."""
+    import math
+
+    from rawsafe import _exact
+    from rawsafe.monitor import _arc_certainly_safe, _arc_decision
+
+    rng = np.random.default_rng(9)
+    cases = []
+    for _ in range(150):
+        A = rng.normal(size=(2, 2))
+        e = Ellipse(A @ A.T + np.eye(2), rng.normal(size=2), float(-rng.uniform(2, 30)))
+        m = ArcMotion(Pose(*rng.normal(size=2) * 0.3, float(rng.uniform(-math.pi, math.pi))),
+                      float(rng.uniform(0, 5)), int(rng.choice([-1, 1])), int(rng.choice([-1, 1])),
+                      float(rng.uniform(0.5, 3)))
+        cases.append((e, m))
+        T, _ = safe_duration(e, unit_square, [m], t_max=10.0)
+        cases += [(e, m.truncated(T)), (e, m.truncated(math.nextafter(T, 10.0)))]
+    # rotation about (0, 1) keeps (+-0.5, -0.5) on the circle |x - (0, 1)|^2 = 2.5, i.e. f = 0 throughout
+    on = Ellipse(np.eye(2), [0.0, -2.0], -1.5)
+    off = Ellipse(np.eye(2), [0.0, -2.0], math.nextafter(-1.5, 0.0))
+    arc = ArcMotion(Pose(0.0, 0.0, 0.0), 1.0, 1, 1, 1.0)
+    cases += [(on, arc), (off, arc)]
+    decided = 0
+    for e, m in cases:
+        g = motion_geometry(unit_square, m)
+        assert _arc_decision(e, g) == _rational_arc_decision(e, g)
+        decided += int(_arc_certainly_safe(e, g).all())
+    assert decided > 100                                  # the filter does decide most safe arcs
+    g = motion_geometry(unit_square, arc)
+    touching = np.isclose(((g.vertices - [0.0, 1.0]) ** 2).sum(axis=1), 2.5)
+    assert touching.sum() == 2 and _arc_decision(on, g)[0] == "safe"
+    assert not _arc_certainly_safe(on, g)[touching].any() and _arc_certainly_safe(on, g)[~touching].all()
+    assert _arc_decision(off, g)[0] != "safe"
+    # 12 x Bernstein coefficients = 12 x those of the exact subdivision's first step
+    k = (Fraction(3), Fraction(-1), Fraction(2, 3), Fraction(5), Fraction(-7))
+    U = Fraction(3, 7)
+    n = 4
+    first = [sum((Fraction(math.comb(j, i), math.comb(n, i)) * k[i] * U**i for i in range(j + 1)), Fraction(0))
+             for j in range(n + 1)]
+    assert list(_exact.bernstein12(k, U)) == [12 * b for b in first]
