@@ -149,7 +149,7 @@ def arc_quartic_magnitude(P: Any, q: Any, r: Any, centre: Any, w: Any) -> tuple[
     return (a11 + b1 + f0, 4 * a12 + 2 * b2, 2 * a11 + 4 * a22 + 2 * f0, 4 * a12 + 2 * b2, a11 + b1 + f0)
 
 
-ARC_BERNSTEIN_DEPTH = 24   # quartic 11, U^4 3, k_i U^i 12, integer combination 17, + slack
+ARC_BERNSTEIN_DEPTH = 24   # quartic 11, k_i U U U U left to right 15, integer combination 17, + slack
 
 
 # --------------------------------------------------------------------------- predicates

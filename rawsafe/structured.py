@@ -503,13 +503,12 @@ def solve_min_trace(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray
     if th is None or not _strictly_feasible(th, hard, h_hard):
         return StructuredResult(np.full(6, np.nan), math.nan, math.inf, iters, 1, len(obstacles), int(active.sum()),
                                 time.perf_counter() - t0, why)
-    trace = np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])
     rounds = 0
     while True:
         rounds += 1
         prob = _Reduced(np.vstack([fixed, G_all[active]]), goal_row if soft_goal else np.zeros((0, 6)),
                         np.ones(1 if soft_goal else 0), np.concatenate([h_fixed, -np.ones(int(active.sum()))]),
-                        trace, False)
+                        _IDENTITY, False)                      # cost: trace P = <I, P>
         sol, k, status, gap = _solve_reduced(corners, prob, gap_tol, obstacles, start=th)
         iters += k
         ok = sol is not None and status == "optimal"
@@ -543,7 +542,9 @@ def _hull_vertices_cached(key: bytes, n: int) -> np.ndarray:
         return out
 
     lower, upper = chain(order), chain(order[::-1])
-    return np.array(lower[:-1] + upper[:-1], dtype=int)
+    hull = np.array(lower[:-1] + upper[:-1], dtype=int)
+    hull.setflags(write=False)   # shared through the cache
+    return hull
 
 
 def _hull_vertices(points: np.ndarray) -> np.ndarray:
