@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._scenes import corpus, random_scene
 from .errors import InfeasibleScene
 from .sdp import LocalScene, safety_filter
 
@@ -32,6 +33,53 @@ class Agreement:
     safe: bool                    # both answers certified by the monitor
     seconds_reference: float
     seconds_structured: float
+
+
+def degenerate_scenes(rng: np.random.Generator) -> list[LocalScene]:
+    """50 scenes: obstacles hugging one side of the body, collinear points, empty clouds."""
+    out = []
+    for _ in range(20):
+        side = rng.uniform(0.52, 0.6)
+        ys = rng.uniform(-0.45, 0.45, rng.integers(1, 30))
+        out.append(LocalScene.build(np.stack([np.full(len(ys), side), ys], axis=1), goal=rng.uniform(-40, 40, 2)))
+    for _ in range(20):
+        a, b = rng.uniform(1, 4, 2) * rng.choice([-1, 1], 2), rng.uniform(-3, 3, 2)
+        t = np.unique(rng.uniform(0, 1, rng.integers(2, 200)))
+        out.append(LocalScene.build(a + t[:, None] * b, goal=rng.uniform(-40, 40, 2)))
+    out += [random_scene(rng, 0) for _ in range(10)]
+    return out
+
+
+def agreement_corpus(count: int = 500, seed: int = 7007, high: int = 5000) -> list[LocalScene]:
+    """The seeded agreement corpus: the 50 degenerate scenes, then random scenes with 0-``high`` points."""
+    scenes = degenerate_scenes(np.random.default_rng(seed))
+    return scenes + corpus(seed, count - len(scenes), low=0, high=high)
+
+
+def summary(results: Sequence[Agreement]) -> str:
+    """The corpus in a few lines: counts, objective differences by reference solver, fallbacks, times."""
+    feasible = [r for r in results if not r.infeasible]
+    optimum = [r for r in feasible if r.paper_optimum]
+    vs_clarabel = [r for r in optimum if r.reference_solver == "CLARABEL"]
+    clarabel = np.array([abs(r.relative_error) for r in vs_clarabel])
+    other = sorted(r.relative_error for r in optimum if r.reference_solver != "CLARABEL")
+    t_st = np.array([r.seconds_structured for r in feasible]) * 1e3
+    t_ref = np.array([r.seconds_reference for r in feasible]) * 1e3
+    both = sum(r.infeasible == "both" for r in results)
+    unbounded = sum(r.first_status == "unbounded" for r in results)
+    lines = [
+        f"scenes {len(results)} (points 0-{max(r.points for r in results)}), infeasible for both {both}, "
+        f"unbounded {unbounded}",
+        f"answered by the structured back-end itself {sum(r.structured_answered for r in feasible)}/{len(feasible)}, "
+        f"all certified {all(r.safe for r in feasible)}",
+        f"vs Clarabel answers ({len(clarabel)}): |relative objective difference| max {clarabel.max():.2g}, "
+        f"median {np.median(clarabel):.2g}; mask mismatches {sum(r.mask_mismatch for r in vs_clarabel)}",
+        f"vs other reference answers ({len(other)}, SCS): structured - reference, relative: "
+        + ", ".join(f"{x:.2g}" for x in other),
+        f"time per filter call (this run, workers sharing the cores): structured median {np.median(t_st):.1f} ms, "
+        f"reference median {np.median(t_ref):.0f} ms",
+    ]
+    return "\n".join(lines)
 
 
 def compare(scene: LocalScene) -> Agreement:

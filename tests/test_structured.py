@@ -4,24 +4,8 @@ import numpy as np
 import pytest
 
 from rawsafe import InfeasibleScene, LocalScene, safety_filter
-from rawsafe._agreement import compare_many
-from rawsafe._scenes import corpus, random_scene
-
-
-def degenerate_scenes(rng):
-    """Obstacles hugging one side of the body, collinear points, empty clouds."""
-    out = []
-    for _ in range(20):
-        side = rng.uniform(0.52, 0.6)
-        ys = rng.uniform(-0.45, 0.45, rng.integers(1, 30))
-        out.append(LocalScene.build(np.stack([np.full(len(ys), side), ys], axis=1), goal=rng.uniform(-40, 40, 2)))
-    for _ in range(20):
-        a, b = rng.uniform(1, 4, 2) * rng.choice([-1, 1], 2), rng.uniform(-3, 3, 2)
-        t = np.unique(rng.uniform(0, 1, rng.integers(2, 200)))
-        out.append(LocalScene.build(a + t[:, None] * b, goal=rng.uniform(-40, 40, 2)))
-    out += [random_scene(rng, 0) for _ in range(10)]
-    return out
-
+from rawsafe._agreement import agreement_corpus, compare_many, summary
+from rawsafe._scenes import random_scene
 
 AGREEMENT_CORPUS = 500
 
@@ -32,11 +16,10 @@ def test_agreement_on_a_seeded_corpus():
     (objective within 1e-7 relative, masks equal except at lambda_j within 1e-6 of 1), both certified.
     Where the reference chain fell back to SCS its objective is only ~1e-6 accurate (scene 384:
     9.0e-7 above a structured answer certified to 6e-9), so there the structured one must not be worse."""
-    rng = np.random.default_rng(7007)
-    scenes = degenerate_scenes(rng)
-    scenes += corpus(7007, AGREEMENT_CORPUS - len(scenes), low=0, high=5000)
+    scenes = agreement_corpus(AGREEMENT_CORPUS)
     assert len(scenes) == AGREEMENT_CORPUS
     results = compare_many(scenes, workers=2)
+    print(summary(results))
     assert max(r.points for r in results) > 4500
     for k, r in enumerate(results):
         assert r.infeasible in ("", "both"), (k, r)
