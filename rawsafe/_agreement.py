@@ -7,8 +7,6 @@ to SCS (first order, accurate to about 1e-6) the structured objective must not b
 
 from __future__ import annotations
 
-import multiprocessing
-import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -111,9 +109,7 @@ def compare_many(scenes: Sequence[LocalScene], workers: int = 1) -> list[Agreeme
     """``compare`` on every scene, in ``workers`` spawned processes (one BLAS thread each)."""
     if workers <= 1:
         return [compare(s) for s in scenes]
-    from concurrent.futures import ProcessPoolExecutor
+    from ._pool import process_pool
 
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    with process_pool(workers) as pool:
         return list(pool.map(compare, scenes, chunksize=8))

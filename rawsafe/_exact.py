@@ -195,10 +195,19 @@ _UNDERFLOW_SLACK = 2.0**-900
 
 
 #: rounded operations per path, counted in the formulas below, plus slack
-DET2_DEPTH = 6           # p11 * p22 - p12 * p12: 2
-SHIFTED_DET2_DEPTH = 8   # (p11 - 1)(p22 - 1) - p12^2: 3
+DET2_DEPTH = 8           # (p11 - s)(p22 - s) - p12^2: 3
 SCHUR_GAP_DEPTH = 10     # 4 det(P)(r - level) - q^T adj(P) q: 6
 LINE_END_DEPTH = 14      # a L^2 + b L + c with line_coefficients: 10
+
+
+def det2_sign(p11: float, p12: float, p22: float, shift: float = 0.0) -> tuple[int, bool]:
+    """Sign of det(P - shift I) for doubles p11, p12, p22 (shift 0 or 1), and whether rationals decided it."""
+    value = (p11 - shift) * (p22 - shift) - p12 * p12
+    sign = int(filtered_sign(value, (abs(p11) + shift) * (abs(p22) + shift) + p12 * p12, DET2_DEPTH))
+    if sign:
+        return sign, False
+    F11, F12, F22, S = (Fraction(v) for v in (p11, p12, p22, shift))
+    return fraction_sign(det2(F11 - S, F12, F22 - S)), True
 
 
 def schur_gap(p11: Any, p12: Any, p22: Any, q1: Any, q2: Any, r: Any, level: Any) -> Any:

@@ -44,10 +44,7 @@ class Ellipse:
     def __post_init__(self) -> None:
         P, q, r = as_coefficients(self.P, self.q, self.r)
         p11, p12, p22 = (float(v) for v in (P[0, 0], P[0, 1], P[1, 1]))
-        det = _exact.filtered_sign(_exact.det2(p11, p12, p22), abs(p11 * p22) + p12 * p12, _exact.DET2_DEPTH)
-        if det == 0:  # the float bound cannot decide: rationals
-            det = _exact.fraction_sign(_exact.det2(*(Fraction(v) for v in (p11, p12, p22))))
-        if not (p11 > 0 and det > 0):
+        if not (p11 > 0 and _exact.det2_sign(p11, p12, p22)[0] > 0):
             raise InvalidArgument("P", f"must be positive definite, got {P.tolist()}")
         object.__setattr__(self, "P", P)
         object.__setattr__(self, "q", q)

@@ -244,14 +244,11 @@ def _map_chunks(c: Campaign, sizes: list[int], workers: int, scheduler: str | No
         for k, n in enumerate(sizes):
             yield run_chunk(c, k, n)
         return
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import as_completed
 
-    # one BLAS thread per worker process: the 6 x 6 systems gain nothing from threads, and idle
-    # OpenBLAS threads spinning on a busy core cost the other workers their time
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
-    with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    from ._pool import process_pool
+
+    with process_pool(workers) as pool:
         futures = [pool.submit(run_chunk, c, k, n) for k, n in enumerate(sizes)]
         for fut in as_completed(futures):
             yield fut.result()

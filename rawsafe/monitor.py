@@ -120,15 +120,9 @@ def _ellipse_check(e: Ellipse) -> Check:
     """P > 0 and P >= I: p11 > 0, det P > 0, p11 - 1 >= 0, p22 - 1 >= 0 (float subtraction keeps the
     sign exactly), det(P - I) >= 0 (filtered, rationals where the bound cannot decide)."""
     p11, p12, p22 = (float(v) for v in (e.P[0, 0], e.P[0, 1], e.P[1, 1]))
-    det_s = _exact.filtered_sign(_exact.det2(p11, p12, p22), abs(p11 * p22) + p12 * p12, _exact.DET2_DEPTH)
-    shifted = (p11 - 1.0) * (p22 - 1.0) - p12 * p12
-    shifted_s = _exact.filtered_sign(shifted, (abs(p11) + 1.0) * (abs(p22) + 1.0) + p12 * p12,
-                                     _exact.SHIFTED_DET2_DEPTH)
-    rational = det_s == 0 or shifted_s == 0
-    if rational:
-        F11, F12, F22 = (Fraction(v) for v in (p11, p12, p22))
-        det_s = _exact.fraction_sign(_exact.det2(F11, F12, F22))
-        shifted_s = _exact.fraction_sign(_exact.det2(F11 - 1, F12, F22 - 1))
+    det_s, rational_det = _exact.det2_sign(p11, p12, p22)
+    shifted_s, rational_shifted = _exact.det2_sign(p11, p12, p22, 1.0)
+    rational = rational_det or rational_shifted
     pd = p11 > 0 and det_s > 0
     geq_identity = p11 - 1.0 >= 0 and p22 - 1.0 >= 0 and shifted_s >= 0
     margin = float(e.eigenvalues[0]) - 1.0

@@ -42,8 +42,8 @@ import numpy as np
 from .sdp import quadric_rows
 
 PD_MAX_ITER = 60
-WARM_STEP = 0.9
 PD_RESIDUAL_TOL = 1e-9   # dual residual relative to its largest term
+WARM_STEP = 0.9         # a start moves this fraction of the feasible way towards a guess
 WARM_LEVEL = 3.0        # obstacle rows seeded from a guess: f_guess below this,
 WARM_ROWS = 128         # at most this many of the lowest
 HINGE_BAND = 1.0        # grid rows kept as hinges: |f_guess + 1| below this
@@ -53,7 +53,8 @@ COARSE_TOL = 1e-4       # its relative duality gap
 
 @dataclass(frozen=True)
 class StructuredResult:
-    """theta, its hinge objective, the duality-gap bound, and work done."""
+    """theta, the objective of the program solved (the paper's, or an unbounded-scene rule's), the
+    duality-gap bound, and work done."""
 
     theta: np.ndarray
     objective: float
@@ -131,10 +132,6 @@ def _start_lp(corners: np.ndarray, obstacles: np.ndarray) -> np.ndarray | None:
     return res.x[:6] * (2.0 / res.x[6])
 
 
-def hinge_objective(th: np.ndarray, G: np.ndarray) -> float:
-    return float(np.maximum(0.0, G @ th + 1.0).sum() - math.log(th[0] * th[2] - th[1] ** 2))
-
-
 @dataclass(frozen=True)
 class _Reduced:
     """The program with the grid rows split by a guessed sign of c_j = f(gamma_j) + 1: rows kept as
@@ -188,7 +185,7 @@ def _solve_reduced(corners: np.ndarray, prob: _Reduced, gap_tol: float, obstacle
 
 def _mehrotra(prob: _Reduced, th: np.ndarray, gap_tol: float):
     """The iterations.  Complementary pairs: slacks X = (s, sigma, lambda) of the hard rows
-    (s = -1 - M theta), the hinge rows (sigma = lambda - c) and lambda >= 0, with multipliers
+    (s = h - M theta), the hinge rows (sigma = lambda - c) and lambda >= 0, with multipliers
     Y = (z, u, w); and the cone pair S = P - I, Z.  Every per-row block of the Newton system is
     closed-form given dtheta (a = u / sigma, b = w / lambda, D = a + b), the cone's is HKM
     (dZ = S^-1 T - Z - sym(S^-1 dS Z)), leaving
@@ -421,7 +418,7 @@ def _generate(corners, obstacles, A, B_all, G, active, guess, gap_tol, iters, t0
             # the rows left out) give the same duality gap; an unbounded ray stays one
             if status == "unbounded":
                 return result(th, status)
-            return result(th, status, hinge_objective(th, G), gap)
+            return result(th, status, _Reduced(A, G, np.ones(len(G))).objective(th), gap)   # every row
         hinge |= wrong | (np.abs(c) < HINGE_BAND)
         outside &= ~hinge
         if violated.any():
@@ -579,14 +576,13 @@ R_BOUND_INFEASIBLE = "r cannot exceed -rb"
 
 def _highest_r(corners, obstacles, ray: np.ndarray, M: np.ndarray, rb: float):
     """Phase one: maximise r subject to M theta <= -1 and P >= I (the same primal-dual method, from the
-    ray scaled to margins of about 2).  Returns (theta strictly feasible with r > -rb (1 - 1e-3), iterations,
-    "") or (None, iterations, why); why is R_BOUND_INFEASIBLE when the maximum, certified to a relative
-    gap of 1e-6, is below that.  r <= f(0) <= -1 since the body holds the origin: the maximum exists."""
-    f = M @ ray
-    lam_min = 0.5 * (ray[0] + ray[2]) - math.hypot(0.5 * (ray[0] - ray[2]), ray[1])
-    if (f >= -1.0).any() or lam_min <= 0:
+    ray scaled to margins of about 2, ``_scaled_start``).  Returns (theta strictly feasible with
+    r > -rb (1 - 1e-3), iterations, "") or (None, iterations, why); why is R_BOUND_INFEASIBLE when the
+    maximum, certified to a relative gap of 1e-6, is below that.  r <= f(0) <= -1 since the body holds
+    the origin: the maximum exists."""
+    th = _scaled_start(ray, M, np.full(len(M), -1.0))
+    if th is None:
         return None, 0, "the ray is not strictly feasible"
-    th = ray * 2.0 * max(float(np.max(-1.0 / f)), 1.0 / lam_min)
     prob = _Reduced(M, np.zeros((0, 6)), np.zeros(0), None, -np.eye(6)[5], False)
     iters = 0
     for tol in (1e-2, 1e-6):   # a loose solve stays central (P - I well away from 0): a good start
