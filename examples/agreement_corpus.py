@@ -7,7 +7,7 @@ Prints what tests/test_structured.py asserts on, as numbers (about 2.5 minutes o
 
 import argparse
 
-from rawsafe._agreement import agreement_corpus, compare_many, summary
+from rawsafe.experiments.agreement import agreement_corpus, compare_many, summary
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])

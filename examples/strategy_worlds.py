@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from hypothesis import HealthCheck, given, seed, settings  # noqa: E402
 
-from rawsafe.strategies import scenarios  # noqa: E402
+from rawsafe.testing.strategies import scenarios  # noqa: E402
 from rawsafe.viz import draw_world  # noqa: E402
 
 

@@ -2,7 +2,8 @@
 
 Each module states one claim in words and symbols and has a ``check()`` that raises
 :class:`ProofFailed` when sympy cannot establish it.  ``python -m proofs`` (or
-``rawsafe prove``) prints the table; pytest collects every claim (proofs/test_proofs.py).
+``rawsafe prove``) prints the table; pytest collects every claim (tests/test_proofs.py).
+Installed as ``rawsafe.proofs`` (extra ``proofs``: sympy).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Claim 2: f(x) = (x - c)^T P (x - c) + Lambda with c = -P^{-1} q / 2 (congruence), Lambda = Schur complement.
 
 Lambda equals the paper's expression and r - q^T P^{-1} q / 4, and the code's
-``rawsafe._exact.schur_offset`` computes it.  Hence {f <= a} = {(x - c)^T P (x - c)
+``rawsafe.exact.schur_offset`` computes it.  Hence {f <= a} = {(x - c)^T P (x - c)
 <= a - Lambda}: in whitened coordinates y = P^{1/2}(x - c) a disc of radius
 R(a) = sqrt(a - Lambda); R1^2 = -Lambda (a = 0) and R2^2 = -Lambda - 1 (a = -1).
 As a congruence: Q = M^T diag(P, Lambda) M with M = [[I, -c], [0, 1]].
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from rawsafe._exact import quadric_value, schur_offset
+from rawsafe.core.exact import quadric_value, schur_offset
 
 from ._core import Claim, require_identity
 from .row_operations import paper_lambda, r, u2, u3, u4, u11, u22, x1, x2

@@ -21,7 +21,7 @@ from ._core import Claim, ProofFailed, require_identity, require_nonnegative, re
 
 
 def check(penetration=None) -> None:
-    from rawsafe.known_free import SensorAssumption
+    from rawsafe.core.known_free import SensorAssumption
 
     x = sp.Symbol("x", nonnegative=True)
     h, ell, d, depth = sp.symbols("h l d depth", positive=True)

@@ -2,7 +2,7 @@
 
 With body corners at level -a and the safe set at level 0, R(0)^2 - R(-a)^2 = a
 (R(level)^2 = level - Lambda, proofs/congruence.py).  The check takes the margins
-from the code (rawsafe.monitor.BODY_LEVEL, SAFE_LEVEL) and demands the paper's
+from the code (rawsafe.core.BODY_LEVEL, SAFE_LEVEL) and demands the paper's
 value 1, so it fails if the code's margins change.  The obstacle margin b > 0
 separates obstacles from the safe set: R(b)^2 - R(0)^2 = b > 0.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from rawsafe import monitor
+from rawsafe import core as monitor
 
 from ._core import Claim, require_identity, require_positive
 
@@ -39,5 +39,5 @@ CLAIM = Claim(
     statement="R1^2 - R2^2 = (safe level) - (body level) = 1 for the code's margins (general margin a gives a).",
     symbols="R(l)^2 = l - Lambda;  R(0)^2 - R(-1)^2 = 1",
     check=check,
-    assumptions=("levels taken from rawsafe.monitor",),
+    assumptions=("levels taken from rawsafe.core",),
 )

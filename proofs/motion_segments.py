@@ -1,7 +1,7 @@
 """Claim 7: along a line f is a quadratic with positive leading coefficient; along an arc a
 trigonometric polynomial of degree 2 — with exactly the coefficients the monitor computes.
 
-Imports the monitor's coefficient functions (rawsafe._exact.line_coefficients,
+Imports the monitor's coefficient functions (rawsafe.exact.line_coefficients,
 arc_coefficients, arc_quartic) and checks them symbolically against the expansion
 of f(w + s d), f(centre + R(sigma psi) d), and (1 + u^2)^2 f with u = tan(psi/2).
 """
@@ -10,14 +10,14 @@ from __future__ import annotations
 
 import sympy as sp
 
-from rawsafe import _exact
+from rawsafe.core import exact
 
 from ._core import Claim, require_identity, require_nonnegative
 
 
 def check(coefficients=None, quartic=None) -> None:
-    arc_coefficients = coefficients or _exact.arc_coefficients
-    arc_quartic = quartic or _exact.arc_quartic
+    arc_coefficients = coefficients or exact.arc_coefficients
+    arc_quartic = quartic or exact.arc_quartic
     u11, S = sp.symbols("u11 S", positive=True)
     u2, q1, q2, r, w1, w2, d1, d2, s, c1, c2, psi, u = sp.symbols("u2 q1 q2 r w1 w2 d1 d2 s c1 c2 psi u",
                                                                    real=True)
@@ -26,9 +26,9 @@ def check(coefficients=None, quartic=None) -> None:
     q = (q1, q2)
 
     def f(x, y):
-        return _exact.quadric_value(u11, u2, u22, q1, q2, r, x, y)
+        return exact.quadric_value(u11, u2, u22, q1, q2, r, x, y)
 
-    a, b, c = _exact.line_coefficients(P, q, r, (w1, w2), (d1, d2))
+    a, b, c = exact.line_coefficients(P, q, r, (w1, w2), (d1, d2))
     require_identity(f(w1 + s * d1, w2 + s * d2), a * s**2 + b * s + c, "line: f(w + s d) = a s^2 + b s + c")
     require_identity(a, u11 * (d1 + u2 * d2 / u11) ** 2 + S * d2**2, "line: a = d^T P d")
     require_nonnegative(u11 * (d1 + u2 * d2 / u11) ** 2 + S * d2**2, "line: a >= 0 (> 0 for d != 0)")
@@ -38,7 +38,7 @@ def check(coefficients=None, quartic=None) -> None:
         A0, A1, B1, A2, B2 = arc_coefficients(P, q, r, (c1, c2), (d1, d2), sigma)
         trig = A0 + A1 * sp.cos(psi) + B1 * sp.sin(psi) + A2 * sp.cos(2 * psi) + B2 * sp.sin(2 * psi)
         require_zero_trig(along - trig, f"arc (sigma={sigma}): trigonometric polynomial of degree 2")
-        form = _exact.arc_quadratic_form(P, q, r, (c1, c2), (d1, d2), sigma)
+        form = exact.arc_quadratic_form(P, q, r, (c1, c2), (d1, d2), sigma)
         k = arc_quartic(form)
         half = {sp.cos(psi): (1 - u**2) / (1 + u**2), sp.sin(psi): 2 * u / (1 + u**2)}
         cs, sn = half[sp.cos(psi)], half[sp.sin(psi)]

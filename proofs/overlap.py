@@ -23,8 +23,8 @@ from ._core import Claim, require
 
 
 def _ellipse_reaches_unseen_space() -> None:
-    from rawsafe.scene_file import default_scene_path, load_scene
-    from rawsafe.sdp import safety_filter
+    from rawsafe.filter import safety_filter
+    from rawsafe.io import default_scene_path, load_scene
 
     scene, fov = load_scene(default_scene_path())
     e = safety_filter(scene).ellipse

@@ -9,10 +9,10 @@ import pytest
 from hypothesis import example, given, settings
 
 from rawsafe import verify_certificate
-from rawsafe.planner import run_episode
-from rawsafe.properties import episode_property
-from rawsafe.scenario import load_scenario
-from rawsafe.strategies import scenarios
+from rawsafe.io import load_scenario
+from rawsafe.planning import PlannerConfig, run_episode
+from rawsafe.testing.properties import episode_property
+from rawsafe.testing.strategies import scenarios
 
 CASES = sorted((Path(__file__).parent / "counterexamples").glob("*.json"))
 
@@ -20,7 +20,7 @@ CASES = sorted((Path(__file__).parent / "counterexamples").glob("*.json"))
 @pytest.mark.parametrize("path", CASES, ids=lambda p: p.stem)
 def test_paper_mode_collides_with_every_certificate_valid(path):
     sc = load_scenario(path)
-    res = run_episode(sc.world, sc.start, sc.goal, sc.config("raw"))
+    res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "raw"))
     assert res.status == "collided"
     certs = [c for s in res.steps for c in s.certificates]
     assert certs and all(verify_certificate(c).valid for c in certs)
@@ -33,7 +33,7 @@ def test_counterexamples_exist():
 
 def as_sound(path: Path):
     """The counterexample for the sound mode, its free start disc cut to the clearance the world has."""
-    from rawsafe.clearance import obstacle_distance
+    from rawsafe.world import obstacle_distance
 
     sc = load_scenario(path)
     clear = float(obstacle_distance(sc.world, sc.start.position[None])[0])

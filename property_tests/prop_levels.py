@@ -7,8 +7,8 @@ collides (property_tests/counterexamples), the sound mode must not.
 
 from hypothesis import given, settings
 
-from rawsafe.properties import episode_property, filter_property, step_property
-from rawsafe.strategies import local_scenes, scenarios
+from rawsafe.testing.properties import episode_property, filter_property, step_property
+from rawsafe.testing.strategies import local_scenes, scenarios
 
 
 @settings(max_examples=15)

@@ -6,14 +6,14 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from rawsafe import _exact, certificate, check_motion, check_step, verify_certificate
-from rawsafe.monitor import motion_geometry
-from rawsafe.strategies import convex_footprints as footprints
-from rawsafe.strategies import ellipses, motions, points, poses
+from rawsafe.core import certificate, check_motion, check_step, exact, verify_certificate
+from rawsafe.core.motion_check import motion_geometry
+from rawsafe.testing.strategies import convex_footprints as footprints
+from rawsafe.testing.strategies import ellipses, motions, points, poses
 
 
 def exact_f(e, p):
-    return _exact.quadric_value(*e.exact_coefficients(), Fraction(float(p[0])), Fraction(float(p[1])))
+    return exact.quadric_value(*e.exact_coefficients(), Fraction(float(p[0])), Fraction(float(p[1])))
 
 
 @given(ellipses(min_eig=-0.5), footprints(), poses, points())
@@ -53,8 +53,8 @@ def test_motion_verdict_matches_exact_sampling(e, fp, m):
         P = ((F[0], F[1]), (None, F[2]))
         for w in g.vertices:
             if hasattr(g, "direction"):
-                a, b, c = _exact.line_coefficients(P, F[3:5], F[5], _exact.to_fractions(w),
-                                                   _exact.to_fractions(g.direction))
+                a, b, c = exact.line_coefficients(P, F[3:5], F[5], exact.to_fractions(w),
+                                                   exact.to_fractions(g.direction))
                 for t in (Fraction(k, 16) * Fraction(g.length) for k in range(17)):
                     assert a * t * t + b * t + c <= 0
             else:

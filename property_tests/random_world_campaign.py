@@ -26,8 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from rawsafe import Circle, Footprint, PlannerConfig, Polygon, Pose, World, run_episode, verify_certificate
-from rawsafe.clearance import obstacle_distance
-from rawsafe.world import world_to_dict
+from rawsafe.world import obstacle_distance, world_to_dict
 
 
 def random_world(rng: np.random.Generator) -> World:

@@ -1,47 +1,63 @@
 """rawsafe: the RAW safety filter (SDP), a trusted exact runtime monitor, and the RAW planner.
 
-The trusted core (:mod:`rawsafe.monitor` and what it imports) needs numpy and the
-standard library only; the solver stack is imported lazily by :func:`safety_filter`.
+Layers, each importing only from those before it::
+
+    rawsafe.errors, rawsafe.tolerances, rawsafe.modes   vocabulary
+    rawsafe.core         trusted: exact checks, certificates, known-free map (numpy + stdlib)
+    rawsafe.world        simulated worlds and the ground truth
+    rawsafe.filter       the SDP safety filter (untrusted; cvxpy only when the reference runs)
+    rawsafe.io           scenario, suite and scene files
+    rawsafe.planning     sensing, policy, Reeds–Shepp paths, the RAW loop (untrusted)
+    rawsafe.experiments  the paper's experiments, benchmarks, corpora
+    rawsafe.testing      hypothesis strategies, properties, campaigns
+
+The names below are loaded on first use, so ``import rawsafe`` (or ``rawsafe.check_step``) loads
+only what that name needs: the monitor's names load nothing outside :mod:`rawsafe.core`.
 """
 
-from .certificate import certificate as certificate
-from .certificate import verify_certificate as verify_certificate
-from .ellipse import Ellipse as Ellipse
-from .errors import InfeasibleScene as InfeasibleScene
-from .errors import InvalidArgument as InvalidArgument
-from .errors import RawsafeError as RawsafeError
-from .errors import SolverFailed as SolverFailed
-from .footprint import Footprint as Footprint
-from .footprint import Pose as Pose
-from .fuzz import Campaign as Campaign
-from .fuzz import run_campaign as run_campaign
-from .grid import FieldOfView as FieldOfView
-from .monitor import Verdict as Verdict
-from .monitor import check_motion as check_motion
-from .monitor import check_step as check_step
-from .monitor import check_transition as check_transition
-from .monitor import safe_duration as safe_duration
-from .motion import ArcMotion as ArcMotion
-from .motion import LineMotion as LineMotion
-from .planner import PlannerConfig as PlannerConfig
-from .planner import run_episode as run_episode
-from .properties import episode_property as episode_property
-from .properties import filter_property as filter_property
-from .properties import step_property as step_property
-from .reeds_shepp import shortest_path as shortest_path
-from .scenario import load_scenario as load_scenario
-from .sdp import FilterResult as FilterResult
-from .sdp import LocalScene as LocalScene
-from .sdp import safety_filter as safety_filter
-from .world import Circle as Circle
-from .world import Polygon as Polygon
-from .world import World as World
+from __future__ import annotations
 
-__all__ = [
-    "ArcMotion", "Campaign", "certificate", "check_motion", "check_step", "check_transition", "Circle", "Ellipse",
-    "episode_property", "FieldOfView", "filter_property", "FilterResult", "Footprint", "InfeasibleScene",
-    "InvalidArgument", "LineMotion", "load_scenario", "LocalScene", "PlannerConfig", "Polygon", "Pose",
-    "RawsafeError", "run_campaign", "run_episode", "safe_duration", "safety_filter", "shortest_path",
-    "SolverFailed", "step_property", "Verdict", "verify_certificate", "World",
-]
+import importlib
+from typing import Any
+
+from . import _compat
+
 __version__ = "0.1.0"
+
+#: public name -> the module that defines it
+_EXPORTS = {
+    "ArcMotion": "rawsafe.core", "Check": "rawsafe.core", "Ellipse": "rawsafe.core", "Footprint": "rawsafe.core",
+    "KnownFree": "rawsafe.core", "LineMotion": "rawsafe.core", "Pose": "rawsafe.core",
+    "SensorAssumption": "rawsafe.core", "Verdict": "rawsafe.core", "certificate": "rawsafe.core",
+    "check_motion": "rawsafe.core", "check_step": "rawsafe.core", "check_transition": "rawsafe.core",
+    "safe_duration": "rawsafe.core", "verify_certificate": "rawsafe.core",
+    "InfeasibleScene": "rawsafe.errors", "InvalidArgument": "rawsafe.errors", "RawsafeError": "rawsafe.errors",
+    "SolverFailed": "rawsafe.errors",
+    "Mode": "rawsafe.modes",
+    "Circle": "rawsafe.world", "Polygon": "rawsafe.world", "World": "rawsafe.world",
+    "Backend": "rawsafe.filter", "FieldOfView": "rawsafe.filter", "FilterResult": "rawsafe.filter",
+    "LocalScene": "rawsafe.filter", "safety_filter": "rawsafe.filter",
+    "Scenario": "rawsafe.io", "load_scenario": "rawsafe.io",
+    "EpisodeResult": "rawsafe.planning", "Planner": "rawsafe.planning", "PlannerConfig": "rawsafe.planning",
+    "run_episode": "rawsafe.planning", "shortest_path": "rawsafe.planning",
+    "Campaign": "rawsafe.testing.fuzz", "run_campaign": "rawsafe.testing.fuzz",
+    "episode_property": "rawsafe.testing.properties", "filter_property": "rawsafe.testing.properties",
+    "step_property": "rawsafe.testing.properties",
+}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'rawsafe' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+_compat.install()

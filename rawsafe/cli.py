@@ -9,14 +9,20 @@ from pathlib import Path
 
 import numpy as np
 
+from ._extras import require
+from .errors import InvalidArgument, MissingExtra
+from .filter.api import DEFAULT_BACKEND, Backend
+from .modes import CHOICES as MODE_CHOICES
+from .modes import Mode
+
 EXIT_OK, EXIT_VIOLATION, EXIT_MALFORMED = 0, 1, 2
 
 
 def _cmd_filter(args: argparse.Namespace) -> int:
-    from .certificate import certificate, exact_decimal
+    from .core.certificate import certificate, exact_decimal
     from .errors import InfeasibleScene, SolverFailed
-    from .scene_file import default_scene_path, load_scene
-    from .sdp import safety_filter
+    from .filter import safety_filter
+    from .io import default_scene_path, load_scene
     from .viz import plot_filter
 
     path = Path(args.scene) if args.scene else default_scene_path()
@@ -59,7 +65,7 @@ def _cmd_filter(args: argparse.Namespace) -> int:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from .certificate import iter_certificates, verify_certificate
+    from .core.certificate import iter_certificates, verify_certificate
 
     worst = EXIT_OK
     count = 0
@@ -77,10 +83,10 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from . import bench
+    from .experiments import bench
 
     if args.sweep:
-        from .sweep import sweep
+        from .experiments.sweep import sweep
 
         print(sweep(repeats=args.repeats if args.repeats != 10 else 3, out=Path(args.out) / "sweep.png"))
         return EXIT_OK
@@ -92,9 +98,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 def _cmd_run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from .planner import run_episode
-    from .scenario import default_scenario_path, load_scenario
-    from .suites import is_suite_file, load_suite
+    from .io import default_scenario_path, is_suite_file, load_scenario, load_suite
+    from .planning import PlannerConfig, run_episode
     from .viz import plot_episode
 
     path = Path(args.scenario) if args.scenario else default_scenario_path()
@@ -102,7 +107,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         sc = load_suite(path).scenario(0 if args.pair is None else args.pair)
     else:
         sc = load_scenario(path)
-    cfg = sc.config(args.mode)
+    try:
+        cfg = PlannerConfig.from_scenario(sc, args.mode)
+    except InvalidArgument as exc:
+        raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "steps.jsonl"
@@ -113,7 +121,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
             bar.update()
 
         result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=on_step)
-    summary = {"scenario": str(path), "mode": cfg.mode, **result.summary()}
+    summary = {"scenario": str(path), "mode": str(cfg.mode), **result.summary()}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     png = plot_episode(sc.world, result, out / "trajectory.png", goal=sc.goal, fov=cfg.fov,
                        title=f"{cfg.mode.upper()} {sc.name}: {result.status}, {result.path_length:.1f} m")
@@ -126,16 +134,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    import importlib.util
     import time
 
-    from . import reproduce
-    from .suites import SUITES
+    from .experiments import reproduce
+    from .experiments.suites import SUITES
 
-    if importlib.util.find_spec("ompl") is None:
-        print("rawsafe reproduce: needs OMPL for the RRT baselines: python3 -m pip install \".[experiments]\"",
-              file=sys.stderr)
-        return EXIT_MALFORMED
+    require("experiments")
     suites = SUITES if args.suite == "all" else (args.suite,)
     t0 = time.perf_counter()
     store = reproduce.run(suites, args.out, workers=args.workers,
@@ -148,7 +152,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_fuzz(args: argparse.Namespace) -> int:
-    from .fuzz import Campaign, run_campaign
+    require("campaigns")
+    if args.scheduler:
+        require("distributed")
+    from .testing.fuzz import Campaign, run_campaign
 
     c = Campaign(args.property, args.mode, args.examples, args.seed, args.out, args.chunk, args.max_steps)
     where = args.scheduler or f"{args.workers} local process(es)"
@@ -162,7 +169,7 @@ def _cmd_fuzz(args: argparse.Namespace) -> int:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from .train import train
+    from .planning.train import train
 
     policy = train(seed=args.seed)
     Path(args.out).write_text(policy.to_json())
@@ -171,7 +178,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def _cmd_prove(args: argparse.Namespace) -> int:
-    import proofs
+    require("proofs")
+    from . import proofs
 
     outcomes = proofs.run_all()
     print(proofs.format_table(outcomes))
@@ -184,8 +192,8 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("filter", help="run the SDP safety filter on a local-frame scene file")
     p.add_argument("scene", nargs="?", help="scene JSON (default: the embedded wall-with-gap scene)")
     p.add_argument("--out", default="rawsafe-out", help="output folder (default: rawsafe-out)")
-    p.add_argument("--backend", choices=["reference", "structured"], default="reference",
-                   help="SDP back-end (default: reference = cvxpy + Clarabel)")
+    p.add_argument("--backend", choices=[b.value for b in Backend], default=DEFAULT_BACKEND.value,
+                   help=f"SDP back-end (default: {DEFAULT_BACKEND.value}; reference = cvxpy + Clarabel)")
     p.set_defaults(func=_cmd_filter)
     p = sub.add_parser("verify", help="re-check certificates (a JSON file or a JSON-lines step log)")
     p.add_argument("file")
@@ -199,7 +207,7 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=_cmd_bench)
     p = sub.add_parser("run", help="run one RAW or AWGS episode on a scenario file")
     p.add_argument("scenario", nargs="?", help="scenario JSON/TOML (default: the embedded default world)")
-    p.add_argument("--mode", choices=["sound", "paper", "raw", "awgs"], default=None,
+    p.add_argument("--mode", choices=MODE_CHOICES, default=None,
                    help="planner: sound (known-free space), paper or raw (paper-faithful), awgs (no filter); "
                         "default: the scenario's, else sound")
     p.add_argument("--out", default="rawsafe-out", help="output folder (default: rawsafe-out)")
@@ -215,8 +223,8 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("fuzz", help="hypothesis campaign of a named property; saves replayable counterexamples")
     p.add_argument("--property", choices=["filter", "step", "episode"], default="episode")
-    p.add_argument("--mode", choices=["sound", "paper", "awgs"], default="sound",
-                   help="planner mode (paper = the paper-faithful RAW; default sound)")
+    p.add_argument("--mode", choices=MODE_CHOICES, default=Mode.SOUND.value,
+                   help="planner mode (paper or raw = the paper-faithful RAW; default sound)")
     p.add_argument("--examples", type=int, default=100, help="examples in total (default 100)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=2, help="local processes (default 2)")
@@ -233,12 +241,13 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("prove", help="run the sympy proofs of the safety argument and print the table")
     p.set_defaults(func=_cmd_prove)
     args = parser.parse_args(argv)
-    from .errors import InvalidArgument
-
     try:
         return int(args.func(args))
     except InvalidArgument as exc:
         print(f"rawsafe {args.command}: invalid input: {exc}", file=sys.stderr)
+        return EXIT_MALFORMED
+    except MissingExtra as exc:
+        print(f"rawsafe {args.command}: {exc}", file=sys.stderr)
         return EXIT_MALFORMED
 
 

@@ -40,3 +40,7 @@ class SolverFailed(RawsafeError):
     def __init__(self, message: str, attempts: tuple = ()) -> None:
         self.attempts = attempts
         super().__init__(message)
+
+
+class MissingExtra(RawsafeError, ImportError):
+    """An optional dependency is not installed; the message names the extra that installs it."""

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .footprint import Pose
-from .sdp import FilterResult, LocalScene
+from .core.footprint import Pose
+from .filter import FilterResult, LocalScene
 
 
 def plot_filter(scene: LocalScene, result: FilterResult, path: str | Path, *, title: str = "") -> Path:
@@ -94,7 +94,7 @@ def draw_world(ax, world) -> None:
     from matplotlib.patches import Circle as CirclePatch
     from matplotlib.patches import Polygon as PolygonPatch
 
-    from .world import Circle
+    from .world.model import Circle
 
     x0, y0, x1, y1 = world.bounds
     ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], "k-", lw=1)
@@ -111,7 +111,7 @@ def draw_cycle(ax, ellipse: dict | None, pose, fov, colour: str, *, ellipse_alph
 
     from matplotlib.patches import Wedge
 
-    from .ellipse import Ellipse
+    from .core.ellipse import Ellipse
 
     if ellipse is not None:
         b = Ellipse(ellipse["P"], ellipse["q"], ellipse["r"]).boundary(0.0)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from rawsafe import ArcMotion, InvalidArgument, Pose, certificate, check_motion, check_step, verify_certificate
-from rawsafe.certificate import exact_decimal
 from rawsafe.cli import main
+from rawsafe.core.certificate import exact_decimal
 
 
 def roundtrip(cert):

@@ -42,7 +42,7 @@ def test_console_script_is_installed():
 
 
 def test_bench_prints_a_table_with_ratios():
-    from rawsafe import bench
+    from rawsafe.experiments import bench
 
     table = bench.run(repeats=1, monitor_repeats=2, progress=False, planner=False)
     assert "| filter reference, 1000 points |" in table and "| filter structured, 1000 points |" in table

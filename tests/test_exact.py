@@ -4,12 +4,12 @@ from fractions import Fraction
 
 import numpy as np
 
-from rawsafe import _exact
+from rawsafe.core import exact
 
 
 def exact_f(P, q, r, x, y):
     F = [Fraction(float(v)) for v in (P[0, 0], P[0, 1], P[1, 1], q[0], q[1], r)]
-    return _exact.quadric_value(*F, Fraction(float(x)), Fraction(float(y)))
+    return exact.quadric_value(*F, Fraction(float(x)), Fraction(float(y)))
 
 
 def adversarial_case():
@@ -43,7 +43,7 @@ def test_plain_float_gets_signs_wrong_here():
 
 def test_filtered_sign_is_always_exact_and_says_so():
     P, q, r, pts = adversarial_case()
-    values, signs, exact_used = _exact.quadric_sign(P, q, r, pts, 0.0)
+    values, signs, exact_used = exact.quadric_sign(P, q, r, pts, 0.0)
     truth = np.array([np.sign(exact_f(P, q, r, x, y)) for x, y in pts])
     np.testing.assert_array_equal(signs, truth)
     assert exact_used.sum() > 50
@@ -53,7 +53,7 @@ def test_filtered_sign_is_always_exact_and_says_so():
 def test_filter_decides_easy_points_without_fallback():
     P, q, r = np.eye(2), np.zeros(2), -1.0
     pts = np.array([[0.0, 0.0], [2.0, 0.0], [0.5, 0.5]])
-    _, signs, exact_used = _exact.quadric_sign(P, q, r, pts, 0.0)
+    _, signs, exact_used = exact.quadric_sign(P, q, r, pts, 0.0)
     np.testing.assert_array_equal(signs, [-1, 1, -1])
     assert not exact_used.any()
 
@@ -61,26 +61,26 @@ def test_filter_decides_easy_points_without_fallback():
 def test_levels_other_than_zero():
     P, q, r = np.eye(2), np.zeros(2), -1.0
     pts = np.array([[1.0, 0.0], [0.0, 0.0]])
-    _, signs, _ = _exact.quadric_sign(P, q, r, pts, -1.0)
+    _, signs, _ = exact.quadric_sign(P, q, r, pts, -1.0)
     np.testing.assert_array_equal(signs, [1, 0])  # f = 0 > -1; f = -1 == -1 exactly
 
 
 def test_bernstein_decisions():
     half = Fraction(1, 2)
     # p(u) = u - 1 <= 0 on [0, 1/2]
-    assert _exact.bernstein_max_nonpositive([Fraction(-1), Fraction(1)], half) == "safe"
+    assert exact.bernstein_max_nonpositive([Fraction(-1), Fraction(1)], half) == "safe"
     # p(u) = -(u - 1/4)^2 touches 0 at a dyadic point: subdivision lands on it, p <= 0 holds
     c = [Fraction(-1, 16), Fraction(1, 2), Fraction(-1)]
-    assert _exact.bernstein_max_nonpositive(c, half) == "safe"
+    assert exact.bernstein_max_nonpositive(c, half) == "safe"
     # p(u) = -(u - 1/3)^2 touches 0 where no subdivision lands: undecided, never "safe"
     c = [Fraction(-1, 9), Fraction(2, 3), Fraction(-1)]
-    assert _exact.bernstein_max_nonpositive(c, half) == "undecided"
+    assert exact.bernstein_max_nonpositive(c, half) == "undecided"
     # p(u) = -(u - 1/4)^2 + 1/1000 > 0 near 1/4 while both endpoints are < 0
     c = [Fraction(-1, 16) + Fraction(1, 1000), Fraction(1, 2), Fraction(-1)]
-    assert _exact.bernstein_max_nonpositive(c, half) == "unsafe"
+    assert exact.bernstein_max_nonpositive(c, half) == "unsafe"
     # strictly negative quartic with a positive-looking power basis
     c = [Fraction(-1), Fraction(3), Fraction(-3), Fraction(0), Fraction(0)]
-    assert _exact.bernstein_max_nonpositive(c, Fraction(1)) == "safe"  # -1 + 3u - 3u^2 < 0 for all u
+    assert exact.bernstein_max_nonpositive(c, Fraction(1)) == "safe"  # -1 + 3u - 3u^2 < 0 for all u
 
 
 def test_filtered_matrix_and_gap_checks_fall_back_on_the_boundary():
@@ -88,7 +88,7 @@ def test_filtered_matrix_and_gap_checks_fall_back_on_the_boundary():
     import math
 
     from rawsafe import Ellipse
-    from rawsafe.monitor import _ellipse_check, _gap_check
+    from rawsafe.core.checks import _ellipse_check, _gap_check
 
     on = Ellipse([[1.0, 0.0], [0.0, 1.0]], [0.0, 0.0], -1.0)
     assert _ellipse_check(on).passed and _ellipse_check(on).exact
@@ -110,8 +110,8 @@ def test_schur_gap_has_the_sign_of_lambda_minus_level():
         P = A @ A.T + 0.1 * np.eye(2)
         q, r, level = rng.normal(size=2) * 3, float(rng.normal() * 5), float(rng.choice([-1.0, 0.0, 2.5]))
         F = [Fraction(float(v)) for v in (P[0, 0], P[0, 1], P[1, 1], q[0], q[1], r)]
-        lam = _exact.schur_offset(*F)
-        assert np.sign(_exact.schur_gap(*F, Fraction(level))) == np.sign(lam - Fraction(level))
+        lam = exact.schur_offset(*F)
+        assert np.sign(exact.schur_gap(*F, Fraction(level))) == np.sign(lam - Fraction(level))
 
 
 def test_ellipse_positive_definiteness_is_decided_exactly_near_singular():

@@ -4,10 +4,10 @@ import json
 
 import pytest
 
-from rawsafe import fuzz
 from rawsafe.cli import main
 from rawsafe.errors import InvalidArgument
-from rawsafe.fuzz import Campaign, run_campaign
+from rawsafe.testing import fuzz
+from rawsafe.testing.fuzz import Campaign, run_campaign
 
 
 def test_campaign_is_reproducible_and_logged(tmp_path):

@@ -7,12 +7,12 @@ import numpy as np
 import pytest
 
 from rawsafe import Circle, Ellipse, Polygon, Pose, World
-from rawsafe.clearance import obstacle_distance
+from rawsafe.core.known_free import KnownFree, SensorAssumption
 from rawsafe.errors import InvalidArgument
-from rawsafe.known_free import KnownFree, SensorAssumption
-from rawsafe.planner import run_episode
-from rawsafe.scenario import load_scenario
-from rawsafe.sensing import RangeSensor
+from rawsafe.io import load_scenario
+from rawsafe.planning import PlannerConfig, run_episode
+from rawsafe.planning.sensing import RangeSensor
+from rawsafe.world import obstacle_distance
 
 COUNTEREXAMPLES = Path(__file__).parent.parent / "property_tests" / "counterexamples"
 
@@ -109,7 +109,7 @@ def test_frontier_check_is_exact_against_dense_sampling():
 
 def test_sound_mode_avoids_the_unseen_wall_that_the_paper_mode_hits():
     sc = load_scenario(COUNTEREXAMPLES / "unseen_wall_turning.json")
-    res = run_episode(sc.world, sc.start, sc.goal, sc.config("sound"))
+    res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "sound"))
     assert res.status != "collided"
     assert all(s.note.endswith("none met") for s in res.steps if s.safe)
 
@@ -117,4 +117,4 @@ def test_sound_mode_avoids_the_unseen_wall_that_the_paper_mode_hits():
 def test_sound_mode_refuses_a_start_whose_assumed_free_disc_is_not_free():
     sc = load_scenario(COUNTEREXAMPLES / "reverse_into_unseen.json")
     with pytest.raises(InvalidArgument, match="initial_free_radius"):
-        run_episode(sc.world, sc.start, sc.goal, sc.config("sound"))
+        run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "sound"))

@@ -16,7 +16,7 @@ from rawsafe import (
     check_transition,
     safe_duration,
 )
-from rawsafe.monitor import motion_geometry
+from rawsafe.core.motion_check import motion_geometry
 
 STEP_CHECKS = ["ellipse_well_formed", "footprint_in_level_-1", "footprint_in_level_0", "obstacles_outside",
                "level_set_gap"]
@@ -170,13 +170,13 @@ def _rational_line_decision(e, g):
     """The line decision in rationals only (what the filtered one must equal)."""
     from fractions import Fraction
 
-    from rawsafe import _exact
+    from rawsafe.core import exact
 
     F = e.exact_coefficients()
     P, q, r = ((F[0], F[1]), (None, F[2])), (F[3], F[4]), F[5]
-    d, L = _exact.to_fractions(g.direction), Fraction(g.length)
+    d, L = exact.to_fractions(g.direction), Fraction(g.length)
     for k, w in enumerate(g.vertices):
-        a, b, c = _exact.line_coefficients(P, q, r, _exact.to_fractions(w), d)
+        a, b, c = exact.line_coefficients(P, q, r, exact.to_fractions(w), d)
         if c > 0 or a * L * L + b * L + c > 0:
             return False, k
     return True, None
@@ -186,7 +186,7 @@ def test_filtered_line_decision_equals_the_rational_one(unit_square):
     """Random lines, lines cut at the certified boundary, and lines whose end vertex lies exactly on f = 0."""
     import math
 
-    from rawsafe.monitor import _line_decision
+    from rawsafe.core.motion_check import _line_decision
 
     rng = np.random.default_rng(8)
     cases = []
@@ -211,17 +211,17 @@ def _rational_arc_decision(e, g):
     """The arc decision in rationals only (what the filtered one must equal)."""
     from fractions import Fraction
 
-    from rawsafe import _exact
+    from rawsafe.core import exact
 
     F = e.exact_coefficients()
     P, q, r = ((F[0], F[1]), (None, F[2])), (F[3], F[4]), F[5]
-    ctr, U = _exact.to_fractions(g.centre), Fraction(g.half_tan)
+    ctr, U = exact.to_fractions(g.centre), Fraction(g.half_tan)
     cs, sn = (1 - U * U) / (1 + U * U), 2 * U / (1 + U * U)
     for k, w in enumerate(g.vertices):
         dx, dy = Fraction(float(w[0])) - ctr[0], Fraction(float(w[1])) - ctr[1]
         for _ in range(g.pieces):
-            status = _exact.bernstein_max_nonpositive(
-                _exact.arc_quartic(_exact.arc_quadratic_form(P, q, r, ctr, (dx, dy), g.sense)), U)
+            status = exact.bernstein_max_nonpositive(
+                exact.arc_quartic(exact.arc_quadratic_form(P, q, r, ctr, (dx, dy), g.sense)), U)
             if status != "safe":
                 return status, k
             dx, dy = cs * dx - g.sense * sn * dy, g.sense * sn * dx + cs * dy
@@ -233,8 +233,8 @@ def test_filtered_arc_decision_equals_the_rational_one(unit_square):
     arcs along which two vertices stay exactly on f = 0 (the quartic is 0: only rationals decide)."""
     import math
 
-    from rawsafe import _exact
-    from rawsafe.monitor import _arc_certainly_safe, _arc_decision
+    from rawsafe.core import exact
+    from rawsafe.core.motion_check import _arc_certainly_safe, _arc_decision
 
     rng = np.random.default_rng(9)
     cases = []
@@ -269,4 +269,4 @@ def test_filtered_arc_decision_equals_the_rational_one(unit_square):
     n = 4
     first = [sum((Fraction(math.comb(j, i), math.comb(n, i)) * k[i] * U**i for i in range(j + 1)), Fraction(0))
              for j in range(n + 1)]
-    assert list(_exact.bernstein12(k, U)) == [12 * b for b in first]
+    assert list(exact.bernstein12(k, U)) == [12 * b for b in first]

@@ -4,8 +4,8 @@ from pathlib import Path
 import pytest
 
 from rawsafe import InvalidArgument, Pose, verify_certificate
-from rawsafe.planner import PlannerConfig, run_episode
-from rawsafe.scenario import default_scenario_path, load_scenario
+from rawsafe.io import default_scenario_path, load_scenario
+from rawsafe.planning import PlannerConfig, run_episode
 from rawsafe.world import Polygon, World
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
@@ -18,7 +18,7 @@ def all_certificates_valid(result):
 
 def test_raw_reaches_the_goal_on_the_default_world_with_valid_certificates():
     sc = load_scenario(default_scenario_path())
-    res = run_episode(sc.world, sc.start, sc.goal, sc.config("raw"))
+    res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "raw"))
     assert res.status == "reached", res.reason
     assert res.collision_pose is None
     assert all_certificates_valid(res)
@@ -29,8 +29,8 @@ def test_raw_reaches_the_goal_on_the_default_world_with_valid_certificates():
 
 def test_corridor_awgs_collides_raw_does_not():
     sc = load_scenario(EXAMPLES / "corridor_dead_end.json")
-    awgs = run_episode(sc.world, sc.start, sc.goal, sc.config("awgs"))
-    raw = run_episode(sc.world, sc.start, sc.goal, sc.config("raw"))
+    awgs = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "awgs"))
+    raw = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "raw"))
     assert awgs.status == "collided"
     assert raw.status != "collided" and raw.collision_pose is None
     assert raw.status == "reached"
@@ -64,10 +64,10 @@ def test_world_frame_rounding_does_not_stop_the_robot():
     paper-mode campaign); the planner now retries the world-frame ellipse scaled, which keeps {f <= 0}."""
     from pathlib import Path
 
-    from rawsafe.scenario import load_scenario
+    from rawsafe.io import load_scenario
 
     sc = load_scenario(Path(__file__).parent / "data" / "world_frame_rounding.json")
-    res = run_episode(sc.world, sc.start, sc.goal, sc.config())
+    res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc))
     assert res.status == "step-limit" and all(s.safe for s in res.steps)
 
 
@@ -76,8 +76,9 @@ def test_warm_start_drives_the_same_episode():
     import dataclasses
 
     sc = load_scenario(default_scenario_path())
-    cold = run_episode(sc.world, sc.start, sc.goal, sc.config("raw"))
-    warm = run_episode(sc.world, sc.start, sc.goal, dataclasses.replace(sc.config("raw"), warm_start=True))
+    cfg = PlannerConfig.from_scenario(sc, "raw")
+    cold = run_episode(sc.world, sc.start, sc.goal, cfg)
+    warm = run_episode(sc.world, sc.start, sc.goal, dataclasses.replace(cfg, warm_start=True))
     assert warm.status == cold.status == "reached" and len(warm.steps) == len(cold.steps)
     for a, b in zip(cold.steps, warm.steps, strict=True):
         assert max(abs(u - v) for u, v in zip(a.pose, b.pose, strict=True)) <= 1e-6
@@ -86,7 +87,7 @@ def test_warm_start_drives_the_same_episode():
 
 def test_an_ellipse_moved_into_a_pose_frame_and_back_is_unchanged():
     from rawsafe import Ellipse
-    from rawsafe.planner import _in_frame
+    from rawsafe.planning.planner import in_frame as _in_frame
 
     e = Ellipse([[2.0, 0.3], [0.3, 1.5]], [0.1, -0.2], -3.0)
     pose = Pose(3.0, -1.5, 0.7)

@@ -1,8 +1,8 @@
 import numpy as np
 
-from rawsafe.grid import FieldOfView
-from rawsafe.policy import FEATURES, features, potential_map, shipped_policy
-from rawsafe.train import train
+from rawsafe.filter import FieldOfView
+from rawsafe.planning.policy import FEATURES, features, potential_map, shipped_policy
+from rawsafe.planning.train import train
 
 
 def test_features_ranges_and_meaning():

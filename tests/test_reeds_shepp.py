@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from rawsafe import Ellipse, Footprint, Pose, check_motion
-from rawsafe.reeds_shepp import shortest_path
+from rawsafe.planning.reeds_shepp import shortest_path
 
 
 def random_pose(rng, spread=8.0):

@@ -6,12 +6,12 @@ import math
 import numpy as np
 import pytest
 
-from rawsafe.clearance import ClearanceMap
+from rawsafe.core import Footprint, Pose
 from rawsafe.errors import InvalidArgument
-from rawsafe.footprint import Footprint, Pose
-from rawsafe.suites import SUITES, build_suite, is_suite_file, load_suite
-from rawsafe.visibility import VisibilityGraph
-from rawsafe.world import Polygon, World
+from rawsafe.experiments.suites import SUITES, build_suite
+from rawsafe.experiments.visibility import VisibilityGraph
+from rawsafe.io import is_suite_file, load_suite
+from rawsafe.world import ClearanceMap, Polygon, World
 
 EXAMPLES = __import__("pathlib").Path(__file__).parent.parent / "examples"
 
@@ -80,7 +80,7 @@ def test_visibility_bound_is_infinite_when_the_goal_is_walled_in():
 
 @pytest.mark.slow
 def test_ompl_paths_are_verified_and_bracket_the_optimum():
-    from rawsafe.baselines import optimum_upper_bound, rrt_runs, set_seed
+    from rawsafe.experiments.baselines import optimum_upper_bound, rrt_runs, set_seed
 
     set_seed(3)
     suite = build_suite("convex")
@@ -98,7 +98,7 @@ def test_ompl_paths_are_verified_and_bracket_the_optimum():
 @pytest.mark.slow
 def test_reproduce_quick_writes_tables_and_resumes_without_recomputing(tmp_path):
     from rawsafe.cli import main
-    from rawsafe.reproduce import load
+    from rawsafe.experiments.reproduce import load
 
     out = tmp_path / "rep"
     assert main(["reproduce", "convex", "--quick", "--quiet", "--out", str(out)]) == 0

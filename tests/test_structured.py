@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from rawsafe import InfeasibleScene, LocalScene, safety_filter
-from rawsafe._agreement import agreement_corpus, compare_many, summary
-from rawsafe._scenes import random_scene
+from rawsafe.experiments.agreement import agreement_corpus, compare_many, summary
+from rawsafe.experiments.scenes import random_scene
 
 AGREEMENT_CORPUS = 500
 
@@ -81,8 +81,8 @@ def test_grid_generation_repairs_a_wrong_guess():
     paper's optimum, the same as from the coarse guess."""
     import time
 
-    from rawsafe.sdp import quadric_rows
-    from rawsafe.structured import _generate, _initial_subset, solve_structured
+    from rawsafe.filter import quadric_rows
+    from rawsafe.filter.structured import _generate, _initial_subset, solve_structured
 
     scene = random_scene(np.random.default_rng(5), 200)
     fp = scene.footprint.vertices

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from rawsafe import Footprint, InvalidArgument, Pose
-from rawsafe.scenario import load_scenario
-from rawsafe.sensing import RangeSensor
+from rawsafe.io import load_scenario
+from rawsafe.planning.sensing import RangeSensor
 from rawsafe.world import Circle, Polygon, World, motion_collides
 
 L_SHAPE = Polygon([[2, 10], [6, 10], [6, 11], [3, 11], [3, 14], [2, 14]])

@@ -1,0 +1,23 @@
+"""Optional dependencies: a clear error naming the extra that installs a missing one."""
+
+from __future__ import annotations
+
+import importlib.util
+
+from .errors import MissingExtra
+
+#: extra -> (module it provides, what needs it)
+EXTRAS = {
+    "proofs": ("sympy", "the sympy proofs (rawsafe prove)"),
+    "campaigns": ("hypothesis", "the property campaigns (rawsafe.testing, rawsafe fuzz)"),
+    "distributed": ("distributed", "campaigns on a Dask cluster (rawsafe fuzz --scheduler)"),
+    "experiments": ("ompl", "the RRT baselines of the paper's experiments (rawsafe reproduce)"),
+}
+
+
+def require(extra: str) -> None:
+    """Raise MissingExtra when the module of ``extra`` is not installed."""
+    module, purpose = EXTRAS[extra]
+    if importlib.util.find_spec(module) is None:
+        raise MissingExtra(f"{purpose} need {module}: python3 -m pip install \"rawsafe[{extra}]\" "
+                           f"(from a clone: python3 -m pip install \".[{extra}]\")")

@@ -1,0 +1,162 @@
+"""The ellipse Psi = {x : f(x) = x^T P x + q^T x + r <= 0} of the paper (§IV-B) and its level sets."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from ..errors import InvalidArgument
+from . import exact
+from .validate import as_coefficients
+
+
+@dataclass(frozen=True)
+class Ellipse:
+    """Quadric f(x) = x^T P x + q^T x + r with P symmetric positive definite.
+
+    Units: x in metres; f is dimensionless (P in 1/m^2, q in 1/m).  The level set
+    {f <= a} is the ellipse (x - c)^T P (x - c) <= a - Lambda, where
+    c = -P^{-1} q / 2 is the centre and Lambda = f(c) the Schur complement
+    r - q^T P^{-1} q / 4 (proofs/congruence.py).  In whitened coordinates
+    y = P^{1/2}(x - c) it is a disc of radius R(a) = sqrt(a - Lambda); the paper's
+    R1 = R(0) and R2 = R(-1).
+
+    Raises
+    ------
+    InvalidArgument
+        If P is not 2x2, not exactly symmetric or not positive definite (decided
+        exactly), or any coefficient is NaN/inf or out of range.
+
+    Examples
+    --------
+    >>> e = Ellipse(P=[[1.0, 0.0], [0.0, 1.0]], q=[0.0, 0.0], r=-4.0)
+    >>> e.R1, e.R2, e.metric_gap()
+    (2.0, 1.7320508075688772, 0.2679491924311227)
+    """
+
+    P: np.ndarray
+    q: np.ndarray
+    r: float
+
+    def __post_init__(self) -> None:
+        P, q, r = as_coefficients(self.P, self.q, self.r)
+        p11, p12, p22 = (float(v) for v in (P[0, 0], P[0, 1], P[1, 1]))
+        if not (p11 > 0 and exact.det2_sign(p11, p12, p22)[0] > 0):
+            raise InvalidArgument("P", f"must be positive definite, got {P.tolist()}")
+        object.__setattr__(self, "P", P)
+        object.__setattr__(self, "q", q)
+        object.__setattr__(self, "r", r)
+
+    # ---------------------------------------------------------------- evaluation
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        """f at one point (2,) or at many (n, 2); returns a float or an (n,) array."""
+        pts = np.asarray(points, dtype=float)
+        flat = pts.reshape(-1, 2)
+        v = exact.quadric_value(self.P[0, 0], self.P[0, 1], self.P[1, 1], self.q[0], self.q[1], self.r,
+                                 flat[:, 0], flat[:, 1])
+        return float(v[0]) if pts.ndim == 1 else v
+
+    @property
+    def coefficients(self) -> tuple[float, float, float, float, float, float]:
+        """(p11, p12, p22, q1, q2, r) as floats."""
+        P, q = self.P, self.q
+        return float(P[0, 0]), float(P[0, 1]), float(P[1, 1]), float(q[0]), float(q[1]), float(self.r)
+
+    def exact_coefficients(self) -> tuple[Fraction, ...]:
+        """(p11, p12, p22, q1, q2, r) as exact Fractions of the stored doubles."""
+        return tuple(Fraction(v) for v in self.coefficients)
+
+    # ---------------------------------------------------------------- geometry
+    @property
+    def centre(self) -> np.ndarray:
+        """c = -P^{-1} q / 2, in metres."""
+        return -np.linalg.solve(self.P, self.q) / 2.0
+
+    @property
+    def schur(self) -> float:
+        """Lambda = f(c) = r - q^T P^{-1} q / 4 (the paper's Lambda = -R1^2)."""
+        return float(exact.schur_offset(*self.coefficients))
+
+    def exact_schur(self) -> Fraction:
+        """Lambda as an exact rational."""
+        return exact.schur_offset(*self.exact_coefficients())
+
+    def whitened_radius(self, level: float = 0.0) -> float:
+        """R(level) = sqrt(level - Lambda); NaN when the level set is empty."""
+        s = level - self.schur
+        return math.sqrt(s) if s >= 0 else math.nan
+
+    @property
+    def R1(self) -> float:
+        """Whitened radius of the 0 level set (paper Lemma 2, R1^2 = -Lambda)."""
+        return self.whitened_radius(0.0)
+
+    @property
+    def R2(self) -> float:
+        """Whitened radius of the -1 level set (paper eq. (eqR2), R2^2 = -Lambda - 1)."""
+        return self.whitened_radius(-1.0)
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of P, ascending, in 1/m^2."""
+        return np.linalg.eigvalsh(self.P)
+
+    def semi_axes(self, level: float = 0.0) -> np.ndarray:
+        """Semi-axis lengths in metres of {f <= level}, matching ``axes_directions`` (major first)."""
+        lam = self.eigenvalues
+        return self.whitened_radius(level) / np.sqrt(lam)
+
+    @property
+    def axes_directions(self) -> np.ndarray:
+        """Unit axis directions as columns; column 0 is the major axis (smallest eigenvalue)."""
+        return np.linalg.eigh(self.P)[1]
+
+    def metric_gap(self, low: float = -1.0, high: float = 0.0) -> float:
+        """Smallest Euclidean distance in metres between the boundaries of {f <= low} and {f <= high}.
+
+        The level sets are concentric and homothetic, so the distance is
+        (R(high) - R(low)) / sqrt(lambda_max(P)), attained along the minor axis:
+        for x on the inner boundary and |w| = delta, ||x + w - c||_P <= R(low) +
+        delta sqrt(lambda_max) (proofs/metric_gap.py).  For the paper's levels
+        (-1, 0) it equals 1 / ((R1 + R2) sqrt(lambda_max(P))).
+        """
+        if not low < high:
+            raise InvalidArgument("low", f"must be < high, got low={low!r}, high={high!r}")
+        lam_max = float(self.eigenvalues[-1])
+        r_hi, r_lo = self.whitened_radius(high), self.whitened_radius(low)
+        if math.isnan(r_hi):
+            return math.nan
+        if math.isnan(r_lo):
+            r_lo = 0.0
+        # (R_hi - R_lo) = (high - low) / (R_hi + R_lo) avoids cancellation.
+        return (high - low) / ((r_hi + r_lo) * math.sqrt(lam_max))
+
+    def transformed(self, x: float, y: float, theta: float) -> Ellipse:
+        """This ellipse, given in a frame at pose (x, y, theta), expressed in the parent frame.
+
+        f'(w) = f(R^T (w - p)): P' = R P R^T, q' = R q - 2 P' p, r' = r - (R q) . p + p^T P' p.
+        Computed in floats (P' made exactly symmetric); callers re-check the result.
+        """
+        c, s = math.cos(theta), math.sin(theta)
+        R = np.array([[c, -s], [s, c]])
+        p = np.array([x, y])
+        P = R @ self.P @ R.T
+        P[1, 0] = P[0, 1]
+        Rq = R @ self.q
+        return Ellipse(P, Rq - 2 * P @ p, float(self.r - Rq @ p + p @ P @ p))
+
+    def boundary(self, level: float = 0.0, n: int = 200) -> np.ndarray:
+        """n points on the boundary of {f <= level}, for plotting; shape (n, 2)."""
+        R = self.whitened_radius(level)
+        if math.isnan(R):
+            return np.zeros((0, 2))
+        lam, vec = np.linalg.eigh(self.P)
+        t = np.linspace(0.0, 2 * math.pi, n)
+        circle = np.stack([np.cos(t), np.sin(t)], axis=1) * R / np.sqrt(lam)
+        return self.centre + circle @ vec.T
+
+    def to_dict(self) -> dict:
+        return {"P": self.P.tolist(), "q": self.q.tolist(), "r": self.r}

@@ -1,0 +1,143 @@
+"""Poses in SE(2) and convex robot footprints (the paper's body corners Xi(C))."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from ..errors import InvalidArgument
+from ..tolerances import MAX_COORDINATE_M
+from .geometry import convex_contains
+from .validate import as_points, as_scalar
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Configuration C = (x, y, theta): position in metres, heading in radians from +x."""
+
+    x: float
+    y: float
+    theta: float
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y"):
+            object.__setattr__(self, name, as_scalar(getattr(self, name), f"pose.{name}",
+                                                     low=-MAX_COORDINATE_M, high=MAX_COORDINATE_M))
+        object.__setattr__(self, "theta", as_scalar(self.theta, "pose.theta", low=-1e3, high=1e3))
+
+    @property
+    def position(self) -> np.ndarray:
+        return np.array([self.x, self.y])
+
+    def to_world(self, local: np.ndarray) -> np.ndarray:
+        """Map points (n, 2) from this pose's frame to the world frame: p + R(theta) v."""
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        pts = np.asarray(local, dtype=float).reshape(-1, 2)
+        return np.stack([self.x + c * pts[:, 0] - s * pts[:, 1], self.y + s * pts[:, 0] + c * pts[:, 1]], axis=1)
+
+    def to_local(self, world: np.ndarray) -> np.ndarray:
+        """Inverse of :meth:`to_world`."""
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        pts = np.asarray(world, dtype=float).reshape(-1, 2) - self.position
+        return np.stack([c * pts[:, 0] + s * pts[:, 1], -s * pts[:, 0] + c * pts[:, 1]], axis=1)
+
+    def as_tuple(self) -> tuple[float, float, float]:
+        return (self.x, self.y, self.theta)
+
+
+@dataclass(frozen=True)
+class Footprint:
+    """A strictly convex polygon in the robot's body frame, vertices counter-clockwise.
+
+    Convexity is what makes vertex checks sufficient: f is convex, so its maximum
+    over the polygon (the convex hull of the vertices) is attained at a vertex
+    (proofs/vertex_sufficiency.py).  The body frame's origin is the robot's
+    reference point (the point whose position the pose gives); the paper's SDP
+    argument r <= -1 needs that point inside the polygon, see ``contains_origin``.
+
+    Raises
+    ------
+    InvalidArgument
+        Fewer than 3 vertices, NaN/inf, duplicates, collinear or reflex vertices,
+        self-intersection (decided exactly).
+
+    Examples
+    --------
+    >>> Footprint.square(1.0).vertices.tolist()
+    [[0.5, 0.5], [-0.5, 0.5], [-0.5, -0.5], [0.5, -0.5]]
+    """
+
+    vertices: np.ndarray
+
+    def __post_init__(self) -> None:
+        v = np.array(as_points(self.vertices, "footprint", allow_empty=False))
+        if len(v) < 3:
+            raise InvalidArgument("footprint", f"needs at least 3 vertices, got {len(v)}")
+        F = [(Fraction(float(a)), Fraction(float(b))) for a, b in v]
+        if _signed_area2(F) < 0:
+            v, F = v[::-1].copy(), F[::-1]
+        n = len(F)
+        for i in range(n):
+            a, b = F[i], F[(i + 1) % n]
+            for j in range(n):
+                if j in (i, (i + 1) % n):
+                    continue
+                if _cross(a, b, F[j]) <= 0:
+                    raise InvalidArgument(
+                        "footprint",
+                        f"must be a strictly convex polygon; vertex {j} {v[j].tolist()} is not strictly left of "
+                        f"edge {i}->{(i + 1) % n} (collinear, reflex or self-intersecting)",
+                    )
+        v.setflags(write=False)
+        object.__setattr__(self, "vertices", v)
+
+    @classmethod
+    def square(cls, side: float = 1.0) -> Footprint:
+        """The paper's body: a side x side square centred on the reference point (default 1 m)."""
+        h = as_scalar(side, "side", low=0.0, low_open=True, high=MAX_COORDINATE_M) / 2
+        return cls(np.array([[h, h], [-h, h], [-h, -h], [h, -h]]))
+
+    @classmethod
+    def rectangle(cls, length: float, width: float, rear_overhang: float = 0.0) -> Footprint:
+        """A length x width rectangle; the reference point sits ``rear_overhang`` ahead of its rear edge."""
+        L = as_scalar(length, "length", low=0.0, low_open=True, high=MAX_COORDINATE_M)
+        W = as_scalar(width, "width", low=0.0, low_open=True, high=MAX_COORDINATE_M) / 2
+        b = as_scalar(rear_overhang, "rear_overhang", low=0.0, high=L)
+        return cls(np.array([[L - b, W], [-b, W], [-b, -W], [L - b, -W]]))
+
+    @property
+    def circumradius(self) -> float:
+        """Largest distance in metres from the reference point to a vertex (rho_max of Lemma 2)."""
+        return float(np.max(np.hypot(self.vertices[:, 0], self.vertices[:, 1])))
+
+    @property
+    def inradius(self) -> float:
+        """Distance in metres from the reference point to the nearest edge line (the inscribed disc about it)."""
+        v, w = self.vertices, np.roll(self.vertices, -1, axis=0)
+        e = w - v
+        return float(np.min(np.abs(v[:, 0] * e[:, 1] - v[:, 1] * e[:, 0]) / np.hypot(e[:, 0], e[:, 1])))
+
+    def contains_origin(self) -> bool:
+        """True when the reference point lies strictly inside the polygon (decided exactly)."""
+        F = [(Fraction(float(a)), Fraction(float(b))) for a, b in self.vertices]
+        o = (Fraction(0), Fraction(0))
+        return all(_cross(F[i], F[(i + 1) % len(F)], o) > 0 for i in range(len(F)))
+
+    def at(self, pose: Pose) -> np.ndarray:
+        """World coordinates (n, 2) of the vertices at ``pose`` (computed in double precision)."""
+        return pose.to_world(self.vertices)
+
+    def contains(self, points: np.ndarray) -> np.ndarray:
+        """Boolean mask: which body-frame points lie in the closed polygon (float test, for diagnostics)."""
+        return convex_contains(self.vertices, points)
+
+def _cross(a: tuple, b: tuple, c: tuple) -> Fraction:
+    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+
+
+def _signed_area2(F: list) -> Fraction:
+    return sum((F[i][0] * F[(i + 1) % len(F)][1] - F[(i + 1) % len(F)][0] * F[i][1] for i in range(len(F))),
+               Fraction(0))

@@ -1,0 +1,208 @@
+"""Space the robot has sensed free, and the exact check that an ellipse stays inside it (sound mode).
+
+The paper's guarantee needs every obstacle inside an ellipse to have been sensed
+(H1 in proofs/overlap.py); a limited FOV breaks it (property_tests/counterexamples).
+Sound mode instead keeps the ellipse inside space known to be free:
+
+* **Sensor assumption S(alpha, w).**  Each ray reports the distance to the first obstacle
+  along it (or none within range).  Obstacles are unions of convex pieces (polygons with
+  interior angles >= alpha, discs) each at least w wide, with w >= the widest gap between
+  two adjacent rays (2 R sin(dphi/2)).  Then no piece fits between two rays, and a piece
+  that enters the wedge between rays i, i+1 (free up to d = min(rho_i, rho_{i+1})) through
+  its far chord (length l = 2 d sin(dphi/2)) reaches at most l / (2 tan(alpha/2)) past
+  the chord: its deepest point is a vertex whose angle >= alpha must fit inside the angle
+  the chord subtends (proofs/known_free.py).  So the disc sector of radius
+  (d - depth / cos(dphi/2)) cos(dphi/2) inside the wedge is free.
+* **Known cells.**  A grid of square cells; a cell becomes known free when it lies inside
+  such a sector (its corners' bearing span within one run of wedges, its farthest corner
+  inside the smallest radius of that run), or inside the initial free disc (the paper's
+  "feasible start", stated by the user).  Cells never become unknown again.
+* **Frontier.**  Unknown cells with a known neighbour (8-neighbourhood; the grid's outer
+  ring stays unknown).  An ellipse {f <= 0} that contains a known point and meets no
+  closed frontier cell lies inside the known cells: a path inside it from the known point
+  to an unknown cell would first enter an unknown cell next to a known one.
+* **The check** (``ellipse_clear``): for every frontier cell in the ellipse's bounding box,
+  the ellipse's centre is not in the cell and f > 0 on its four edges, decided in
+  rational arithmetic where floats are not conclusive.
+
+Cell membership is decided in floats with a margin (``MARGIN_M``) far above their
+rounding error; the ellipse check is exact.  numpy and the standard library only.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from ..errors import InvalidArgument
+from . import exact
+from .checks import Check
+from .ellipse import Ellipse
+
+MARGIN_M = 1e-6
+#: Cells whose bearing span from the sensor exceeds this are not marked from a scan (they sit at the sensor).
+_MAX_SPAN_RAD = math.radians(30.0)
+
+
+@dataclass(frozen=True)
+class SensorAssumption:
+    """S(alpha, w): convex obstacle pieces with interior angles >= ``min_corner_angle`` (rad), each at least
+    ``min_width`` (m) wide."""
+
+    min_corner_angle: float = math.radians(20.0)
+    min_width: float = 0.05
+
+    def penetration(self, chord: np.ndarray) -> np.ndarray:
+        """Deepest reach (m) of an obstacle piece past a free chord of the given length (m)."""
+        return chord / (2.0 * math.tan(self.min_corner_angle / 2.0))
+
+
+class KnownFree:
+    """A square grid of ``cell`` metres over ``extent`` = (xmin, ymin, xmax, ymax), world frame."""
+
+    def __init__(self, extent: tuple[float, float, float, float], cell: float = 0.1,
+                 assumption: SensorAssumption = SensorAssumption()) -> None:
+        x0, y0, x1, y1 = (float(v) for v in extent)
+        if not (x1 > x0 and y1 > y0 and cell > 0):
+            raise InvalidArgument("extent", f"must be (xmin, ymin, xmax, ymax) with min < max, got {extent!r}")
+        self.origin, self.cell, self.assumption = np.array([x0, y0]), float(cell), assumption
+        self.known = np.zeros((math.ceil((x1 - x0) / cell), math.ceil((y1 - y0) / cell)), dtype=bool)
+
+    # ------------------------------------------------------------------ marking
+    def add_disc(self, centre: np.ndarray, radius: float) -> None:
+        """Mark the cells inside a disc known to be free (the initial free region)."""
+        i, j, corners = self._cells_near(np.asarray(centre, float), radius)
+        far = np.max(np.hypot(*(corners - centre).transpose(2, 0, 1)), axis=0)
+        self._mark(i, j, far <= radius - MARGIN_M)
+
+    def add_scan(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, ranges: np.ndarray,
+                 max_range: float) -> int:
+        """Mark the cells a scan shows free; ``ranges`` (m) per ray, inf where nothing was hit within range.
+
+        Returns the number of newly known cells.
+        """
+        sensor = np.asarray(sensor, float)
+        rho = np.minimum(np.asarray(ranges, float), max_range)
+        dphi = np.diff(ray_angles)
+        if (dphi <= 0).any():
+            raise InvalidArgument("ray_angles", "must increase")
+        d = np.minimum(rho[:-1], rho[1:])
+        depth = self.assumption.penetration(2 * d * np.sin(dphi / 2))
+        radius = np.maximum((d - depth / np.cos(dphi / 2)) * np.cos(dphi / 2) - MARGIN_M, 0.0)
+        i, j, corners = self._cells_near(sensor, max_range)
+        todo = ~self.known[i, j]  # known cells stay known
+        i, j, corners = i[todo], j[todo], corners[:, todo]
+        rel = corners - sensor
+        bearing = np.arctan2(rel[..., 1], rel[..., 0]) - heading
+        bearing = (bearing + math.pi) % (2 * math.pi) - math.pi
+        lo, hi = bearing.min(axis=0), bearing.max(axis=0)
+        far = np.max(np.hypot(rel[..., 0], rel[..., 1]), axis=0)
+        ok = (lo >= ray_angles[0] + 1e-12) & (hi <= ray_angles[-1] - 1e-12) & (hi - lo <= _MAX_SPAN_RAD)
+        first = np.clip(np.searchsorted(ray_angles, lo, side="right") - 1, 0, len(radius) - 1)
+        last = np.clip(np.searchsorted(ray_angles, hi, side="left") - 1, 0, len(radius) - 1)
+        limit = np.full(len(first), np.inf)
+        for k in range(int(np.max(last - first, initial=0)) + 1):
+            w = np.minimum(first + k, len(radius) - 1)
+            limit = np.where(first + k <= last, np.minimum(limit, radius[w]), limit)
+        before = int(self.known.sum())
+        self._mark(i, j, ok & (far <= limit))
+        return int(self.known.sum()) - before
+
+    def _cells_near(self, centre: np.ndarray, radius: float):
+        lo = np.floor((centre - radius - self.origin) / self.cell).astype(int)
+        hi = np.ceil((centre + radius - self.origin) / self.cell).astype(int)
+        lo = np.maximum(lo, 1)
+        hi = np.minimum(hi, np.array(self.known.shape) - 1)  # the outer ring stays unknown
+        ii, jj = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
+        i, j = ii.ravel(), jj.ravel()
+        base = self.origin + self.cell * np.stack([i, j], 1)
+        offsets = self.cell * np.array([[0, 0], [1, 0], [0, 1], [1, 1]], float)
+        return i, j, base[None] + offsets[:, None, :]
+
+    def _mark(self, i: np.ndarray, j: np.ndarray, inside: np.ndarray) -> None:
+        self.known[i[inside], j[inside]] = True
+
+    # ------------------------------------------------------------------ frontier and the check
+    def frontier(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """(k, 2) lower-left corners (world, m) of the frontier cells meeting the box [lo, hi]."""
+        a = np.maximum(np.floor((np.asarray(lo) - self.origin) / self.cell).astype(int) - 1, 0)
+        b = np.minimum(np.ceil((np.asarray(hi) - self.origin) / self.cell).astype(int) + 1,
+                       np.array(self.known.shape))
+        if (b <= a).any():
+            return np.zeros((0, 2))
+        pad = np.pad(self.known[max(a[0] - 1, 0):b[0] + 1, max(a[1] - 1, 0):b[1] + 1], 1)
+        near = np.zeros_like(pad)
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                near |= np.roll(np.roll(pad, di, 0), dj, 1)
+        win = (near & ~pad)[1:-1, 1:-1]
+        off = np.array([max(a[0] - 1, 0), max(a[1] - 1, 0)])
+        ii, jj = np.nonzero(win)
+        ii, jj = ii + off[0], jj + off[1]
+        keep = (ii >= a[0]) & (ii < b[0]) & (jj >= a[1]) & (jj < b[1])
+        return self.origin + self.cell * np.stack([ii[keep], jj[keep]], 1).astype(float)
+
+    def frontier_points(self, centre: np.ndarray, radius: float) -> np.ndarray:
+        """Corners of the frontier cells within ``radius`` of ``centre``: obstacle points for the SDP."""
+        c = np.asarray(centre, float)
+        cells = self.frontier(c - radius, c + radius)
+        if not len(cells):
+            return cells
+        corners = (cells[:, None, :] + self.cell * np.array([[0, 0], [1, 0], [0, 1], [1, 1]], float)).reshape(-1, 2)
+        corners = np.unique(corners, axis=0)
+        return corners[np.hypot(*(corners - c).T) <= radius]
+
+    def ellipse_clear(self, ellipse: Ellipse) -> tuple[Check, np.ndarray]:
+        """Check ``inside_known_free``: {f <= 0} meets no frontier cell; also the offending cells' corners."""
+        (p11, p12), (_, p22) = ellipse.P
+        det = p11 * p22 - p12 * p12
+        c = ellipse.centre
+        lam = float(ellipse.exact_schur())
+        if not (det > 0 and lam < 0):
+            empty = np.zeros((0, 2))
+            return Check("inside_known_free", False, -math.inf, "cells", True, "not a bounded ellipse"), empty
+        half = np.sqrt(-lam * np.array([p22, p11]) / det) * (1 + 1e-6) + MARGIN_M
+        cells = self.frontier(c - half, c + half)
+        # f(m + u) = f(m) + grad f(m) . u + u^T P u >= f(m) - |grad f(m)| |u| with |u| <= h / sqrt 2 on the cell
+        mid = cells + self.cell / 2
+        P, q = ellipse.P, ellipse.q
+        fm = np.einsum("ni,ij,nj->n", mid, P, mid) + mid @ q + ellipse.r
+        grad = 2 * mid @ P + q
+        lower = fm - np.hypot(grad[:, 0], grad[:, 1]) * self.cell / math.sqrt(2)
+        scale = np.einsum("ni,ij,nj->n", np.abs(mid), np.abs(P), np.abs(mid)) + np.abs(mid) @ np.abs(q) + abs(ellipse.r)
+        clearly_clear = lower > 1e-9 * (1.0 + scale)   # far above the rounding of these few operations
+        pqr = exact.fraction_pqr(ellipse.coefficients)
+        hits = [k for k in np.flatnonzero(~clearly_clear) if _meets(pqr, cells[k], self.cell)]
+        bad = cells[hits]
+        detail = (f"{len(bad)} of {len(cells)} frontier cells in reach meet the ellipse, e.g. the cell at "
+                  f"{bad[0].tolist()}" if len(bad) else f"{len(cells)} frontier cells in reach, none met")
+        return Check("inside_known_free", not len(bad), float(len(cells) - 2 * len(bad)), "cells", True,
+                     detail), bad
+
+
+def _meets(pqr: tuple, lower_left: np.ndarray, cell: float) -> bool:
+    """Does the closed cell meet {f <= 0}?  Exact: centre in the cell, or f <= 0 somewhere on an edge."""
+    P, q, r = pqr
+    x0, y0 = Fraction(float(lower_left[0])), Fraction(float(lower_left[1]))
+    h = Fraction(cell)
+    x1, y1 = x0 + h, y0 + h
+    (p11, p12), (_, p22) = P
+    det = exact.det2(p11, p12, p22)
+    cx = -(p22 * q[0] - p12 * q[1]) / (2 * det)
+    cy = -(p11 * q[1] - p12 * q[0]) / (2 * det)
+    if x0 <= cx <= x1 and y0 <= cy <= y1:
+        return True
+    for w, d in (((x0, y0), (h, 0)), ((x0, y1), (h, 0)), ((x0, y0), (0, h)), ((x1, y0), (0, h))):
+        a, b, c0 = exact.line_coefficients(P, q, r, w, d)
+        if b >= 0:
+            low = c0
+        elif -b >= 2 * a:
+            low = a + b + c0
+        else:
+            low = c0 - b * b / (4 * a)
+        if low <= 0:
+            return True
+    return False

@@ -1,0 +1,125 @@
+"""Motion segments of a Reeds–Shepp car: straight lines and circular arcs, forward or reverse.
+
+Kinematics (paper eq. (RSModel)): x' = u cos(theta), y' = u sin(theta), theta' = v,
+|u| = 1 m/s, so a segment of length L metres takes L seconds.  On an arc of the
+reference point's radius rho, theta' = gear * steer / rho: the whole body rotates
+rigidly about the turning centre p + steer * rho * (-sin theta, cos theta) by the
+signed angle gear * steer * L / rho.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..errors import InvalidArgument
+from ..tolerances import MAX_COORDINATE_M
+from .footprint import Pose
+from .validate import as_scalar
+
+SPEED_M_PER_S = 1.0
+
+
+def _sign(value: int, field: str) -> int:
+    if value not in (1, -1) or isinstance(value, bool):
+        raise InvalidArgument(field, f"must be +1 or -1, got {value!r}")
+    return int(value)
+
+
+@dataclass(frozen=True)
+class LineMotion:
+    """Drive straight from ``start`` for ``length`` metres; gear +1 forward, -1 reverse."""
+
+    start: Pose
+    length: float
+    gear: int = 1
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "length", as_scalar(self.length, "length", low=0.0, high=MAX_COORDINATE_M))
+        object.__setattr__(self, "gear", _sign(self.gear, "gear"))
+
+    @property
+    def duration(self) -> float:
+        """Seconds at 1 m/s."""
+        return self.length / SPEED_M_PER_S
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit velocity direction (world frame) of every body point."""
+        return self.gear * np.array([math.cos(self.start.theta), math.sin(self.start.theta)])
+
+    def pose_at(self, s: float) -> Pose:
+        d = self.direction
+        return Pose(self.start.x + s * d[0], self.start.y + s * d[1], self.start.theta)
+
+    @property
+    def end(self) -> Pose:
+        return self.pose_at(self.length)
+
+    def truncated(self, length: float) -> LineMotion:
+        return replace(self, length=min(self.length, length))
+
+
+@dataclass(frozen=True)
+class ArcMotion:
+    """Drive on a circle of radius ``turning_radius`` (m): steer +1 left, -1 right; gear as above."""
+
+    start: Pose
+    length: float
+    gear: int = 1
+    steer: int = 1
+    turning_radius: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "length", as_scalar(self.length, "length", low=0.0, high=MAX_COORDINATE_M))
+        object.__setattr__(self, "gear", _sign(self.gear, "gear"))
+        object.__setattr__(self, "steer", _sign(self.steer, "steer"))
+        object.__setattr__(self, "turning_radius", as_scalar(self.turning_radius, "turning_radius", low=0.0,
+                                                             low_open=True, high=MAX_COORDINATE_M))
+
+    @property
+    def duration(self) -> float:
+        return self.length / SPEED_M_PER_S
+
+    @property
+    def centre(self) -> np.ndarray:
+        """Turning centre in the world frame, metres."""
+        th = self.start.theta
+        return self.start.position + self.steer * self.turning_radius * np.array([-math.sin(th), math.cos(th)])
+
+    @property
+    def sense(self) -> int:
+        """+1 when the body turns counter-clockwise, -1 clockwise."""
+        return self.gear * self.steer
+
+    @property
+    def angle(self) -> float:
+        """Unsigned rotation angle in radians."""
+        return self.length / self.turning_radius
+
+    def pose_at(self, s: float) -> Pose:
+        phi = self.sense * s / self.turning_radius
+        c = self.centre
+        rel = self.start.position - c
+        cs, sn = math.cos(phi), math.sin(phi)
+        p = c + np.array([cs * rel[0] - sn * rel[1], sn * rel[0] + cs * rel[1]])
+        return Pose(float(p[0]), float(p[1]), self.start.theta + phi)
+
+    @property
+    def end(self) -> Pose:
+        return self.pose_at(self.length)
+
+    def truncated(self, length: float) -> ArcMotion:
+        return replace(self, length=min(self.length, length))
+
+
+Motion = LineMotion | ArcMotion
+
+
+def motion_to_dict(m: Motion) -> dict:
+    base = {"start": list(m.start.as_tuple()), "length": m.length, "gear": m.gear}
+    if isinstance(m, LineMotion):
+        return {"kind": "line", **base}
+    return {"kind": "arc", **base, "steer": m.steer, "turning_radius": m.turning_radius}

@@ -1,0 +1,23 @@
+"""File formats: scenario and suite files (world, start, goal, parameters) and robot-frame scene files.
+
+Loaders return data and name the file, the field and the value in every error; they import no planner.
+"""
+
+from .scenario import (
+    Scenario,
+    Suite,
+    default_scenario_path,
+    is_suite_file,
+    load_scenario,
+    load_suite,
+    scenario_footprint,
+    scenario_fov,
+    scenario_from_dict,
+    suite_from_dict,
+    write_suite,
+)
+from .scene_file import default_scene_path, load_scene, scene_from_dict
+
+__all__ = ["Scenario", "Suite", "default_scenario_path", "default_scene_path", "is_suite_file", "load_scenario",
+           "load_scene", "load_suite", "scenario_footprint", "scenario_fov", "scenario_from_dict", "scene_from_dict",
+           "suite_from_dict", "write_suite"]

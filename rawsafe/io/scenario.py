@@ -1,0 +1,190 @@
+"""Scenario files (JSON or TOML): a world, a start pose, a goal, and planner parameter overrides.
+
+JSON::
+
+    {"name": "...", "world": {"bounds": [0, 0, 30, 20],
+                              "obstacles": [{"polygon": [[8, 6], [11, 6], [11, 12], [8, 12]]},
+                                            {"circle": [18, 9], "radius": 1.5}]},
+     "start": [2, 9, 0], "goal": [26, 10],
+     "params": {"max_steps": 200, "fov_radius": 5.0, "fov_half_angle_deg": 60, "dr": 0.2, "dtheta_deg": 1}}
+
+``start`` is (x m, y m, heading deg); ``params.footprint`` (optional) the body's vertices [[x, y], ...] in
+metres, robot frame (default the 1 m square).  Errors name the file, the field and the value.
+
+A *suite file* holds one world and several start-goal pairs (``"pairs": [{"start": [x, y, deg], "goal":
+[x, y]}, ...]``, written by :func:`write_suite`); ``Suite.scenario(k)`` is pair k as a scenario.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from ..core.footprint import Footprint, Pose
+from ..errors import InvalidArgument
+from ..filter.api import Backend
+from ..filter.grid import FieldOfView
+from ..modes import Mode
+from ..world import World, validate_start_goal, world_from_dict, world_to_dict
+
+_PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
+           "sensor_resolution_deg", "mode", "backend", "initial_free_radius", "footprint"}
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A world, a start pose (radians), a goal (m) and the file's parameter overrides (validated, as written;
+    :meth:`rawsafe.planning.PlannerConfig.from_scenario` turns them into a planner configuration)."""
+
+    name: str
+    world: World
+    start: Pose
+    goal: np.ndarray
+    params: dict
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "world": world_to_dict(self.world),
+                "start": [self.start.x, self.start.y, math.degrees(self.start.theta)],
+                "goal": self.goal.tolist(), "params": self.params}
+
+
+def scenario_from_dict(doc: object) -> Scenario:
+    """Build and validate a scenario (start collision-free, goal in free space) from a parsed document."""
+    if not isinstance(doc, dict):
+        raise InvalidArgument("scenario", f"must be an object, got {type(doc).__name__}")
+    for key in ("world", "start", "goal"):
+        if key not in doc:
+            raise InvalidArgument(key, "is missing")
+    world = world_from_dict(doc["world"])
+    start = doc["start"]
+    if not (isinstance(start, list) and len(start) == 3):
+        raise InvalidArgument("start", f"must be [x, y, heading_deg], got {start!r}")
+    pose = Pose(start[0], start[1], math.radians(float(start[2])) if isinstance(start[2], (int, float)) else start[2])
+    goal = doc["goal"]
+    if not (isinstance(goal, list) and len(goal) == 2 and all(isinstance(v, (int, float)) for v in goal)):
+        raise InvalidArgument("goal", f"must be [x, y], got {goal!r}")
+    params = doc.get("params", {})
+    if not isinstance(params, dict) or set(params) - _PARAMS:
+        bad = sorted(set(params) - _PARAMS) if isinstance(params, dict) else params
+        raise InvalidArgument("params", f"unknown parameter(s) {bad!r}; known: {sorted(_PARAMS)}")
+    _check_params(params)
+    sc = Scenario(str(doc.get("name", "scenario")), world, pose, np.array(goal, dtype=float), dict(params))
+    validate_start_goal(world, pose, sc.goal, scenario_footprint(sc.params))
+    return sc
+
+
+def scenario_fov(params: dict) -> FieldOfView:
+    """The FOV a scenario's parameters describe (paper defaults for what they leave out)."""
+    return FieldOfView.from_degrees(params.get("fov_radius", 5.0), params.get("dr", 0.2),
+                                    params.get("fov_half_angle_deg", 60.0), params.get("dtheta_deg", 1.0))
+
+
+def scenario_footprint(params: dict) -> Footprint:
+    """The body a scenario's parameters describe (default: the paper's 1 m square)."""
+    return Footprint(np.array(params["footprint"], dtype=float)) if "footprint" in params else Footprint.square(1.0)
+
+
+def _check_params(params: dict) -> None:
+    """Types of the parameter overrides (ranges are checked where the planner configuration is built)."""
+    scenario_fov(params)
+    scenario_footprint(params)
+    if "mode" in params:
+        Mode.parse(params["mode"], "params.mode")
+    if "backend" in params:
+        try:
+            Backend(params["backend"])
+        except ValueError:
+            raise InvalidArgument("params.backend", f"must be one of {[b.value for b in Backend]}, "
+                                  f"got {params['backend']!r}") from None
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read a scenario file (.json, or .toml); errors name the file, the field and the value.
+
+    Examples
+    --------
+    >>> load_scenario(default_scenario_path()).goal.tolist()
+    [26.0, 10.0]
+    """
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as exc:
+        raise InvalidArgument(str(p), f"cannot be read ({exc.strerror})") from None
+    try:
+        doc = tomllib.loads(text) if p.suffix == ".toml" else json.loads(text)
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise InvalidArgument(str(p), f"is not valid {p.suffix.lstrip('.') or 'JSON'}: {exc}") from None
+    try:
+        return scenario_from_dict(doc)
+    except InvalidArgument as exc:
+        raise InvalidArgument(f"{p}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
+
+
+def default_scenario_path() -> Path:
+    """The embedded default world used by ``rawsafe run``."""
+    return Path(str(resources.files("rawsafe") / "data" / "default_world.json"))
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A world and its start–goal pairs (start heading in radians)."""
+
+    name: str
+    world: World
+    pairs: tuple[tuple[Pose, np.ndarray], ...]
+    rrt_iterations: int
+    seed: int
+
+    def scenario(self, k: int) -> Scenario:
+        """Pair ``k`` as a scenario that ``run_episode`` (or ``rawsafe run FILE --pair K``) replays, paper-faithful
+        by default as in the experiments (``--mode`` overrides)."""
+        if not 0 <= k < len(self.pairs):
+            raise InvalidArgument("pair", f"must lie in [0, {len(self.pairs) - 1}], got {k}")
+        start, goal = self.pairs[k]
+        return Scenario(f"{self.name} pair {k}", self.world, start, goal, {"mode": "raw"})  # as in the experiments
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "seed": self.seed, "rrt_iterations": self.rrt_iterations,
+                "world": world_to_dict(self.world),
+                "pairs": [{"start": [s.x, s.y, math.degrees(s.theta)], "goal": g.tolist()} for s, g in self.pairs]}
+
+
+def suite_from_dict(doc: dict) -> Suite:
+    try:
+        pairs = tuple((Pose(p["start"][0], p["start"][1], math.radians(p["start"][2])), np.array(p["goal"], float))
+                      for p in doc["pairs"])
+        return Suite(str(doc["name"]), world_from_dict(doc["world"]), pairs, int(doc["rrt_iterations"]),
+                     int(doc["seed"]))
+    except (KeyError, TypeError, IndexError) as exc:
+        raise InvalidArgument("suite", f"is not a suite file (missing or malformed {exc})") from None
+
+
+def load_suite(path: str | Path) -> Suite:
+    """Read a suite file written by ``write_suite``; errors name the file."""
+    p = Path(path)
+    try:
+        return suite_from_dict(json.loads(p.read_text()))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InvalidArgument(str(p), f"cannot be read as a suite file ({exc})") from None
+    except InvalidArgument as exc:
+        raise InvalidArgument(f"{p}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
+
+
+def is_suite_file(path: str | Path) -> bool:
+    try:
+        return "pairs" in json.loads(Path(path).read_text())
+    except (OSError, ValueError, TypeError):
+        return False
+
+
+def write_suite(suite: Suite, path: str | Path) -> Path:
+    p = Path(path)
+    p.write_text(json.dumps(suite.to_dict(), indent=1) + "\n")
+    return p

@@ -1,0 +1,14 @@
+"""The planner (untrusted): sensing, the waypoint policy, Reeds–Shepp paths and the RAW loop.
+
+Everything it proposes is certified by :mod:`rawsafe.core` before the robot acts on it.
+"""
+
+from .config import PlannerConfig
+from .planner import Cycle, Planner, run_episode
+from .policy import LinearPolicy, shipped_policy
+from .records import EpisodeResult, EpisodeStatus, StepRecord
+from .reeds_shepp import shortest_path
+from .sensing import RangeSensor
+
+__all__ = ["Cycle", "EpisodeResult", "EpisodeStatus", "LinearPolicy", "Planner", "PlannerConfig", "RangeSensor",
+           "StepRecord", "run_episode", "shipped_policy", "shortest_path"]

@@ -1,0 +1,84 @@
+"""What an episode records: one frozen record per planning cycle, and the episode's outcome."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+
+from ..core.footprint import Pose
+
+
+class EpisodeStatus(StrEnum):
+    """How an episode ended; ``collided`` is the ground truth's verdict, never the planner's."""
+
+    REACHED = "reached"
+    STOPPED_SAFE = "stopped-safe"
+    STEP_LIMIT = "step-limit"
+    OSCILLATION = "oscillation"
+    COLLIDED = "collided"
+
+
+class Stopwatch:
+    """Milliseconds per named stage of one planning cycle (``with watch.stage("sdp"): ...``)."""
+
+    def __init__(self) -> None:
+        self.ms: dict[str, float] = {}
+
+    @contextmanager
+    def stage(self, name: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.ms[name] = self.ms.get(name, 0.0) + (time.perf_counter() - t0) * 1e3
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """One planning cycle: the pose (m, m, rad), the cloud size, the chosen waypoint, the certified
+    Delta-T (s), the world-frame ellipse, the solver report, whether the robot moved on a safe verdict,
+    every certificate, per-stage milliseconds and a note (sound mode: the known-free check)."""
+
+    step: int
+    pose: tuple[float, float, float]
+    n_points: int
+    waypoint: tuple[float, float, float] | None
+    dt: float
+    ellipse: dict | None
+    solve: dict | None
+    safe: bool
+    certificates: tuple[dict, ...]
+    timings_ms: dict[str, float]
+    note: str = ""
+
+    def to_dict(self) -> dict:
+        d = dict(self.__dict__)
+        d["certificates"] = list(self.certificates)
+        return d
+
+
+@dataclass(frozen=True)
+class EpisodeResult:
+    """The outcome of an episode: status, reason, every cycle's record, the poses driven through and the
+    path length (m); ``collision_pose`` when the ground truth found one."""
+
+    status: EpisodeStatus
+    reason: str
+    steps: tuple[StepRecord, ...]
+    trajectory: tuple[Pose, ...]
+    path_length: float
+    collision_pose: Pose | None = None
+
+    def summary(self) -> dict:
+        times = [sum(s.timings_ms.values()) for s in self.steps]
+        return {"status": str(self.status), "reason": self.reason, "steps": len(self.steps),
+                "path_length_m": self.path_length, "collision_pose": None if self.collision_pose is None
+                else list(self.collision_pose.as_tuple()),
+                "step_ms_mean": float(np.mean(times)) if times else 0.0,
+                "step_ms_sd": float(np.std(times)) if times else 0.0,
+                "all_steps_certified": all(s.safe for s in self.steps)}

@@ -1,0 +1,138 @@
+"""The three named safety properties (filter, step, episode), as checks that return their violations.
+
+Each check re-derives what it asserts from the raw numbers, in rational arithmetic, rather than
+trusting the monitor's verdict alone, so a monitor bug shows up as a violation:
+
+* ``filter``  -- on a local scene, the SDP's ellipse has every body corner at f <= -1, every
+  obstacle point at f >= 1 and P - I >= 0 (all decided exactly), the monitor accepts it, and
+  the feasible mask equals f(gamma_j) < 0 decided exactly (on 64 sampled grid points).
+* ``step``    -- from a random pose, one planning cycle's executed motion keeps every body
+  corner at f_t <= 0 (sampled every 1 cm, each sample decided exactly), the body touches no
+  obstacle (ground truth), and the next body C_{t+1} lies in Gamma_t^{t+1}: its corners at
+  f_t <= 0 and f_{t+1} <= -1 (the next cycle's ellipse); every certificate re-verifies.
+* ``episode`` -- an episode has no ground-truth collision, every certificate of an executed motion
+  re-verifies (a step the monitor rejected must re-verify to the same failed checks), and it ends
+  with a stated status.
+
+An empty list means the property holds.  A stop (``InfeasibleScene``, a fail-safe stop) is a
+safe outcome, never a violation.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+
+from ..core import exact
+from ..core.certificate import verify_certificate
+from ..core.ellipse import Ellipse
+from ..errors import InfeasibleScene
+from ..filter import LocalScene, safety_filter
+from ..io.scenario import Scenario
+from ..modes import Mode
+from ..planning import Planner, PlannerConfig, run_episode
+from ..planning.records import EpisodeStatus
+from ..world import motion_collides
+
+PROPERTIES = ("filter", "step", "episode")
+#: The end states a safe episode may have (collided is a violation).
+EPISODE_STATUSES = tuple(s for s in EpisodeStatus if s != EpisodeStatus.COLLIDED)
+MOTION_SAMPLE_M = 0.01
+
+
+def _f_exact(e: Ellipse, points: np.ndarray) -> list[Fraction]:
+    F = e.exact_coefficients()
+    return [exact.quadric_value(*F, Fraction(float(x)), Fraction(float(y))) for x, y in np.asarray(points)]
+
+
+def _cone_exact(e: Ellipse) -> bool:
+    """P - I >= 0, exactly."""
+    p11, p12, p22 = (Fraction(float(v)) for v in (e.P[0, 0], e.P[0, 1], e.P[1, 1]))
+    return p11 >= 1 and p22 >= 1 and (p11 - 1) * (p22 - 1) - p12 * p12 >= 0
+
+
+def _outcomes(checks) -> dict:
+    """{check name: passed} of Check objects or of their JSON records."""
+    return {c["name"] if isinstance(c, dict) else c.name: c["passed"] if isinstance(c, dict) else c.passed
+            for c in checks}
+
+
+def filter_property(scene: LocalScene, backend: str = "structured") -> list[str]:
+    """The filter-level property on one local scene (robot frame)."""
+    try:
+        res = safety_filter(scene, backend=backend)
+    except InfeasibleScene:
+        return []
+    e, out = res.ellipse, []
+    if not res.verdict.safe:
+        out.append(f"the monitor rejected the returned ellipse: {res.verdict}")
+    worst_corner = max(_f_exact(e, scene.footprint.vertices))
+    if worst_corner > -1:
+        out.append(f"a body corner has f = {float(worst_corner):.6g} > -1")
+    if len(scene.obstacles):
+        worst_obstacle = min(_f_exact(e, scene.obstacles))
+        if worst_obstacle < 1:
+            out.append(f"an obstacle point has f = {float(worst_obstacle):.6g} < 1")
+    if not _cone_exact(e):
+        out.append(f"P - I is not positive semidefinite: P = {e.P.tolist()}")
+    idx = np.random.default_rng(len(scene.grid)).choice(len(scene.grid), min(64, len(scene.grid)), replace=False)
+    for j, f in zip(idx, _f_exact(e, scene.grid[idx]), strict=True):
+        if bool(res.feasible[j]) != (f < 0):
+            out.append(f"grid point {j} = {scene.grid[j].tolist()}: mask {bool(res.feasible[j])}, f = {float(f):.3g}")
+            break
+    return out
+
+
+def step_property(sc: Scenario, mode: str | None = None) -> list[str]:
+    """The step-level property: one cycle from ``sc.start`` and the next cycle's ellipse."""
+    cfg = PlannerConfig.from_scenario(sc, mode)
+    if cfg.mode == Mode.AWGS:
+        raise ValueError("the step-level property needs an ellipse: mode 'paper' or 'sound'")
+    planner = Planner(sc.world, sc.start, sc.goal, cfg)
+    first = planner.cycle(0, sc.start, None)
+    if first.stop:
+        return []
+    rec, motions, ellipse = first.record, first.motions, first.ellipse
+    out = [f"certificate {c.get('kind')} does not re-verify" for c in rec.certificates
+           if not verify_certificate(c).valid]
+    fp = cfg.footprint
+    for m in motions:
+        n = max(2, math.ceil(m.length / MOTION_SAMPLE_M) + 1)
+        for s in np.linspace(0.0, m.length, n):
+            worst = max(_f_exact(ellipse, fp.at(m.pose_at(s))))
+            if worst > 0:
+                out.append(f"the executed motion leaves the ellipse: f = {float(worst):.3g} at s = {s:.3f} m")
+                break
+    if motion_collides(sc.world, fp, motions) is not None:
+        out.append("the executed motion touches an obstacle (ground truth)")
+    end = motions[-1].end
+    corners = fp.at(end)
+    if max(_f_exact(ellipse, corners)) > 0:
+        out.append("C_{t+1} is not inside Psi_t")
+    second = planner.cycle(1, end, ellipse)
+    rec2, ellipse2 = second.record, second.ellipse
+    if ellipse2 is not None and max(_f_exact(ellipse2, corners)) > -1:
+        out.append("C_{t+1} is not inside Psi_{t+1} at the body level f <= -1")
+    out += [f"certificate {c.get('kind')} of cycle t+1 does not re-verify" for c in rec2.certificates
+            if not verify_certificate(c).valid]
+    return out
+
+
+def episode_property(sc: Scenario, mode: str | None = None) -> tuple[list[str], dict]:
+    """The episode-level property; also returns the episode's summary (status, steps, length)."""
+    res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, mode))
+    out = []
+    if res.status == EpisodeStatus.COLLIDED:
+        out.append(f"ground-truth collision at {res.collision_pose.as_tuple()} after {len(res.steps)} steps")
+    elif res.status not in EPISODE_STATUSES:
+        out.append(f"unexpected status {res.status!r}")
+    for s in res.steps:
+        for c in s.certificates:
+            v = verify_certificate(c)
+            if s.safe and not v.valid:
+                out.append(f"step {s.step}: the {c.get('kind')} certificate of an executed motion does not re-verify")
+            elif not s.safe and _outcomes(v.checks) != _outcomes(c.get("checks", [])):
+                out.append(f"step {s.step}: the recorded {c.get('kind')} verdict is not reproduced")
+    return out, {"status": str(res.status), "steps": len(res.steps), "length_m": res.path_length, "reason": res.reason}

@@ -1,0 +1,98 @@
+"""pytest collects every claim, and for each a mutation that must make check() fail."""
+
+import functools
+import math
+
+import pytest
+from rawsafe.proofs import (
+    ProofFailed,
+    congruence,
+    known_free,
+    level_gap,
+    metric_gap,
+    motion_segments,
+    occlusion,
+    overlap,
+    positive_radius,
+    row_operations,
+    vertex_sufficiency,
+)
+
+from rawsafe import proofs
+
+
+@pytest.mark.parametrize("claim", proofs.CLAIMS, ids=lambda c: c.name)
+def test_claim_holds(claim):
+    claim.check()
+
+
+def _flipped_row_ops():
+    import sympy as sp
+    from rawsafe.proofs.row_operations import u2, u3, u4, u11, u22
+
+    S = u22 - u2**2 / u11
+    w = u4 - u2 * u3 / u11
+    r = sp.Symbol("r", real=True)
+    lam = r - u3**2 / u11 - w**2 / S
+    return [(2, 0, -u3 / u11), (1, 0, u2 / u11), (2, 1, w / S), (0, 1, u2 / S), (1, 2, w / lam),
+            (0, 2, (u3 - w * u2 / S) / lam), (0, None, u11), (1, None, S)]
+
+
+def _wrong_arc_coefficients(*args):
+    from rawsafe.core.exact import arc_coefficients
+
+    A0, A1, B1, A2, B2 = arc_coefficients(*args)
+    return A0, A1, -B1, A2, B2
+
+
+MUTATIONS = {
+    "row_operations: a sign in the first row operation": lambda: row_operations.check(_flipped_row_ops()),
+    "congruence: centre +P^-1 q/2": lambda: congruence.check(centre_sign=1),
+    "level_gap: body margin -1 -> -1/2": lambda: level_gap.check(body_level=-0.5),
+    "level_gap: obstacle level at the safe level": lambda: level_gap.check(obstacle_level=0.0),
+    "positive_radius: S(u11) > 0 dropped": lambda: positive_radius.check(assume_schur_positive=False),
+    "metric_gap: speed identity off by one": lambda: metric_gap.check(speed_bound_slack=1, samples=1),
+    "vertex_sufficiency: weights not summing to 1": lambda: vertex_sufficiency.check(normalise_weights=False),
+    "motion_segments: sign of B1 flipped": lambda: motion_segments.check(coefficients=_wrong_arc_coefficients),
+    "occlusion: sensor not inside (f(s) < 0 dropped)": lambda: occlusion.check(sensor_inside=False),
+    "known_free: half the corner reach": lambda: known_free.check(
+        penetration=lambda chord: chord / (4 * math.tan(math.radians(20) / 2))),
+}
+
+
+@pytest.mark.parametrize("name", sorted(MUTATIONS))
+def test_mutated_claim_fails(name):
+    with pytest.raises(ProofFailed):
+        MUTATIONS[name]()
+
+
+def test_level_gap_follows_the_code_margins(monkeypatch):
+    from rawsafe import core as monitor
+
+    monkeypatch.setattr(monitor, "BODY_LEVEL", -0.5)
+    with pytest.raises(ProofFailed):
+        level_gap.check()
+
+
+def test_metric_gap_checks_the_code(monkeypatch):
+    from rawsafe import Ellipse
+
+    real = Ellipse.metric_gap
+    monkeypatch.setattr(Ellipse, "metric_gap", lambda self, *a: 1.5 * real(self, *a))
+    with pytest.raises(ProofFailed):
+        metric_gap.check(samples=1)
+
+
+def test_overlap_fails_without_vertex_sufficiency(monkeypatch):
+    monkeypatch.setattr(overlap.vertex_sufficiency, "check",
+                        functools.partial(vertex_sufficiency.check, normalise_weights=False))
+    with pytest.raises(ProofFailed):
+        overlap.check()
+
+
+def test_runner_reports_failures(monkeypatch):
+    bad = proofs.Claim("broken", "a claim that cannot hold", "1 = 2", lambda: level_gap.check(paper_gap=2))
+    monkeypatch.setattr(proofs, "CLAIMS", (bad,))
+    outcomes = proofs.run_all()
+    assert not outcomes[0].ok and outcomes[0].status == "FAILED"
+    assert "FAILED" in proofs.format_table(outcomes) and "1 failed" in proofs.format_table(outcomes)
