@@ -1,9 +1,10 @@
-"""Every named numerical constant of rawsafe: value, unit, and which way it errs.
+"""The numerical constants shared across layers: value, unit, and which way each errs.
 
 Safety decisions in the monitor do not use tolerances: they are decided exactly
 (float filter with a proven error bound, rational fallback).  The constants here
 bound *inputs* and steer *untrusted* numerics; none of them can turn an unsafe
-configuration into a "safe" verdict.
+configuration into a "safe" verdict.  Constants used by one module only are named
+at the top of that module (the trusted core's with the reasoning that bounds them).
 """
 
 from __future__ import annotations

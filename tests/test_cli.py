@@ -76,3 +76,15 @@ def test_run_rejects_a_bad_mode_and_a_bad_scenario(tmp_path, capsys):
     bad.write_text(json.dumps({"world": {"bounds": [0, 0, 5, 5]}, "start": [0.1, 0.1, 0], "goal": [4, 4]}))
     assert main(["run", str(bad), "--out", str(tmp_path)]) == 2
     assert "start" in capsys.readouterr().err
+
+
+def test_a_missing_extra_is_named(monkeypatch, capsys):
+    import importlib.util
+
+    from rawsafe import _extras
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(_extras.importlib.util, "find_spec", lambda name: None if name == "sympy" else real(name))
+    assert main(["prove"]) == 2
+    err = capsys.readouterr().err
+    assert "rawsafe[proofs]" in err and "sympy" in err

@@ -10,6 +10,9 @@ import numpy as np
 from ..core.validate import as_scalar
 from ..errors import InvalidArgument
 
+#: A step divides its range when range / step is within this of an integer.
+_DIVIDES_TOL = 1e-6
+
 
 @dataclass(frozen=True)
 class FieldOfView:
@@ -32,7 +35,7 @@ class FieldOfView:
             raise InvalidArgument("fov.half_angle", f"must be < 180 deg, got {math.degrees(th):g} deg")
         dth = as_scalar(self.dtheta, "fov.dtheta", low=0.0, low_open=True, high=max(2 * th, 1e-300))
         for name, ratio in (("fov.dr", R / dr), ("fov.dtheta", 2 * th / dth if th > 0 else 0.0)):
-            if abs(ratio - round(ratio)) > 1e-6:
+            if abs(ratio - round(ratio)) > _DIVIDES_TOL:
                 raise InvalidArgument(name, f"must divide its range evenly; range/step = {ratio!r}")
         object.__setattr__(self, "radius", R)
         object.__setattr__(self, "dr", dr)

@@ -51,6 +51,14 @@ WARM_ROWS = 128         # at most this many of the lowest
 HINGE_BAND = 1.0        # grid rows kept as hinges: |f_guess + 1| below this
 COARSE = 7              # the cold guess keeps every COARSE-th grid row
 COARSE_TOL = 1e-4       # its relative duality gap
+GAP_TOL = 5e-8          # relative duality gap of an "optimal" answer
+OBSTACLE_SECTORS = 64   # obstacle rows seeded first: the nearest point per angular sector
+STEP_FRACTION = 0.99    # of the largest step keeping every pair strictly positive
+LP_MIN_MARGIN = 1e-9    # a separating LP margin below this is no strictly feasible start
+START_ASPECTS = (1.0, 0.5, 2.0, 0.25, 4.0, 0.1, 10.0, 0.03, 30.0)   # axis ratios tried for a first ellipse
+LP_BOX = 1e3            # |theta_i| bound of the separating LP
+PHASE_ONE_TOLS = (1e-2, 1e-6)   # a loose solve stays central (P - I well away from 0), then the certified one
+R_BOUND_MARGIN = 1e-3   # phase one's max r must exceed -rb (1 - this) to use the hard rule
 
 
 @dataclass(frozen=True)
@@ -104,7 +112,7 @@ def _start(corners: np.ndarray, obstacles: np.ndarray) -> np.ndarray | None:
     """A strictly feasible theta: a separating ellipse about the body, scaled until the margins hold."""
     c = corners.mean(axis=0)
     half = np.abs(corners - c).max(axis=0)
-    for aspect in (1.0, 0.5, 2.0, 0.25, 4.0, 0.1, 10.0, 0.03, 30.0):
+    for aspect in START_ASPECTS:
         P = np.diag([1.0 / half[0] ** 2, aspect / half[1] ** 2])
         q = -2 * P @ c
         th = np.array([P[0, 0], 0.0, P[1, 1], q[0], q[1], float(c @ P @ c)])
@@ -129,8 +137,8 @@ def _start_lp(corners: np.ndarray, obstacles: np.ndarray) -> np.ndarray | None:
     dd = np.array([[-1, 1, 0, 0, 0, 0], [-1, -1, 0, 0, 0, 0], [0, 1, -1, 0, 0, 0], [0, -1, -1, 0, 0, 0]], float)
     rows = np.vstack([A, -B, dd])
     res = linprog(np.r_[np.zeros(6), -1.0], A_ub=np.hstack([rows, np.ones((len(rows), 1))]), b_ub=np.zeros(len(rows)),
-                  bounds=[(-1e3, 1e3)] * 6 + [(None, 1.0)], method="highs")
-    if res.status != 0 or res.x[6] <= 1e-9:
+                  bounds=[(-LP_BOX, LP_BOX)] * 6 + [(None, 1.0)], method="highs")
+    if res.status != 0 or res.x[6] <= LP_MIN_MARGIN:
         return None
     return res.x[:6] * (2.0 / res.x[6])
 
@@ -249,7 +257,7 @@ def _mehrotra(prob: _Reduced, th: np.ndarray, gap_tol: float):
         dSdZ = _prod(aff[3], aff[4])
         dth, dX, dY, dS, dZ = nt.step(target - aff[1] * aff[2],
                                       (target - dSdZ[0], -dSdZ[1], -dSdZ[2], target - dSdZ[3]))
-        al = 0.99 * nt.max_step(dX, dY, dS, dZ)
+        al = STEP_FRACTION * nt.max_step(dX, dY, dS, dZ)
         x = x + al * dth
         Y = Y + al * dY
         lam = lam + al * dX[m + n:]
@@ -290,8 +298,9 @@ class _Newton:
         return dth, dX, q - self.R * dX, dS, dZ
 
     def max_step(self, dX, dY, dS, dZ) -> float:
-        """Largest step (at most 1 / 0.99) keeping X, Y, S and Z strictly positive."""
-        return min(1.0 / 0.99, _ratio(self.X, dX), _ratio(self.Y, dY), _pd_step(self.S, dS), _pd_step(self.Z, dZ))
+        """Largest step (at most 1 / STEP_FRACTION) keeping X, Y, S and Z strictly positive."""
+        return min(1.0 / STEP_FRACTION, _ratio(self.X, dX), _ratio(self.Y, dY), _pd_step(self.S, dS),
+                   _pd_step(self.Z, dZ))
 
 
 def _inv2(a: float, b: float, c: float) -> tuple[float, float, float]:
@@ -365,7 +374,7 @@ def _ratio(x: np.ndarray, dx: np.ndarray) -> float:
 
 
 def solve_structured(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray, goal: np.ndarray, *,
-                     gap_tol: float = 5e-8, subset: int | None = 64, warm: np.ndarray | None = None
+                     gap_tol: float = GAP_TOL, subset: int | None = OBSTACLE_SECTORS, warm: np.ndarray | None = None
                      ) -> StructuredResult:
     """The paper's SDP by exact constraint and grid generation around reduced programs.
 
@@ -473,7 +482,7 @@ def _seed_rows(B_all: np.ndarray, theta: np.ndarray) -> np.ndarray:
 
 def solve_min_trace(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray, goal: np.ndarray,
                     start: np.ndarray, r_lower_bound: float, *, soft_goal: bool = False,
-                    gap_tol: float = 5e-8) -> StructuredResult:
+                    gap_tol: float = GAP_TOL) -> StructuredResult:
     """The unbounded-scene programs of ``rawsafe.sdp``: min trace P with every grid point, the goal and the
     corners at f <= -1, the obstacles at f >= 1, r >= -r_lower_bound, P >= I; with ``soft_goal``,
     min trace P + nu with the goal at f <= -1 + nu, nu >= 0 instead (a goal too far for r >= -rb).
@@ -559,19 +568,19 @@ def _scaled_start(ray: np.ndarray, M: np.ndarray, h: np.ndarray) -> np.ndarray |
 def _highest_r(corners, obstacles, ray: np.ndarray, M: np.ndarray, rb: float):
     """Phase one: maximise r subject to M theta <= -1 and P >= I (the same primal-dual method, from the
     ray scaled to margins of about 2, ``_scaled_start``).  Returns (theta strictly feasible with
-    r > -rb (1 - 1e-3), iterations, OPTIMAL, "") or (None, iterations, status, detail); R_BOUND_INFEASIBLE when the
-    maximum, certified to a relative gap of 1e-6, is below that.  r <= f(0) <= -1 since the body holds
-    the origin: the maximum exists."""
+    r > -rb (1 - R_BOUND_MARGIN), iterations, OPTIMAL, "") or (None, iterations, status, detail), the status
+    R_BOUND_INFEASIBLE when the maximum, certified to a relative gap of 1e-6, is below that.  r <= f(0) <= -1
+    since the body holds the origin: the maximum exists."""
     th = _scaled_start(ray, M, np.full(len(M), -1.0))
     if th is None:
         return None, 0, SolveStatus.NO_START, "the ray is not strictly feasible"
     prob = _Reduced(M, np.zeros((0, 6)), np.zeros(0), None, -np.eye(6)[5], False)
     iters = 0
-    for tol in (1e-2, 1e-6):   # a loose solve stays central (P - I well away from 0): a good start
+    for tol in PHASE_ONE_TOLS:
         sol, k, status, _, detail = _solve_reduced(corners, prob, tol, obstacles, start=th)
         iters += k
         if sol is None or status != SolveStatus.OPTIMAL:
             return None, iters, status, f"phase one: {detail or status}"
-        if sol[5] > -rb * (1 - 1e-3):
+        if sol[5] > -rb * (1 - R_BOUND_MARGIN):
             return sol, iters, SolveStatus.OPTIMAL, ""
     return None, iters, SolveStatus.R_BOUND_INFEASIBLE, "phase one: max r below -rb"

@@ -26,7 +26,10 @@ from ..errors import InvalidArgument
 
 TWO_PI = 2.0 * math.pi
 HALF_PI = 0.5 * math.pi
-_ENDPOINT_TOL = 1e-9
+_ENDPOINT_TOL = 1e-9   # a candidate word must end this close to the goal (normalised units)
+_HEADING_TOL = 1e-9    # ... and heading (rad)
+_LENGTH_TIE = 1e-12    # words shorter by less are ties: the first found is kept
+_ZERO_LENGTH = 1e-14   # pieces shorter than this are dropped
 
 
 def _wrap(a: float) -> float:
@@ -237,10 +240,10 @@ def shortest_path(start: Pose, goal: Pose, turning_radius: float = 1.0) -> Reeds
     best_len = math.inf
     for word in _candidates(x, y, phi):
         ex, ey, eth = _integrate(word)
-        if math.hypot(ex - x, ey - y) > _ENDPOINT_TOL * (1 + math.hypot(x, y)) or abs(_wrap(eth - phi)) > 1e-9:
+        if math.hypot(ex - x, ey - y) > _ENDPOINT_TOL * (1 + math.hypot(x, y)) or abs(_wrap(eth - phi)) > _HEADING_TOL:
             continue
         length = sum(abs(v) for _, v in word)
-        if length < best_len - 1e-12:
+        if length < best_len - _LENGTH_TIE:
             best, best_len = word, length
     if best is None:
         raise InvalidArgument("goal", f"no Reeds–Shepp word reaches {goal} from {start} (numerical failure)")
@@ -252,7 +255,7 @@ def _simplify(word: Word) -> Word:
     """Drop zero-length pieces and merge neighbours of the same kind and gear."""
     out: Word = []
     for kind, length in word:
-        if abs(length) < 1e-14:
+        if abs(length) < _ZERO_LENGTH:
             continue
         if out and out[-1][0] == kind and (out[-1][1] >= 0) == (length >= 0):
             out[-1] = (kind, out[-1][1] + length)

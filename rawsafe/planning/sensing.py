@@ -17,6 +17,9 @@ from ..core.validate import as_scalar
 from ..filter.grid import FieldOfView
 from ..world.model import World
 
+#: A ray and a wall this close to parallel (|cross product| of unit ray and edge) do not meet.
+_PARALLEL = 1e-15
+
 
 @dataclass(frozen=True)
 class RangeSensor:
@@ -58,7 +61,7 @@ class RangeSensor:
             with np.errstate(divide="ignore", invalid="ignore"):
                 tt = (qp[..., 0] * s[None, :, 1] - qp[..., 1] * s[None, :, 0]) / denom
                 uu = (qp[..., 0] * d[:, None, 1] - qp[..., 1] * d[:, None, 0]) / denom
-            ok = (np.abs(denom) > 1e-15) & (tt >= 0) & (uu >= 0) & (uu <= 1)
+            ok = (np.abs(denom) > _PARALLEL) & (tt >= 0) & (uu >= 0) & (uu <= 1)
             t = np.minimum(t, np.where(ok, tt, np.inf).min(axis=1))
         for c in world.circles():
             pc = p - c.centre

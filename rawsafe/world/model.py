@@ -16,6 +16,9 @@ from ..core.geometry import convex_contains
 from ..core.validate import as_points, as_scalar, as_vector
 from ..errors import InvalidArgument
 
+#: Polygons of smaller area (m^2) are refused as degenerate.
+_DEGENERATE_AREA_M2 = 1e-12
+
 
 @dataclass(frozen=True)
 class Polygon:
@@ -28,7 +31,7 @@ class Polygon:
         if len(v) < 3:
             raise InvalidArgument("polygon", f"needs at least 3 vertices, got {len(v)}")
         area = 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1]))
-        if abs(area) < 1e-12:
+        if abs(area) < _DEGENERATE_AREA_M2:
             raise InvalidArgument("polygon", f"is degenerate (area {area:g} m^2)")
         if area < 0:
             v = v[::-1].copy()
