@@ -36,17 +36,6 @@ SCALE_BACKOFF = 1.0e-9
 #: Relative shrink of a float root before it is certified exactly (motion checks).
 ROOT_SHRINK = 1.0e-9
 
-#: Recursion depth of the exact Bernstein subdivision in motion-arc checks.  An arc
-#: whose maximum of f touches 0 exactly may never be decided: it is then reported
-#: "undecided", which is never "safe".
-MAX_SUBDIVISION_DEPTH = 48
-
-#: Largest arc angle, in radians, checked as one piece (tan(pi/4) = 1 keeps the
-#: half-angle parameter in [0, 1]).
-MAX_ARC_PIECE_RAD = 1.5707963267948966
-
-#: Largest distance, in metres, between the recorded world vertices of a footprint
-#: and the vertices recomputed from the recorded pose when a certificate is
-#: re-verified.  Only a consistency check of the certificate; the safety checks
-#: run exactly on the recorded vertices.
-POSE_CONSISTENCY_M = 1.0e-9
+#: Smallest accepted turning radius of an arc, in metres.  Refuses degenerate input (a radius of
+#: 1e-320 m makes L / rho overflow); any arc of a full turn or more is checked as the whole circle.
+MIN_TURNING_RADIUS_M = 1.0e-3

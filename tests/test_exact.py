@@ -65,22 +65,32 @@ def test_levels_other_than_zero():
     np.testing.assert_array_equal(signs, [1, 0])  # f = 0 > -1; f = -1 == -1 exactly
 
 
-def test_bernstein_decisions():
+def test_polynomial_decisions():
     half = Fraction(1, 2)
     # p(u) = u - 1 <= 0 on [0, 1/2]
-    assert exact.bernstein_max_nonpositive([Fraction(-1), Fraction(1)], half) == "safe"
+    assert exact.polynomial_nonpositive([Fraction(-1), Fraction(1)], half)
     # p(u) = -(u - 1/4)^2 touches 0 at a dyadic point: subdivision lands on it, p <= 0 holds
     c = [Fraction(-1, 16), Fraction(1, 2), Fraction(-1)]
-    assert exact.bernstein_max_nonpositive(c, half) == "safe"
-    # p(u) = -(u - 1/3)^2 touches 0 where no subdivision lands: undecided, never "safe"
+    assert exact._bernstein_nonpositive(c, half) is True
+    # p(u) = -(u - 1/3)^2 touches 0 where no subdivision lands: Bernstein cannot decide, Sturm does
     c = [Fraction(-1, 9), Fraction(2, 3), Fraction(-1)]
-    assert exact.bernstein_max_nonpositive(c, half) == "undecided"
+    assert exact._bernstein_nonpositive(c, half) is None
+    assert exact.polynomial_nonpositive(c, half) and exact._sturm_nonpositive(c, half)
+    # the same touching maximum raised by 2^-200 is > 0 there: unsafe, by both
+    c2 = [c[0] + Fraction(1, 2**200), c[1], c[2]]
+    assert not exact.polynomial_nonpositive(c2, half) and not exact._sturm_nonpositive(c2, half)
     # p(u) = -(u - 1/4)^2 + 1/1000 > 0 near 1/4 while both endpoints are < 0
     c = [Fraction(-1, 16) + Fraction(1, 1000), Fraction(1, 2), Fraction(-1)]
-    assert exact.bernstein_max_nonpositive(c, half) == "unsafe"
+    assert exact._bernstein_nonpositive(c, half) is False and not exact._sturm_nonpositive(c, half)
     # strictly negative quartic with a positive-looking power basis
     c = [Fraction(-1), Fraction(3), Fraction(-3), Fraction(0), Fraction(0)]
-    assert exact.bernstein_max_nonpositive(c, Fraction(1)) == "safe"  # -1 + 3u - 3u^2 < 0 for all u
+    assert exact.polynomial_nonpositive(c, Fraction(1))  # -1 + 3u - 3u^2 < 0 for all u
+    # a quartic touching 0 twice, -(u - 1/3)^2 (u - 2/3)^2, and the zero polynomial
+    t1, t2 = Fraction(1, 3), Fraction(2, 3)
+    quartic = [-(t1 * t2) ** 2, 2 * t1 * t2 * (t1 + t2), -((t1 + t2) ** 2 + 2 * t1 * t2), 2 * (t1 + t2), Fraction(-1)]
+    assert exact._bernstein_nonpositive(quartic, Fraction(1)) is None
+    assert exact.polynomial_nonpositive(quartic, Fraction(1))
+    assert exact.polynomial_nonpositive([Fraction(0)] * 5, Fraction(1))
 
 
 def test_filtered_matrix_and_gap_checks_fall_back_on_the_boundary():

@@ -202,9 +202,10 @@ def test_filtered_line_decision_equals_the_rational_one(unit_square):
     cases += [(touching, LineMotion(Pose(0, 0, 0), 0.5)), (beyond, LineMotion(Pose(0, 0, 0), 0.5))]
     for e, m in cases:
         g = motion_geometry(unit_square, m)
-        assert _line_decision(e, g) == _rational_line_decision(e, g)
-    assert _line_decision(touching, motion_geometry(unit_square, LineMotion(Pose(0, 0, 0), 0.5)))[0]
-    assert not _line_decision(beyond, motion_geometry(unit_square, LineMotion(Pose(0, 0, 0), 0.5)))[0]
+        decision, k = _line_decision(e, g)
+        assert (decision == "safe", k) == _rational_line_decision(e, g)
+    assert _line_decision(touching, motion_geometry(unit_square, LineMotion(Pose(0, 0, 0), 0.5)))[0] == "safe"
+    assert _line_decision(beyond, motion_geometry(unit_square, LineMotion(Pose(0, 0, 0), 0.5)))[0] == "unsafe"
 
 
 def _rational_arc_decision(e, g):
@@ -220,10 +221,9 @@ def _rational_arc_decision(e, g):
     for k, w in enumerate(g.vertices):
         dx, dy = Fraction(float(w[0])) - ctr[0], Fraction(float(w[1])) - ctr[1]
         for _ in range(g.pieces):
-            status = exact.bernstein_max_nonpositive(
-                exact.arc_quartic(exact.arc_quadratic_form(P, q, r, ctr, (dx, dy), g.sense)), U)
-            if status != "safe":
-                return status, k
+            if not exact.polynomial_nonpositive(
+                    exact.arc_quartic(exact.arc_quadratic_form(P, q, r, ctr, (dx, dy), g.sense)), U):
+                return "unsafe", k
             dx, dy = cs * dx - g.sense * sn * dy, g.sense * sn * dx + cs * dy
     return "safe", None
 

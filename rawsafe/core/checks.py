@@ -37,7 +37,7 @@ import numpy as np
 from . import exact
 from .ellipse import Ellipse
 from .footprint import Footprint, Pose
-from .validate import as_points
+from .validate import as_points, require_type
 
 #: The SDP's margins (paper §IV-B): body corners at f <= BODY_LEVEL, obstacle points at
 #: f >= OBSTACLE_LEVEL; the body must stay at f <= SAFE_LEVEL.  The level-set gap
@@ -125,9 +125,15 @@ def _inside_check(name: str, e: Ellipse, vertices: np.ndarray, level: float) -> 
     values, signs, undecided = exact.quadric_sign(e.P, e.q, e.r, vertices, level)
     bad = np.flatnonzero(signs > 0)
     margin = float(level - values.max())
-    detail = (f"vertex {int(bad[0])} at {vertices[bad[0]].tolist()} has f = {values[bad[0]]:.17g} > {level:g}"
-              if bad.size else "")
+    detail = (f"vertex {int(bad[0])} at {vertices[bad[0]].tolist()} has f = "
+              f"{_value(values, bad[0], level, '+')} > {level:g}" if bad.size else "")
     return Check(name, bad.size == 0, margin, "f units", bool(undecided.any()), detail)
+
+
+def _value(values: np.ndarray, i: int, level: float, side: str) -> str:
+    """The value of f for a detail; where it rounds to the level itself, which side it lies on."""
+    v = float(values[i])
+    return f"{v:.17g}" if v != level else f"{level:g} {side} (a difference no double shows; decided exactly)"
 
 
 def _obstacle_check(e: Ellipse, points: np.ndarray) -> Check:
@@ -138,7 +144,8 @@ def _obstacle_check(e: Ellipse, points: np.ndarray) -> Check:
     i = int(np.argmin(values))
     if bad.size:
         k = int(bad[0])
-        detail = f"point {k} at {points[k].tolist()} has f = {values[k]:.17g} < {OBSTACLE_LEVEL:g}"
+        detail = (f"point {k} at {points[k].tolist()} has f = {_value(values, k, OBSTACLE_LEVEL, '-')} "
+                  f"< {OBSTACLE_LEVEL:g}")
     else:
         detail = f"closest point {i} at {points[i].tolist()}"
     margin = float(values[i] - OBSTACLE_LEVEL)
@@ -191,15 +198,15 @@ def check_step(ellipse: Ellipse, footprint: Footprint, pose: Pose, obstacles: np
 
     Examples
     --------
+    >>> from rawsafe.core import Ellipse, Footprint, Pose
     >>> e = Ellipse(P=[[1.0, 0.0], [0.0, 1.0]], q=[0.0, 0.0], r=-4.0)
     >>> check_step(e, Footprint.square(1.0), Pose(0, 0, 0), [[3.0, 0.0]]).safe
     True
     """
-    return _step_verdict(ellipse, footprint, pose, as_points(obstacles, "obstacles"))
-
-
-def _step_verdict(ellipse: Ellipse, footprint: Footprint, pose: Pose, pts: np.ndarray) -> Verdict:
-    """``check_step`` on obstacle points already validated by ``as_points`` (e.g. a LocalScene's)."""
+    require_type(ellipse, Ellipse, "ellipse")
+    require_type(footprint, Footprint, "footprint")
+    require_type(pose, Pose, "pose")
+    pts = as_points(obstacles, "obstacles")
     verts = footprint.at(pose)
     checks = step_checks(ellipse, verts, pts)
     inputs = {"ellipse": ellipse, "footprint": footprint, "pose": pose, "vertices": verts, "obstacles": pts}
@@ -211,10 +218,12 @@ def check_transition(ellipse: Ellipse, next_ellipse: Ellipse, footprint: Footpri
 
     Both ellipses must be given in one frame (e.g. the world frame).
     """
+    require_type(ellipse, Ellipse, "ellipse")
+    require_type(next_ellipse, Ellipse, "next_ellipse")
+    require_type(footprint, Footprint, "footprint")
+    require_type(next_pose, Pose, "next_pose")
     verts = footprint.at(next_pose)
     checks = transition_checks(ellipse, next_ellipse, verts)
     inputs = {"ellipse": ellipse, "next_ellipse": next_ellipse, "footprint": footprint, "pose": next_pose,
               "vertices": verts}
     return Verdict("transition", checks, inputs)
-
-

@@ -72,13 +72,22 @@ class Ellipse:
     # ---------------------------------------------------------------- geometry
     @property
     def centre(self) -> np.ndarray:
-        """c = -P^{-1} q / 2, in metres."""
-        return -np.linalg.solve(self.P, self.q) / 2.0
+        """c = -P^{-1} q / 2, in metres (floats; inf where P^{-1} q overflows)."""
+        with np.errstate(all="ignore"):
+            return -np.linalg.solve(self.P, self.q) / 2.0
 
     @property
     def schur(self) -> float:
-        """Lambda = f(c) = r - q^T P^{-1} q / 4 (the paper's Lambda = -R1^2)."""
-        return float(exact.schur_offset(*self.coefficients))
+        """Lambda = f(c) = r - q^T P^{-1} q / 4 (the paper's Lambda = -R1^2), in floats; from the exact value
+        (to the nearest double, -inf beyond the range) when det P underflows."""
+        p11, p12, p22, q1, q2, r = self.coefficients
+        det = p11 * p22 - p12 * p12
+        if det > 2.0**-900:
+            return float(exact.schur_offset(p11, p12, p22, q1, q2, r))
+        try:
+            return float(self.exact_schur())
+        except OverflowError:
+            return -math.inf
 
     def exact_schur(self) -> Fraction:
         """Lambda as an exact rational."""
@@ -131,8 +140,9 @@ class Ellipse:
             return math.nan
         if math.isnan(r_lo):
             r_lo = 0.0
-        # (R_hi - R_lo) = (high - low) / (R_hi + R_lo) avoids cancellation.
-        return (high - low) / ((r_hi + r_lo) * math.sqrt(lam_max))
+        # (R_hi - R_lo) = (high - low) / (R_hi + R_lo) avoids cancellation; numpy floats give inf/0, not errors
+        with np.errstate(all="ignore"):
+            return float(np.float64(high - low) / ((np.float64(r_hi) + r_lo) * np.sqrt(np.float64(lam_max))))
 
     def transformed(self, x: float, y: float, theta: float) -> Ellipse:
         """This ellipse, given in a frame at pose (x, y, theta), expressed in the parent frame.

@@ -4,30 +4,61 @@ Formulas are written once with ``+ - * /`` only, so the same function runs on
 floats, numpy arrays, :class:`fractions.Fraction` and sympy symbols; the proofs
 in ``proofs/`` import these very functions.
 
-Filtered predicates decide the sign of a polynomial expression of doubles.  The
-fast path evaluates it in floating point together with a proven error bound
-(Higham, *Accuracy and Stability of Numerical Algorithms*, §3.1: an expression
-of + and * whose every path from an input to the result has at most k rounded
-operations satisfies |fl(e) - e| <= gamma_k * e_abs, where e_abs is the same
-expression on absolute values and gamma_k = k u / (1 - k u), u = 2**-53; no
-overflow can occur since inputs are bounded by rawsafe.tolerances).  When the
-bound cannot decide the sign, the expression is re-evaluated exactly on
-Fractions (every double is a rational).  Callers learn which path decided.
+Filtered predicates decide the sign of a polynomial expression of doubles.  The fast path
+evaluates it in floating point with a proven error bound, and where the bound cannot decide
+the sign the expression is re-evaluated exactly on Fractions (every double is a rational).
+
+**The error model** (Higham, *Accuracy and Stability of Numerical Algorithms*, §2.2 with
+gradual underflow): fl(a + b) = (a + b)(1 + d) and fl(a * b) = a b (1 + d) + e with
+|d| <= u = 2**-53 and |e| <= UNDERFLOW_UNIT = 2**-1075 (sums of doubles are exact when they
+underflow, products are not).  For an expression tree of + and * (subtraction counts as
+addition) with at most k rounded operations on any path, n products, value E, float value
+fl(E), value A on the absolute values of the inputs and value M on max(|input|, 1):
+
+    |fl(E) - E| <= gamma_k * A + 2 n * UNDERFLOW_UNIT * M,        gamma_k = k u / (1 - k u).
+
+(Induction over the tree: a sum adds its children's errors and one relative rounding; a
+product's underflow terms are multiplied by the other factor, bounded by its M >= 1, and
+a new one of at most UNDERFLOW_UNIT <= UNDERFLOW_UNIT * M is added; the factor 2 covers the
+(1 + u)^k growth of these terms.)  On the input domain of the trusted core (|coordinates| <=
+MAX_COORDINATE_M, |coefficients| <= MAX_COEFFICIENT, half-angle tangents <= 1) every formula
+filtered here has M <= MAX_FILTER_MAGNITUDE and n <= MAX_FILTER_PRODUCTS, so the underflow
+term is below UNDERFLOW_SLACK; ``tests/test_exact.py`` evaluates each formula on counting
+numbers at the domain's extremes and checks both bounds.  No overflow can occur there.
+Callers learn which path decided.
+
+**Arcs** need a rigorous tangent: :func:`half_angle_upper` returns a double U >= tan(theta /
+(2 n)) for the exact rational theta = L / rho of two doubles, from the alternating sine and
+cosine series (proofs/arc_cover.py), so n rotations by 2 atan(U) cover the driven arc.  And an
+exact decision that never gives up: :func:`polynomial_nonpositive` (Bernstein subdivision,
+then Sturm sequences where a maximum touches 0).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from fractions import Fraction
-from math import comb
+from math import comb, factorial
 from typing import Any
 
 import numpy as np
 
-from ..tolerances import MAX_SUBDIVISION_DEPTH
-
 UNIT_ROUNDOFF = 2.0**-53
-_TINY = 64 * 2.0**-1074  # absolute slack for gradual underflow
+#: largest absolute error of one rounded product in gradual underflow: half the smallest subnormal
+UNDERFLOW_UNIT = 2.0**-1075
+#: absolute slack of every filtered sign: values this small are decided in rationals instead
+UNDERFLOW_SLACK = 2.0**-900
+#: what the domain bounds give for the filtered formulas (checked by tests/test_exact.py), and the
+#: bound they must keep: 2 * MAX_FILTER_PRODUCTS * UNDERFLOW_UNIT * MAX_FILTER_MAGNITUDE < UNDERFLOW_SLACK
+MAX_FILTER_MAGNITUDE = 2.0**140
+MAX_FILTER_PRODUCTS = 128
+#: Bernstein subdivision depth before an undecided arc goes to the Sturm decision (a maximum of f
+#: that touches 0 is never decided by subdivision)
+BERNSTEIN_DEPTH = 24
+#: Terms of the sine and cosine series behind :func:`half_angle_upper`: sin up to x^(2 SERIES_TERMS - 1)
+#: (a + term), cos up to x^(2 SERIES_TERMS) (a - term); the next term is < 1e-22 for x <= 1
+SERIES_TERMS = 11
 
 
 def gamma(k: int) -> float:
@@ -157,9 +188,9 @@ def quadric_sign(P: np.ndarray, q: np.ndarray, r: float, points: np.ndarray, lev
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Exact sign of f(x) - level at each point, float-filtered.
 
-    Returns ``(values, signs, exact_used)``: float values of f (for margins), the
-    exact signs in {-1, 0, +1}, and a mask of the points the float filter could
-    not decide (those were evaluated in rational arithmetic).
+    Returns ``(values, signs, exact_used)``: values of f (for margins; the exact value rounded to a
+    double where rationals decided, so a margin never contradicts its sign), the exact signs of
+    f - level in {-1, 0, +1}, and a mask of the points the float filter could not decide.
     """
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     x, y = pts[:, 0], pts[:, 1]
@@ -169,15 +200,16 @@ def quadric_sign(P: np.ndarray, q: np.ndarray, r: float, points: np.ndarray, lev
     shifted = values - level
     ax, ay = np.abs(x), np.abs(y)
     mag = quadric_value(abs(p11), abs(p12), abs(p22), abs(q1), abs(q2), abs(float(r)), ax, ay) + abs(level)
-    err = gamma(QUADRIC_DEPTH) * mag + _TINY
-    signs = np.where(shifted > err, 1, np.where(shifted < -err, -1, 0)).astype(np.int8)
+    signs = filtered_sign(shifted, mag, QUADRIC_DEPTH).astype(np.int8)
     undecided = signs == 0
     if undecided.any():
         F = [Fraction(v) for v in (p11, p12, p22, q1, q2, float(r))]
         lv = Fraction(level)
+        values = np.array(values, dtype=float)
         for i in np.flatnonzero(undecided):
-            v = quadric_value(*F, Fraction(float(x[i])), Fraction(float(y[i]))) - lv
-            signs[i] = (v > 0) - (v < 0)
+            v = quadric_value(*F, Fraction(float(x[i])), Fraction(float(y[i])))
+            signs[i] = fraction_sign(v - lv)
+            values[i] = float(v)
     return values, signs, undecided
 
 
@@ -185,13 +217,8 @@ def filtered_sign(value: Any, magnitude: Any, depth: int) -> Any:
     """Sign of an expression from its float value and its absolute-value evaluation: +1 / -1 where the
     error bound gamma_depth * magnitude cannot reach the value, 0 where the caller must decide exactly.
     ``depth`` must be at least the rounded operations on any path (+1 for rounding the magnitude)."""
-    err = gamma(depth) * magnitude + _UNDERFLOW_SLACK
+    err = gamma(depth) * magnitude + UNDERFLOW_SLACK
     return np.where(value > err, 1, np.where(value < -err, -1, 0))
-
-
-#: absolute slack of ``filtered_sign``: covers underflow errors (each <= 2^-1075) amplified by later
-#: products of bounded inputs; any value this small is decided in rationals instead
-_UNDERFLOW_SLACK = 2.0**-900
 
 
 #: rounded operations per path, counted in the formulas below, plus slack
@@ -226,31 +253,39 @@ def fraction_sign(v: Fraction) -> int:
     return (v > 0) - (v < 0)
 
 
-def bernstein_max_nonpositive(coeffs: Sequence[Fraction], upper: Fraction) -> str:
-    """Decide whether p(u) = sum_i coeffs[i] u^i is <= 0 for every u in [0, upper], exactly.
+def polynomial_nonpositive(coeffs: Sequence[Fraction], upper: Fraction) -> bool:
+    """Exactly: is p(u) = sum_i coeffs[i] u^i <= 0 for every u in [0, upper]?  (upper >= 0)
 
-    Bernstein form on [0, upper] (convex-hull property: min b_k <= p <= max b_k),
-    de Casteljau halving while undecided.  Returns "safe" (p <= 0 throughout),
-    "unsafe" (some endpoint of a sub-interval has p > 0, which is an actual value
-    of p), or "undecided" (depth limit, e.g. p touches 0 at an interior maximum).
+    Bernstein form on [0, upper] first (convex-hull property: min b_k <= p <= max b_k), halved by de
+    Casteljau while undecided, up to BERNSTEIN_DEPTH; what that leaves (a maximum touching 0) is
+    decided by Sturm sequences (:func:`_sturm_nonpositive`).
     """
+    verdict = _bernstein_nonpositive(coeffs, Fraction(upper))
+    return _sturm_nonpositive(coeffs, Fraction(upper)) if verdict is None else verdict
+
+
+def _bernstein_nonpositive(coeffs: Sequence[Fraction], upper: Fraction) -> bool | None:
+    """True (p <= 0 on [0, upper]), False (an endpoint of a sub-interval, an actual value of p, is > 0),
+    or None (undecided at BERNSTEIN_DEPTH)."""
     n = len(coeffs) - 1
-    scaled = [Fraction(c) * Fraction(upper) ** i for i, c in enumerate(coeffs)]
+    scaled = [Fraction(c) * upper ** i for i, c in enumerate(coeffs)]
     first = [sum((Fraction(comb(k, i), comb(n, i)) * scaled[i] for i in range(k + 1)), Fraction(0))
              for k in range(n + 1)]
     stack = [(first, 0)]
+    undecided = False
     while stack:
         b, depth = stack.pop()
         if b[0] > 0 or b[-1] > 0:
-            return "unsafe"
+            return False
         if max(b) <= 0:
             continue
-        if depth >= MAX_SUBDIVISION_DEPTH:
-            return "undecided"
+        if depth >= BERNSTEIN_DEPTH:
+            undecided = True
+            continue
         left, right = _de_casteljau_halves(b)
         stack.append((right, depth + 1))
         stack.append((left, depth + 1))
-    return "safe"
+    return None if undecided else True
 
 
 def _de_casteljau_halves(b: list[Fraction]) -> tuple[list[Fraction], list[Fraction]]:
@@ -261,6 +296,131 @@ def _de_casteljau_halves(b: list[Fraction]) -> tuple[list[Fraction], list[Fracti
         left.append(row[0])
         right.append(row[-1])
     return left, right[::-1]
+
+
+# --------------------------------------------------------------------------- Sturm sequences
+def _trim(p: list[Fraction]) -> list[Fraction]:
+    while p and p[-1] == 0:
+        p = p[:-1]
+    return p
+
+
+def _evaluate(p: Sequence[Fraction], x: Fraction) -> Fraction:
+    v = Fraction(0)
+    for c in reversed(p):
+        v = v * x + c
+    return v
+
+
+def _remainder(a: list[Fraction], b: list[Fraction]) -> list[Fraction]:
+    """a mod b (coefficients low to high; b non-zero)."""
+    a = list(a)
+    while len(a) >= len(b):
+        k, shift = a[-1] / b[-1], len(a) - len(b)
+        for i, c in enumerate(b):
+            a[shift + i] -= k * c
+        a = _trim(a[:-1])
+    return a
+
+
+def _quotient(a: list[Fraction], b: list[Fraction]) -> list[Fraction]:
+    """a / b for b dividing a exactly."""
+    a, out = list(a), [Fraction(0)] * (len(a) - len(b) + 1)
+    while len(a) >= len(b) and a:
+        k, shift = a[-1] / b[-1], len(a) - len(b)
+        out[shift] = k
+        for i, c in enumerate(b):
+            a[shift + i] -= k * c
+        a = _trim(a[:-1])
+    return out
+
+
+def _derivative(p: list[Fraction]) -> list[Fraction]:
+    return _trim([i * c for i, c in enumerate(p)][1:])
+
+
+def _sturm_nonpositive(coeffs: Sequence[Fraction], upper: Fraction) -> bool:
+    """p <= 0 on [0, upper], decided exactly: p is non-zero with one sign on each open interval between
+    consecutive distinct real roots, so it suffices to find one sample point in each such interval.
+    The distinct roots are those of the square-free part s = p / gcd(p, p'); Sturm's theorem counts
+    them in (a, b] as V(a) - V(b) (sign variations of s's Sturm chain), and bisection isolates them."""
+    p = _trim([Fraction(c) for c in coeffs])
+    if not p:
+        return True
+    if _evaluate(p, Fraction(0)) > 0 or _evaluate(p, upper) > 0:
+        return False
+    g, h = p, _derivative(p)
+    while h:
+        g, h = h, _remainder(g, h)
+    s = _quotient(p, g) if len(g) > 1 else p          # square-free part: the distinct roots of p
+    chain = [s, _derivative(s)]
+    while chain[-1] and len(chain[-1]) > 1:
+        chain.append([-c for c in _remainder(chain[-2], chain[-1])])
+    chain = [c for c in chain if c]
+
+    def variations(x: Fraction) -> int:
+        signs = [v for v in (_evaluate(c, x) for c in chain) if v != 0]
+        return sum((a > 0) != (b > 0) for a, b in zip(signs, signs[1:], strict=False))
+
+    def sample_left(a: Fraction, b: Fraction) -> Fraction:
+        """A point in (a, r) for the one root r of s in (a, b]."""
+        while True:
+            mid = (a + b) / 2
+            if _evaluate(s, mid) == 0:
+                return (a + mid) / 2
+            if variations(mid) - variations(b) == 1:   # r in (mid, b]: mid lies left of it
+                return mid
+            b = mid
+
+    samples = []
+    stack = [(Fraction(0), upper, variations(Fraction(0)) - variations(upper))]
+    while stack:
+        a, b, count = stack.pop()
+        if count == 0:
+            samples.append(b)                          # no root in (a, b]: b is in the interval's component
+        elif count == 1:
+            samples.append(sample_left(a, b))
+            if _evaluate(s, b) != 0:
+                samples.append(b)
+        else:
+            mid = (a + b) / 2
+            left = variations(a) - variations(mid)
+            stack += [(a, mid, left), (mid, b, count - left)]
+    return all(_evaluate(p, x) <= 0 for x in samples)
+
+
+# --------------------------------------------------------------------------- the arc's half-angle tangent
+def half_angle_upper(length: float, radius: float, pieces: int) -> float:
+    """The smallest double U >= T(x), for x the double just above the exact theta / (2 pieces), theta =
+    length / radius (two doubles), and T the rigorous upper bound of tan on [0, 1] from the series
+    (``SERIES_TERMS`` terms): then U >= tan(theta / (2 pieces)) (tan is increasing), and ``pieces``
+    rotations by 2 atan(U) cover the rotation by theta.  Requires 0 <= theta / (2 pieces) <= 1.
+
+    sin x <= S(x) = sum_{i <= N-1} (-1)^i x^(2i+1) / (2i+1)!  and  cos x >= C(x) = sum_{i <= N}
+    (-1)^i x^(2i) / (2i)!  for 0 <= x <= 1 (alternating series with decreasing terms, ending on a +
+    and on a - term; proofs/arc_cover.py), C(x) > 0, so tan x = sin x / cos x <= S(x) / C(x).  With
+    x = m / 2^k both are evaluated in integers.
+    """
+    theta_half = Fraction(length) / (Fraction(radius) * 2 * pieces)
+    if theta_half == 0:
+        return 0.0
+    x = float(theta_half)
+    if Fraction(x) < theta_half:
+        x = math.nextafter(x, math.inf)
+    if not 0 < x <= 1:
+        raise ValueError(f"half-angle {x!r} outside (0, 1]")
+    m, k = Fraction(x).numerator, Fraction(x).denominator.bit_length() - 1   # x = m / 2^k exactly
+    n = SERIES_TERMS
+    top = factorial(2 * n - 1)
+    sine = sum((-1) ** i * m ** (2 * i + 1) * 2 ** (k * (2 * n - 2 - 2 * i)) * (top // factorial(2 * i + 1))
+               for i in range(n))                           # S(x) * (2n-1)! * 2^(k (2n-1))
+    cosine = sum((-1) ** i * m ** (2 * i) * 2 ** (k * (2 * n - 2 * i)) * (factorial(2 * n) // factorial(2 * i))
+                 for i in range(n + 1))                     # C(x) * (2n)! * 2^(2nk)
+    bound = Fraction(sine * 2 * n * 2 ** k, cosine)         # S / C
+    u = float(bound)
+    if Fraction(u) < bound:
+        u = math.nextafter(u, math.inf)
+    return u
 
 
 def fraction_pqr(coefficients: Sequence[float]) -> tuple[tuple, tuple, Fraction]:

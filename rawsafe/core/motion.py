@@ -15,9 +15,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import InvalidArgument
-from ..tolerances import MAX_COORDINATE_M
+from ..tolerances import MAX_COORDINATE_M, MIN_TURNING_RADIUS_M
 from .footprint import Pose
-from .validate import as_scalar
+from .validate import as_scalar, require_type
 
 SPEED_M_PER_S = 1.0
 
@@ -37,6 +37,7 @@ class LineMotion:
     gear: int = 1
 
     def __post_init__(self) -> None:
+        require_type(self.start, Pose, "start")
         object.__setattr__(self, "length", as_scalar(self.length, "length", low=0.0, high=MAX_COORDINATE_M))
         object.__setattr__(self, "gear", _sign(self.gear, "gear"))
 
@@ -73,11 +74,12 @@ class ArcMotion:
     turning_radius: float = 1.0
 
     def __post_init__(self) -> None:
+        require_type(self.start, Pose, "start")
         object.__setattr__(self, "length", as_scalar(self.length, "length", low=0.0, high=MAX_COORDINATE_M))
         object.__setattr__(self, "gear", _sign(self.gear, "gear"))
         object.__setattr__(self, "steer", _sign(self.steer, "steer"))
-        object.__setattr__(self, "turning_radius", as_scalar(self.turning_radius, "turning_radius", low=0.0,
-                                                             low_open=True, high=MAX_COORDINATE_M))
+        object.__setattr__(self, "turning_radius", as_scalar(self.turning_radius, "turning_radius",
+                                                             low=MIN_TURNING_RADIUS_M, high=MAX_COORDINATE_M))
 
     @property
     def duration(self) -> float:

@@ -2,8 +2,22 @@
 and the largest certified time ``safe_duration`` (Delta-T tuning).
 
 Along a line f is a quadratic in arc length with positive leading coefficient (its maximum over an
-interval sits at an endpoint); along an arc it is a trigonometric polynomial of degree 2, decided by
-Bernstein subdivision of the equivalent quartic in tan(psi/2) (proofs/motion_segments.py).
+interval sits at an endpoint); along an arc it is a trigonometric polynomial of degree 2, turned into
+a quartic in u = tan(psi / 2) (proofs/motion_segments.py) and decided exactly on [0, U] by
+:func:`rawsafe.core.exact.polynomial_nonpositive`, which always decides.
+
+**The checked arc covers the driven one.**  An arc of angle theta = L / rho (the exact quotient of
+two doubles) is checked as ``pieces`` <= 4 consecutive rotations by 2 atan(U) each, where the double
+U >= tan(theta / (2 pieces)) is computed rigorously (:func:`rawsafe.core.exact.half_angle_upper`)
+and the rotation between pieces is the exact rational one, cos = (1 - U^2) / (1 + U^2), sin =
+2 U / (1 + U^2).  An arc of FULL_TURN_RAD or more is checked as the whole circle (4 quarter turns,
+U = 1 exactly), which contains every rotation.  Checking more than was driven is sound.
+
+**Input domain.**  Coordinates within MAX_COORDINATE_M, ellipse coefficients within MAX_COEFFICIENT,
+turning radius within [MIN_TURNING_RADIUS_M, MAX_COORDINATE_M], lengths within [0, MAX_COORDINATE_M]
+(the constructors refuse anything else); on it every float filter's bound holds
+(:mod:`rawsafe.core.exact`).  Verdicts are exact for the recorded doubles: vertex positions and arc
+centres are computed from the pose in floating point (within POSE_ROUNDING_M of the real ones).
 """
 
 from __future__ import annotations
@@ -11,17 +25,48 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from enum import StrEnum
 from fractions import Fraction
 
 import numpy as np
 
 from ..errors import InvalidArgument
-from ..tolerances import MAX_ARC_PIECE_RAD, POSE_CONSISTENCY_M, ROOT_SHRINK
+from ..tolerances import MAX_COORDINATE_M, ROOT_SHRINK
 from . import exact
 from .checks import Check, Verdict
 from .ellipse import Ellipse
 from .footprint import Footprint
 from .motion import ArcMotion, LineMotion, Motion
+from .validate import as_scalar, require_type
+
+#: An arc of this angle (rad) or more is checked as the whole circle.
+FULL_TURN_RAD = 2 * math.pi - 1e-9
+QUARTER_TURN_RAD = math.pi / 2
+#: Largest gap (m, or rad of heading) between one segment's end and the next one's start that still
+#: counts as continuous.  The end pose is recomputed from the recorded segment in floating point: a
+#: handful of roundings of coordinates <= 3 MAX_COORDINATE_M (start, centre, rotated offset) plus
+#: cos/sin, about 1e-11 m even if the platform's cos/sin err by several ulps; far below anything
+#: physical.  Each segment is decided from its own recorded start, so the gap never decides a level.
+CONTINUITY_M = 1e-9
+#: Float samples per segment of the margins, and of the first-crossing proposal of safe_duration;
+#: float bisection steps between two samples.
+PROFILE_SAMPLES = 64
+PROPOSAL_SAMPLES = 257
+BISECTION_STEPS = 60
+#: safe_duration's exact bisection stops when the certified length is within this (relative) of one
+#: decided unsafe: the returned time is then within it of the true first crossing.
+PREFIX_REL_TOL = 1e-7
+#: Distance (m) between a vertex computed from a pose in floating point and the real one, for
+#: coordinates within MAX_COORDINATE_M: p + R(theta) v takes three roundings of values <= 2e4 m plus
+#: cos/sin (glibc: < 1 ulp); 1e-10 m allows 30 ulps of 2e4 m.
+POSE_ROUNDING_M = 1e-10
+
+
+class Decision(StrEnum):
+    """An exact decision of check f on one segment."""
+
+    SAFE = "safe"
+    UNSAFE = "unsafe"
 
 
 @dataclass(frozen=True)
@@ -35,11 +80,8 @@ class LineGeometry:
 
 @dataclass(frozen=True)
 class ArcGeometry:
-    """What check f decides for an arc: vertices rotated about ``centre`` by sense * psi.
-
-    The rotation is split into ``pieces`` equal steps whose half-angle tangent is
-    the double ``half_tan`` (rounded up, so the checked arc covers the driven one).
-    """
+    """What check f decides for an arc: vertices rotated about ``centre`` by sense * psi, in ``pieces``
+    consecutive rotations by 2 atan(half_tan) (the checked arc covers the driven one)."""
 
     vertices: np.ndarray
     centre: np.ndarray
@@ -56,22 +98,27 @@ def motion_geometry(footprint: Footprint, motion: Motion) -> Geometry:
     verts = footprint.at(motion.start)
     if isinstance(motion, LineMotion):
         return LineGeometry(verts, motion.direction, motion.length)
-    angle = motion.angle
-    pieces = max(1, math.ceil(angle / MAX_ARC_PIECE_RAD))
-    half = math.tan(angle / (2 * pieces))
-    half = math.nextafter(math.nextafter(half, math.inf), math.inf)  # covers tan's rounding (< 1 ulp)
-    return ArcGeometry(verts, motion.centre, motion.sense, pieces, half if angle > 0 else 0.0)
+    angle = motion.length / motion.turning_radius
+    if angle >= FULL_TURN_RAD:
+        return ArcGeometry(verts, motion.centre, motion.sense, 4, 1.0)
+    pieces = max(1, math.ceil(angle / QUARTER_TURN_RAD))
+    half = exact.half_angle_upper(motion.length, motion.turning_radius, pieces)
+    if half > 1.0:   # theta lies just past `pieces` quarter turns (rounding): one piece more
+        pieces += 1
+        half = exact.half_angle_upper(motion.length, motion.turning_radius, pieces)
+    return ArcGeometry(verts, motion.centre, motion.sense, pieces, half)
 
 
-def _line_decision(e: Ellipse, g: LineGeometry) -> tuple[bool, int | None]:
+def _line_decision(e: Ellipse, g: LineGeometry) -> tuple[Decision, int | None]:
     """f along w_k + s d is convex in s, so it is <= 0 on [0, L] iff c = f(w_k) <= 0 and
     a L^2 + b L + c <= 0.  Both signs filtered for all vertices at once (the same formula on
-    absolute values bounds the rounding, rawsafe.core.exact), rationals for a vertex the bound cannot decide."""
+    absolute values bounds the rounding, rawsafe.core.exact), rationals for a vertex the bound cannot
+    decide."""
     p11, p12, p22, q1, q2, r = e.coefficients
     w, d, L = g.vertices, g.direction, float(g.length)
     a, b, c = exact.line_coefficients(((p11, p12), (None, p22)), (q1, q2), r, (w[:, 0], w[:, 1]), d)
     A, B, C = exact.line_coefficients(((abs(p11), abs(p12)), (None, abs(p22))), (abs(q1), abs(q2)), abs(r),
-                                       (np.abs(w[:, 0]), np.abs(w[:, 1])), np.abs(d))
+                                      (np.abs(w[:, 0]), np.abs(w[:, 1])), np.abs(d))
     start = exact.filtered_sign(c, C, exact.LINE_END_DEPTH)
     end = exact.filtered_sign(a * L * L + b * L + c, A * L * L + B * L + C, exact.LINE_END_DEPTH)
     rational = None
@@ -79,13 +126,13 @@ def _line_decision(e: Ellipse, g: LineGeometry) -> tuple[bool, int | None]:
         if start[k] < 0 and end[k] < 0:
             continue
         if start[k] > 0 or end[k] > 0:
-            return False, k
+            return Decision.UNSAFE, k
         rational = rational or (exact.fraction_pqr(e.coefficients), exact.to_fractions(d), Fraction(L))
         (P, q, rf), df, Lf = rational
         a_, b_, c_ = exact.line_coefficients(P, q, rf, exact.to_fractions(w[k]), df)
         if c_ > 0 or a_ * Lf * Lf + b_ * Lf + c_ > 0:
-            return False, k
-    return True, None
+            return Decision.UNSAFE, k
+    return Decision.SAFE, None
 
 
 def _arc_certainly_safe(e: Ellipse, g: ArcGeometry) -> np.ndarray:
@@ -106,10 +153,10 @@ def _arc_certainly_safe(e: Ellipse, g: ArcGeometry) -> np.ndarray:
     return safe
 
 
-def _arc_decision(e: Ellipse, g: ArcGeometry) -> tuple[str, int | None]:
+def _arc_decision(e: Ellipse, g: ArcGeometry) -> tuple[Decision, int | None]:
     certain = _arc_certainly_safe(e, g)
     if certain.all():
-        return "safe", None
+        return Decision.SAFE, None
     P, q, r = exact.fraction_pqr(e.coefficients)
     ctr = exact.to_fractions(g.centre)
     U = Fraction(g.half_tan)
@@ -121,32 +168,32 @@ def _arc_decision(e: Ellipse, g: ArcGeometry) -> tuple[str, int | None]:
         dx, dy = Fraction(float(w[0])) - ctr[0], Fraction(float(w[1])) - ctr[1]
         for _ in range(g.pieces):
             form = exact.arc_quadratic_form(P, q, r, ctr, (dx, dy), sigma)
-            status = exact.bernstein_max_nonpositive(exact.arc_quartic(form), U)
-            if status != "safe":
-                return status, k
+            if not exact.polynomial_nonpositive(exact.arc_quartic(form), U):
+                return Decision.UNSAFE, k
             dx, dy = cs * dx - sigma * sn * dy, sigma * sn * dx + cs * dy
-    return "safe", None
+    return Decision.SAFE, None
 
 
-def _float_profile(e: Ellipse, g: Geometry, samples: int = 64) -> np.ndarray:
-    """f at every vertex along the motion, sampled (for margins and root proposals only)."""
+def _points_along(g: Geometry, samples: int) -> np.ndarray:
+    """Vertex positions along the checked motion, shape (vertices, samples, 2) (floats, diagnostics)."""
     if isinstance(g, LineGeometry):
         s = np.linspace(0.0, g.length, samples)
-        pts = g.vertices[:, None, :] + s[None, :, None] * g.direction[None, None, :]
-    else:
-        psi = np.linspace(0.0, 2 * g.pieces * math.atan(g.half_tan), samples) * g.sense
-        rel = g.vertices - g.centre
-        c, s_ = np.cos(psi), np.sin(psi)
-        pts = g.centre + np.stack([c[None] * rel[:, :1] - s_[None] * rel[:, 1:], s_[None] * rel[:, :1]
-                                   + c[None] * rel[:, 1:]], axis=-1)
-    return e(pts.reshape(-1, 2)).reshape(len(g.vertices), samples)
+        return g.vertices[:, None, :] + s[None, :, None] * g.direction[None, None, :]
+    psi = np.linspace(0.0, 2 * g.pieces * math.atan(g.half_tan), samples) * g.sense
+    rel = g.vertices - g.centre
+    c, s_ = np.cos(psi), np.sin(psi)
+    return g.centre + np.stack([c[None] * rel[:, :1] - s_[None] * rel[:, 1:], s_[None] * rel[:, :1]
+                                + c[None] * rel[:, 1:]], axis=-1)
 
 
-def _decide(e: Ellipse, g: Geometry) -> tuple[str, int | None]:
-    if isinstance(g, LineGeometry):
-        ok, k = _line_decision(e, g)
-        return ("safe" if ok else "unsafe"), k
-    return _arc_decision(e, g)
+def _float_profile(e: Ellipse, g: Geometry, samples: int = PROFILE_SAMPLES) -> np.ndarray:
+    """f at every vertex along the motion, sampled (for margins and root proposals only)."""
+    with np.errstate(all="ignore"):
+        return e(_points_along(g, samples).reshape(-1, 2)).reshape(len(g.vertices), samples)
+
+
+def _decide(e: Ellipse, g: Geometry) -> tuple[Decision, int | None]:
+    return _line_decision(e, g) if isinstance(g, LineGeometry) else _arc_decision(e, g)
 
 
 def decide_geometry(e: Ellipse, geometries: Sequence[Geometry]) -> Check:
@@ -155,30 +202,33 @@ def decide_geometry(e: Ellipse, geometries: Sequence[Geometry]) -> Check:
 
 
 def _motion_inside(e: Ellipse, geometries: Sequence[Geometry], decided_safe: frozenset[int]) -> Check:
-    """Check f; ``decided_safe``: indices of geometries this module has just decided "safe" (in
+    """Check f; ``decided_safe``: indices of geometries this module has just decided safe (in
     ``safe_duration``, on these very objects), which are not decided a second time."""
     worst = -math.inf
     for i, g in enumerate(geometries):
-        status, k = ("safe", None) if i in decided_safe else _decide(e, g)
-        worst = max(worst, float(_float_profile(e, g).max()))
-        if status != "safe":
+        decision, k = (Decision.SAFE, None) if i in decided_safe else _decide(e, g)
+        worst = max(worst, float(np.nanmax(_float_profile(e, g))))
+        if decision != Decision.SAFE:
             return Check("motion_inside", False, -max(worst, 0.0), "f units (-max f, sampled)", True,
-                         f"segment {i}, vertex {k}: {status}")
+                         f"segment {i}, vertex {k}: {decision}")
     return Check("motion_inside", True, -worst, "f units (-max f, sampled)", True, "")
 
 
-def _continuity(motions: Sequence[Motion]) -> Check:
+def continuity_check(motions: Sequence[Motion]) -> Check:
+    """``motion_continuous``: every segment starts where the previous one ends (within CONTINUITY_M)."""
     gap = 0.0
     for a, b in zip(motions[:-1], motions[1:], strict=True):
         ea, sb = a.end, b.start
         gap = max(gap, math.hypot(ea.x - sb.x, ea.y - sb.y), abs(math.remainder(ea.theta - sb.theta, 2 * math.pi)))
-    ok = gap <= POSE_CONSISTENCY_M
-    return Check("motion_continuous", ok, POSE_CONSISTENCY_M - gap, "m or rad", False,
+    ok = gap <= CONTINUITY_M
+    return Check("motion_continuous", ok, CONTINUITY_M - gap, "m or rad", False,
                  "" if ok else f"segments do not join: gap {gap:.3g}")
 
 
-def check_motion(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Motion]) -> Verdict:
+def check_motion(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Motion] | Motion) -> Verdict:
     """Check f: along every segment every footprint vertex stays at f <= 0, decided exactly.
+
+    ``motions`` is one LineMotion/ArcMotion or a sequence of them, driven one after the other.
 
     Examples
     --------
@@ -189,32 +239,43 @@ def check_motion(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Motio
     >>> check_motion(e, Footprint.square(1.0), [LineMotion(Pose(0, 0, 0), 3.0)]).safe
     False
     """
+    require_type(ellipse, Ellipse, "ellipse")
+    require_type(footprint, Footprint, "footprint")
     motions = _as_motions(motions)
     geoms = [motion_geometry(footprint, m) for m in motions]
-    checks = (_continuity(motions), decide_geometry(ellipse, geoms))
+    checks = (continuity_check(motions), decide_geometry(ellipse, geoms))
     inputs = {"ellipse": ellipse, "footprint": footprint, "motions": motions, "geometries": geoms}
     return Verdict("motion", checks, inputs)
 
 
-def _as_motions(motions: Sequence[Motion]) -> list[Motion]:
-    motions = list(motions)
+def _as_motions(motions: Sequence[Motion] | Motion) -> list[Motion]:
+    if isinstance(motions, (LineMotion, ArcMotion)):
+        return [motions]
+    if not isinstance(motions, (list, tuple)):
+        raise InvalidArgument("motions", f"must be a LineMotion, an ArcMotion or a list of them, got "
+                              f"{type(motions).__name__}")
     if not motions:
         raise InvalidArgument("motions", "needs at least one segment")
     for i, m in enumerate(motions):
         if not isinstance(m, (LineMotion, ArcMotion)):
             raise InvalidArgument(f"motions[{i}]", f"must be a LineMotion or ArcMotion, got {type(m).__name__}")
-    return motions
+    return list(motions)
 
 
-def safe_duration(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Motion], *, t_max: float = 1.0
-                  ) -> tuple[float, Verdict]:
-    """Largest certified time T <= t_max (s) for which driving ``motions`` keeps the body in f <= 0.
+def safe_duration(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Motion] | Motion, *,
+                  t_max: float = 1.0) -> tuple[float, Verdict]:
+    """Largest certified time T <= t_max (s, at 1 m/s) for which driving ``motions`` keeps the body in
+    f <= 0, with the verdict (check f on the truncated motions) that certifies it.
 
-    ΔT tuning of Lemmas 1–2.  A float root proposes T; the motion truncated at T
-    is then decided exactly (shrinking T on failure), so the returned T comes
-    with a verdict that certifies it.  Returns (0.0, failing verdict) when the
-    body is already outside f <= 0 at the start.
+    Delta-T tuning of Lemmas 1–2.  A float root proposes the first crossing of f = 0; the motion
+    truncated just before it is decided exactly, and when that fails (f pokes above 0 between the
+    float samples) an exact bisection finds the certified prefix.  T never exceeds the true first
+    crossing, and lies within PREFIX_REL_TOL (relative) of it whenever the crossing is transversal.
+    Returns (0.0, a failing verdict) when the body is already outside f <= 0 at the start.
     """
+    require_type(ellipse, Ellipse, "ellipse")
+    require_type(footprint, Footprint, "footprint")
+    t_max = as_scalar(t_max, "t_max", low=0.0, high=MAX_COORDINATE_M)
     motions = _as_motions(motions)
     kept: list[tuple[Motion, Geometry]] = []
     elapsed = 0.0
@@ -224,7 +285,7 @@ def safe_duration(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Moti
             break
         cand = m.truncated(budget)
         g = motion_geometry(footprint, cand)
-        if cand.length > 0 and _decide(ellipse, g)[0] != "safe":
+        if cand.length > 0 and _decide(ellipse, g)[0] != Decision.SAFE:
             cand, g = _certified_prefix(ellipse, footprint, cand)
             if cand.length > 0:
                 kept.append((cand, g))
@@ -238,34 +299,47 @@ def safe_duration(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Moti
     # (zero-length candidates were not decided: they are decided now)
     done = frozenset(i for i, (m, _) in enumerate(kept) if m.length > 0)
     ms, geoms = [m for m, _ in kept], [g for _, g in kept]
-    checks = (_continuity(ms), _motion_inside(ellipse, geoms, done))
+    checks = (continuity_check(ms), _motion_inside(ellipse, geoms, done))
     return elapsed, Verdict("motion", checks, {"ellipse": ellipse, "footprint": footprint, "motions": ms,
                                                "geometries": geoms})
 
 
 def _certified_prefix(e: Ellipse, fp: Footprint, m: Motion) -> tuple[Motion, Geometry]:
-    """The longest prefix of m found safe (and its geometry): first float crossing of f = 0, shrunk until
-    exactly certified; the zero-length prefix if none."""
-    prof = _float_profile(e, motion_geometry(fp, m), samples=257)
-    above = np.flatnonzero((prof > 0).any(axis=0))
-    if prof[:, 0].max() > 0 or (above.size and above[0] == 0):
-        zero = m.truncated(0.0)
-        return zero, motion_geometry(fp, zero)
-    hi_idx = int(above[0]) if above.size else 256
-    lo, hi = m.length * (hi_idx - 1) / 256, m.length * hi_idx / 256
-    for _ in range(60):  # float bisection of the first crossing between two samples
-        mid = 0.5 * (lo + hi)
-        g = motion_geometry(fp, m.truncated(mid))
-        if _float_profile(e, g, samples=2)[:, -1].max() > 0:
-            hi = mid
-        else:
-            lo = mid
-    length = lo * (1 - ROOT_SHRINK)
-    for _ in range(64):
-        cand = m.truncated(length)
-        g = motion_geometry(fp, cand)
-        if _decide(e, g)[0] == "safe":
-            return cand, g
-        length *= 0.5
+    """The longest prefix of m certified safe (and its geometry); the zero-length prefix if none.
+
+    Prefix decisions are monotone in the length, so once a proposed length fails, bisection with exact
+    decisions brackets the first crossing: the lower end is certified, the upper one decided unsafe.
+    """
     zero = m.truncated(0.0)
-    return zero, motion_geometry(fp, zero)
+    prof = _float_profile(e, motion_geometry(fp, m), samples=PROPOSAL_SAMPLES)
+    above = np.flatnonzero((prof > 0).any(axis=0))
+    if above.size and above[0] == 0:
+        return zero, motion_geometry(fp, zero)
+    n = PROPOSAL_SAMPLES - 1
+    hi_idx = int(above[0]) if above.size else n
+    lo, hi = m.length * (hi_idx - 1) / n, m.length * hi_idx / n
+    verts = fp.at(m.start)
+    for _ in range(BISECTION_STEPS):  # float bisection of the first crossing between two samples
+        mid = 0.5 * (lo + hi)
+        with np.errstate(all="ignore"):
+            f_mid = e(_end_points(m.truncated(mid), verts, fp)).max()
+        lo, hi = (lo, mid) if f_mid > 0 else (mid, hi)
+    cand = m.truncated(lo * (1 - ROOT_SHRINK))
+    g = motion_geometry(fp, cand)
+    if cand.length > 0 and _decide(e, g)[0] == Decision.SAFE:
+        return cand, g
+    best, lo, hi = (zero, motion_geometry(fp, zero)), 0.0, cand.length
+    while hi - lo > PREFIX_REL_TOL * hi:
+        mid = 0.5 * (lo + hi)
+        trial = m.truncated(mid)
+        g = motion_geometry(fp, trial)
+        if _decide(e, g)[0] == Decision.SAFE:
+            best, lo = (trial, g), mid
+        else:
+            hi = mid
+    return best
+
+
+def _end_points(m: Motion, start_vertices: np.ndarray, fp: Footprint) -> np.ndarray:
+    """The body's vertices at the end of ``m`` (floats, for the bisection)."""
+    return fp.at(m.end) if isinstance(m, ArcMotion) else start_vertices + m.length * m.direction

@@ -105,3 +105,10 @@ def as_coefficients(P: object, q: object, r: object) -> tuple[np.ndarray, np.nda
             raise InvalidArgument(name, f"{arr.tolist()} exceeds |coefficient| <= {MAX_COEFFICIENT:g}")
     Pa.setflags(write=False)
     return Pa, qa, ra
+
+
+def require_type(value: object, kind: type | tuple[type, ...], field: str) -> None:
+    """Raise InvalidArgument unless ``value`` is an instance of ``kind`` (named in the message)."""
+    if not isinstance(value, kind):
+        names = " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
+        raise InvalidArgument(field, f"must be a {names}, got {type(value).__name__} {value!r}"[:300])
