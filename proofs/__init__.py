@@ -12,6 +12,7 @@ import time
 from dataclasses import dataclass
 
 from . import (
+    arc_cover,
     congruence,
     known_free,
     level_gap,
@@ -27,7 +28,7 @@ from ._core import Claim, ProofFailed
 
 CLAIMS: tuple[Claim, ...] = tuple(m.CLAIM for m in (
     row_operations, congruence, level_gap, positive_radius, metric_gap, vertex_sufficiency, motion_segments,
-    occlusion, overlap, known_free))
+    occlusion, overlap, known_free, arc_cover))
 
 __all__ = ["CLAIMS", "Claim", "Outcome", "ProofFailed", "run_all", "format_table"]
 

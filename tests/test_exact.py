@@ -136,3 +136,76 @@ def test_ellipse_positive_definiteness_is_decided_exactly_near_singular():
     Ellipse([[1.0, 1.0], [1.0, math.nextafter(1.0, 2.0)]], [0.0, 0.0], -1.0)  # det = 2^-52 > 0
     with pytest.raises(InvalidArgument, match="positive definite"):
         Ellipse([[1.0, math.nextafter(1.0, 2.0)], [math.nextafter(1.0, 2.0), 1.0]], [0.0, 0.0], -1.0)
+
+
+class Counted:
+    """A formula evaluated on max(|input|, 1): ``m`` is its value M, ``products`` its multiplications
+    (the quantities of the underflow bound in rawsafe.core.exact's docstring)."""
+
+    def __init__(self, m, products=0):
+        self.m, self.products = m, products
+
+    @staticmethod
+    def lift(v):
+        return v if isinstance(v, Counted) else Counted(max(abs(Fraction(v)), Fraction(1)))
+
+    def __add__(self, other):
+        other = Counted.lift(other)
+        return Counted(self.m + other.m, self.products + other.products)
+
+    __radd__ = __sub__ = __rsub__ = __add__
+
+    def __mul__(self, other):
+        other = Counted.lift(other)
+        return Counted(self.m * other.m, self.products + other.products + 1)
+
+    __rmul__ = __mul__
+
+    def __neg__(self):
+        return self
+
+    __abs__ = __neg__
+
+
+def test_every_filtered_formula_keeps_the_underflow_bound_on_the_input_domain():
+    """2 n UNDERFLOW_UNIT M <= UNDERFLOW_SLACK for each formula the filters evaluate, with every input at the
+    extreme of the trusted core's domain: coordinates (world vertices, arc centres, offsets from them) up
+    to 5 MAX_COORDINATE_M, coefficients up to MAX_COEFFICIENT, half-angle tangents and directions up to 1."""
+    from rawsafe.tolerances import MAX_COEFFICIENT, MAX_COORDINATE_M
+
+    c, x, one = Counted.lift(MAX_COEFFICIENT), Counted.lift(5 * MAX_COORDINATE_M), Counted.lift(1.0)
+    P, q = ((c, c), (None, c)), (c, c)
+    formulas = {
+        "quadric - level": exact.quadric_value(c, c, c, c, c, c, x, x) + one,
+        "det(P - shift I)": (c + one) * (c + one) + c * c,
+        "schur gap": exact.schur_gap(c, c, c, c, c, c, one),
+        "schur gap magnitude": exact.schur_gap_magnitude(c, c, c, c, c, c, one),
+        "line end": (lambda a, b, k: a * x * x + b * x + k)(*exact.line_coefficients(P, q, c, (x, x), (one, one))),
+    }
+    for name, k in enumerate(exact.bernstein12(exact.arc_quartic(exact.arc_quadratic_form(P, q, c, (x, x), (x, x),
+                                                                                             one)), one)):
+        formulas[f"arc Bernstein coefficient {name}"] = k
+    for name, k in enumerate(exact.bernstein12(exact.arc_quartic_magnitude(P, q, c, (x, x), (x, x)), one)):
+        formulas[f"arc Bernstein magnitude {name}"] = k
+    for name, f in formulas.items():
+        assert f.m <= Fraction(exact.MAX_FILTER_MAGNITUDE), name
+        assert f.products <= exact.MAX_FILTER_PRODUCTS, name
+    bound = 2 * exact.MAX_FILTER_PRODUCTS * Fraction(exact.UNDERFLOW_UNIT) * Fraction(exact.MAX_FILTER_MAGNITUDE)
+    assert bound < Fraction(exact.UNDERFLOW_SLACK)
+
+
+def test_subnormal_coefficients_are_decided_in_rationals():
+    """Issue reproducer: with P = 3 * 2^-1074 I the products underflow; the float bound alone said 'safe'."""
+    from rawsafe import Ellipse, Footprint, Pose, check_step, check_transition
+
+    t, x = 2.0**-1074, 9999.75
+    e = Ellipse([[3 * t, 0], [0, 3 * t]], [0, 0], -(3 * t * x * x) - 2500 * t)
+    fp = Footprint([[x, 0], [x - 1, 0.5], [x - 1, -0.5]])
+    v = check_transition(e, e, fp, Pose(0, 0, 0))
+    truth = [exact_f(e.P, e.q, e.r, *p) for p in fp.vertices]
+    assert not v.safe and truth[0] > 0
+    current = v.check("next_footprint_in_current")
+    assert current.exact and "decided exactly" in current.detail
+    tiny = Ellipse([[1e-170, 0], [0, 1e-170]], [0, 0], -1)   # det P underflows to 0 in floats
+    verdict = check_step(tiny, Footprint.square(1.0), Pose(0, 0, 0), [])
+    assert not verdict.safe and not verdict.check("ellipse_well_formed").passed

@@ -6,6 +6,7 @@ import math
 import pytest
 from rawsafe.proofs import (
     ProofFailed,
+    arc_cover,
     congruence,
     known_free,
     level_gap,
@@ -38,6 +39,12 @@ def _flipped_row_ops():
             (0, 2, (u3 - w * u2 / S) / lam), (0, None, u11), (1, None, S)]
 
 
+def _half_angle_upper(*args):
+    from rawsafe.core.exact import half_angle_upper
+
+    return half_angle_upper(*args)
+
+
 def _wrong_arc_coefficients(*args):
     from rawsafe.core.exact import arc_coefficients
 
@@ -55,6 +62,9 @@ MUTATIONS = {
     "vertex_sufficiency: weights not summing to 1": lambda: vertex_sufficiency.check(normalise_weights=False),
     "motion_segments: sign of B1 flipped": lambda: motion_segments.check(coefficients=_wrong_arc_coefficients),
     "occlusion: sensor not inside (f(s) < 0 dropped)": lambda: occlusion.check(sensor_inside=False),
+    "arc_cover: U rounded one ulp down": lambda: arc_cover.check(
+        half_angle=lambda *a: math.nextafter(_half_angle_upper(*a), -math.inf)),
+    "arc_cover: one series term fewer (ends on the wrong sign)": lambda: arc_cover.check(series_terms=10),
     "known_free: half the corner reach": lambda: known_free.check(
         penetration=lambda chord: chord / (4 * math.tan(math.radians(20) / 2))),
 }

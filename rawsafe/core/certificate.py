@@ -127,6 +127,8 @@ def _num(value: Any, field: str) -> float:
 
 
 def _show(value: Any) -> str:
+    if isinstance(value, int) and abs(value) > 10**50:
+        return f"an integer of {value.bit_length()} bits"
     text = repr(value)
     return text if len(text) <= 60 else text[:57] + "..."
 

@@ -52,7 +52,7 @@ UNDERFLOW_SLACK = 2.0**-900
 #: what the domain bounds give for the filtered formulas (checked by tests/test_exact.py), and the
 #: bound they must keep: 2 * MAX_FILTER_PRODUCTS * UNDERFLOW_UNIT * MAX_FILTER_MAGNITUDE < UNDERFLOW_SLACK
 MAX_FILTER_MAGNITUDE = 2.0**140
-MAX_FILTER_PRODUCTS = 128
+MAX_FILTER_PRODUCTS = 256
 #: Bernstein subdivision depth before an undecided arc goes to the Sturm decision (a maximum of f
 #: that touches 0 is never decided by subdivision)
 BERNSTEIN_DEPTH = 24

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
@@ -73,12 +74,9 @@ def as_vector(value: object, field: str, length: int) -> np.ndarray:
 def as_scalar(value: object, field: str, *, low: float = -math.inf, high: float = math.inf,
               low_open: bool = False) -> float:
     """Return ``value`` as a finite float in [low, high] (or (low, high] if ``low_open``)."""
-    if isinstance(value, bool):
-        raise InvalidArgument(field, f"must be a number, got {value!r}")
-    try:
-        x = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InvalidArgument(field, f"must be a number, got {value!r}") from None
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidArgument(field, f"must be a number, got {type(value).__name__} {value!r}"[:200])
+    x = float(value)
     if not math.isfinite(x):
         raise InvalidArgument(field, f"must be finite, got {x!r}")
     if x > high or x < low or (low_open and x == low):
