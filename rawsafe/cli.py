@@ -70,7 +70,13 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     worst = EXIT_OK
     count = 0
     for label, cert in iter_certificates(args.file):
-        res = verify_certificate(cert)
+        try:
+            res = verify_certificate(cert)
+        except InvalidArgument as exc:
+            raise InvalidArgument(f"{args.file}: {label}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
+        except (TypeError, ValueError, KeyError, IndexError, RecursionError, OverflowError) as exc:
+            # the schema should have refused it first: report, never a traceback
+            raise InvalidArgument(f"{args.file}: {label}", f"malformed ({type(exc).__name__}: {exc})") from None
         count += 1
         if not res.valid:
             worst = EXIT_VIOLATION

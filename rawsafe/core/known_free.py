@@ -42,9 +42,19 @@ from . import exact
 from .checks import Check
 from .ellipse import Ellipse
 
+#: Cells are marked known only this far (m) inside a free disc or sector: far above the rounding of the
+#: float corner positions and distances (coordinates <= 1e4 m: ~1e-11 m), so the exact cell is inside.
 MARGIN_M = 1e-6
+#: Bearings are widened by this (rad) when a scan's wedges are matched to a cell (float bearings err by
+#: ~1e-13 rad at most for headings <= 1e3 rad), so every wedge the exact cell touches limits it.
+ANGLE_MARGIN_RAD = 1e-9
 #: Cells whose bearing span from the sensor exceeds this are not marked from a scan (they sit at the sensor).
 _MAX_SPAN_RAD = math.radians(30.0)
+#: The float filter of ellipse_clear bounds f on a cell about its float centre m by f(m) - |grad f(m)|_1 rho
+#: with rho = this x the cell side: > 1/sqrt 2 (the half-diagonal) plus the rounding of m.
+_HALF_DIAGONAL = 0.71
+#: rounded operations per path of that lower bound, plus slack
+_CELL_BOUND_DEPTH = 20
 
 
 @dataclass(frozen=True)
@@ -100,9 +110,10 @@ class KnownFree:
         bearing = (bearing + math.pi) % (2 * math.pi) - math.pi
         lo, hi = bearing.min(axis=0), bearing.max(axis=0)
         far = np.max(np.hypot(rel[..., 0], rel[..., 1]), axis=0)
-        ok = (lo >= ray_angles[0] + 1e-12) & (hi <= ray_angles[-1] - 1e-12) & (hi - lo <= _MAX_SPAN_RAD)
-        first = np.clip(np.searchsorted(ray_angles, lo, side="right") - 1, 0, len(radius) - 1)
-        last = np.clip(np.searchsorted(ray_angles, hi, side="left") - 1, 0, len(radius) - 1)
+        ok = (lo >= ray_angles[0] + ANGLE_MARGIN_RAD) & (hi <= ray_angles[-1] - ANGLE_MARGIN_RAD) & \
+            (hi - lo <= _MAX_SPAN_RAD)
+        first = np.clip(np.searchsorted(ray_angles, lo - ANGLE_MARGIN_RAD, side="right") - 1, 0, len(radius) - 1)
+        last = np.clip(np.searchsorted(ray_angles, hi + ANGLE_MARGIN_RAD, side="left") - 1, 0, len(radius) - 1)
         limit = np.full(len(first), np.inf)
         for k in range(int(np.max(last - first, initial=0)) + 1):
             w = np.minimum(first + k, len(radius) - 1)
@@ -128,11 +139,21 @@ class KnownFree:
     # ------------------------------------------------------------------ frontier and the check
     def frontier(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         """(k, 2) lower-left corners (world, m) of the frontier cells meeting the box [lo, hi]."""
-        a = np.maximum(np.floor((np.asarray(lo) - self.origin) / self.cell).astype(int) - 1, 0)
-        b = np.minimum(np.ceil((np.asarray(hi) - self.origin) / self.cell).astype(int) + 1,
-                       np.array(self.known.shape))
+        return self.origin + self.cell * self._frontier_cells(lo, hi).astype(float)
+
+    def _frontier_cells(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """(k, 2) integer indices of the frontier cells meeting the box [lo, hi] (m; any finite or infinite
+        floats: the box is clipped to the grid)."""
+        shape = np.array(self.known.shape)
+        with np.errstate(invalid="ignore"):
+            lo_i = np.floor(np.clip((np.asarray(lo, float) - self.origin) / self.cell, -1, shape + 1))
+            hi_i = np.ceil(np.clip((np.asarray(hi, float) - self.origin) / self.cell, -1, shape + 1))
+        if not (np.isfinite(lo_i).all() and np.isfinite(hi_i).all()):
+            lo_i, hi_i = np.array([-1.0, -1.0]), (shape + 1).astype(float)
+        a = np.maximum(lo_i.astype(int) - 1, 0)
+        b = np.minimum(hi_i.astype(int) + 1, shape)
         if (b <= a).any():
-            return np.zeros((0, 2))
+            return np.zeros((0, 2), dtype=int)
         pad = np.pad(self.known[max(a[0] - 1, 0):b[0] + 1, max(a[1] - 1, 0):b[1] + 1], 1)
         near = np.zeros_like(pad)
         for di in (-1, 0, 1):
@@ -143,7 +164,7 @@ class KnownFree:
         ii, jj = np.nonzero(win)
         ii, jj = ii + off[0], jj + off[1]
         keep = (ii >= a[0]) & (ii < b[0]) & (jj >= a[1]) & (jj < b[1])
-        return self.origin + self.cell * np.stack([ii[keep], jj[keep]], 1).astype(float)
+        return np.stack([ii[keep], jj[keep]], 1)
 
     def frontier_points(self, centre: np.ndarray, radius: float) -> np.ndarray:
         """Corners of the frontier cells within ``radius`` of ``centre``: obstacle points for the SDP."""
@@ -156,38 +177,66 @@ class KnownFree:
         return corners[np.hypot(*(corners - c).T) <= radius]
 
     def ellipse_clear(self, ellipse: Ellipse) -> tuple[Check, np.ndarray]:
-        """Check ``inside_known_free``: {f <= 0} meets no frontier cell; also the offending cells' corners."""
-        (p11, p12), (_, p22) = ellipse.P
-        det = p11 * p22 - p12 * p12
-        c = ellipse.centre
-        lam = float(ellipse.exact_schur())
-        if not (det > 0 and lam < 0):
-            empty = np.zeros((0, 2))
-            return Check("inside_known_free", False, -math.inf, "cells", True, "not a bounded ellipse"), empty
-        half = np.sqrt(-lam * np.array([p22, p11]) / det) * (1 + 1e-6) + MARGIN_M
-        cells = self.frontier(c - half, c + half)
-        # f(m + u) = f(m) + grad f(m) . u + u^T P u >= f(m) - |grad f(m)| |u| with |u| <= h / sqrt 2 on the cell
-        mid = cells + self.cell / 2
-        P, q = ellipse.P, ellipse.q
-        fm = np.einsum("ni,ij,nj->n", mid, P, mid) + mid @ q + ellipse.r
-        grad = 2 * mid @ P + q
-        lower = fm - np.hypot(grad[:, 0], grad[:, 1]) * self.cell / math.sqrt(2)
-        scale = np.einsum("ni,ij,nj->n", np.abs(mid), np.abs(P), np.abs(mid)) + np.abs(mid) @ np.abs(q) + abs(ellipse.r)
-        clearly_clear = lower > 1e-9 * (1.0 + scale)   # far above the rounding of these few operations
+        """Check ``inside_known_free``: {f <= 0} meets no frontier cell; also the offending cells' corners.
+
+        The frontier cells are those in the ellipse's bounding box, computed from the exact Lambda and
+        det P (each half-width the square root of a correctly rounded quotient, widened by 1e-12 relative
+        and MARGIN_M); a cell passes the float filter when f's lower bound on it is certainly > 0 (an
+        a-priori error bound, rawsafe.core.exact), else the exact test ``_meets`` decides.  Cells are the
+        exact squares [origin + i h, origin + (i + 1) h] (h the cell side), which tile the plane.
+        """
         pqr = exact.fraction_pqr(ellipse.coefficients)
-        hits = [k for k in np.flatnonzero(~clearly_clear) if _meets(pqr, cells[k], self.cell)]
-        bad = cells[hits]
+        (p11, p12), (_, p22) = pqr[0]
+        det = exact.det2(p11, p12, p22)
+        q1, q2 = pqr[1]
+        cx, cy = -(p22 * q1 - p12 * q2) / (2 * det), -(p11 * q2 - p12 * q1) / (2 * det)
+        lam = exact.quadric_value(p11, p12, p22, q1, q2, pqr[2], cx, cy)
+        if lam >= 0:
+            return Check("inside_known_free", False, -math.inf, "cells", True, "an empty or one-point ellipse"), \
+                np.zeros((0, 2))
+        centre = np.array([_to_float(cx), _to_float(cy)])
+        half = np.array([math.sqrt(_to_float(-lam * p22 / det)), math.sqrt(_to_float(-lam * p11 / det))])
+        reach = half * (1 + 1e-12) + MARGIN_M + 4e-16 * np.abs(centre)
+        cells = self._frontier_cells(centre - reach, centre + reach)
+        lower_left = self.origin + self.cell * cells.astype(float)
+        mid = lower_left + self.cell / 2
+        P, q, r = ellipse.P, ellipse.q, ellipse.r
+        with np.errstate(all="ignore"):
+            fm = np.einsum("ni,ij,nj->n", mid, P, mid) + mid @ q + r
+            grad = 2 * mid @ P + q
+            lower = fm - (np.abs(grad[:, 0]) + np.abs(grad[:, 1])) * (_HALF_DIAGONAL * self.cell)
+            am, aP = np.abs(mid), np.abs(P)
+            mag = np.einsum("ni,ij,nj->n", am, aP, am) + am @ np.abs(q) + abs(r) + \
+                np.sum(2 * am @ aP + np.abs(q), axis=1) * (_HALF_DIAGONAL * self.cell)
+        certain = exact.filtered_sign(lower, mag, _CELL_BOUND_DEPTH) > 0
+        hits = [k for k in np.flatnonzero(~certain) if self._meets(pqr, cells[k])]
+        bad = lower_left[hits]
         detail = (f"{len(bad)} of {len(cells)} frontier cells in reach meet the ellipse, e.g. the cell at "
                   f"{bad[0].tolist()}" if len(bad) else f"{len(cells)} frontier cells in reach, none met")
         return Check("inside_known_free", not len(bad), float(len(cells) - 2 * len(bad)), "cells", True,
                      detail), bad
 
+    def _meets(self, pqr: tuple, index: np.ndarray) -> bool:
+        """Does the closed cell ``index`` meet {f <= 0}?  Exact: the centre in the cell, or f <= 0 somewhere
+        on an edge."""
+        h = Fraction(self.cell)
+        x0 = Fraction(float(self.origin[0])) + int(index[0]) * h
+        y0 = Fraction(float(self.origin[1])) + int(index[1]) * h
+        return _meets(pqr, x0, y0, h)
 
-def _meets(pqr: tuple, lower_left: np.ndarray, cell: float) -> bool:
-    """Does the closed cell meet {f <= 0}?  Exact: centre in the cell, or f <= 0 somewhere on an edge."""
+
+def _to_float(v: Fraction) -> float:
+    """The nearest double (correctly rounded); +-inf beyond the range."""
+    try:
+        return float(v)
+    except OverflowError:
+        return math.inf if v > 0 else -math.inf
+
+
+def _meets(pqr: tuple, x0: Fraction, y0: Fraction, h: Fraction) -> bool:
+    """Does the closed square [x0, x0 + h] x [y0, y0 + h] meet {f <= 0}?  Exact: the centre in it, or f <= 0
+    somewhere on an edge (f is convex: its minimum on the square is at the centre or on the boundary)."""
     P, q, r = pqr
-    x0, y0 = Fraction(float(lower_left[0])), Fraction(float(lower_left[1]))
-    h = Fraction(cell)
     x1, y1 = x0 + h, y0 + h
     (p11, p12), (_, p22) = P
     det = exact.det2(p11, p12, p22)

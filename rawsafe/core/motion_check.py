@@ -307,8 +307,10 @@ def safe_duration(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Moti
 def _certified_prefix(e: Ellipse, fp: Footprint, m: Motion) -> tuple[Motion, Geometry]:
     """The longest prefix of m certified safe (and its geometry); the zero-length prefix if none.
 
-    Prefix decisions are monotone in the length, so once a proposed length fails, bisection with exact
-    decisions brackets the first crossing: the lower end is certified, the upper one decided unsafe.
+    The float proposal is certified exactly; it is accepted when f is > 0 (in floats) just PREFIX_REL_TOL
+    past it.  Otherwise - f pokes above 0 between the float samples, or the proposal stopped at a tangency -
+    prefix decisions being monotone in the length, bisection with exact decisions brackets the first
+    crossing: the lower end is certified, the upper one decided unsafe.
     """
     zero = m.truncated(0.0)
     prof = _float_profile(e, motion_geometry(fp, m), samples=PROPOSAL_SAMPLES)
@@ -327,8 +329,13 @@ def _certified_prefix(e: Ellipse, fp: Footprint, m: Motion) -> tuple[Motion, Geo
     cand = m.truncated(lo * (1 - ROOT_SHRINK))
     g = motion_geometry(fp, cand)
     if cand.length > 0 and _decide(e, g)[0] == Decision.SAFE:
-        return cand, g
-    best, lo, hi = (zero, motion_geometry(fp, zero)), 0.0, cand.length
+        with np.errstate(all="ignore"):
+            beyond = e(_end_points(m.truncated(cand.length * (1 + PREFIX_REL_TOL)), verts, fp)).max()
+        if beyond > 0:             # f > 0 just past the certified length: the proposal found the first crossing
+            return cand, g
+        best, lo, hi = (cand, g), cand.length, m.length   # it stopped short (a tangency): search above it
+    else:
+        best, lo, hi = (zero, motion_geometry(fp, zero)), 0.0, cand.length
     while hi - lo > PREFIX_REL_TOL * hi:
         mid = 0.5 * (lo + hi)
         trial = m.truncated(mid)
