@@ -22,13 +22,14 @@ from . import (
     overlap,
     positive_radius,
     row_operations,
+    swept_region,
     vertex_sufficiency,
 )
 from ._core import Claim, ProofFailed
 
 CLAIMS: tuple[Claim, ...] = tuple(m.CLAIM for m in (
     row_operations, congruence, level_gap, positive_radius, metric_gap, vertex_sufficiency, motion_segments,
-    occlusion, overlap, known_free, arc_cover))
+    occlusion, overlap, known_free, arc_cover, swept_region))
 
 __all__ = ["CLAIMS", "Claim", "Outcome", "ProofFailed", "run_all", "format_table"]
 

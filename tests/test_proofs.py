@@ -16,6 +16,7 @@ from rawsafe.proofs import (
     overlap,
     positive_radius,
     row_operations,
+    swept_region,
     vertex_sufficiency,
 )
 
@@ -65,6 +66,8 @@ MUTATIONS = {
     "arc_cover: U rounded one ulp down": lambda: arc_cover.check(
         half_angle=lambda *a: math.nextafter(_half_angle_upper(*a), -math.inf)),
     "arc_cover: one series term fewer (ends on the wrong sign)": lambda: arc_cover.check(series_terms=10),
+    "swept_region: the chord's midpoint instead of the tangents' meeting point": lambda: swept_region.check(
+        tangent=lambda c, p, q, cos: ((p[0] + q[0]) / 2, (p[1] + q[1]) / 2)),
     "known_free: half the corner reach": lambda: known_free.check(
         penetration=lambda chord: chord / (4 * math.tan(math.radians(20) / 2))),
 }

@@ -391,24 +391,28 @@ def _sturm_nonpositive(coeffs: Sequence[Fraction], upper: Fraction) -> bool:
 
 # --------------------------------------------------------------------------- the arc's half-angle tangent
 def half_angle_upper(length: float, radius: float, pieces: int) -> float:
-    """The smallest double U >= T(x), for x the double just above the exact theta / (2 pieces), theta =
-    length / radius (two doubles), and T the rigorous upper bound of tan on [0, 1] from the series
-    (``SERIES_TERMS`` terms): then U >= tan(theta / (2 pieces)) (tan is increasing), and ``pieces``
-    rotations by 2 atan(U) cover the rotation by theta.  Requires 0 <= theta / (2 pieces) <= 1.
+    """The smallest double U >= ``tan_upper`` of the exact theta / (2 pieces), theta = length / radius (two
+    doubles): then ``pieces`` rotations by 2 atan(U) cover the rotation by theta.  Requires
+    0 <= theta / (2 pieces) <= 1."""
+    return tan_upper(Fraction(length) / (Fraction(radius) * 2 * pieces))
 
-    sin x <= S(x) = sum_{i <= N-1} (-1)^i x^(2i+1) / (2i+1)!  and  cos x >= C(x) = sum_{i <= N}
-    (-1)^i x^(2i) / (2i)!  for 0 <= x <= 1 (alternating series with decreasing terms, ending on a +
-    and on a - term; proofs/arc_cover.py), C(x) > 0, so tan x = sin x / cos x <= S(x) / C(x).  With
-    x = m / 2^k both are evaluated in integers.
+
+def tan_upper(x_exact: Fraction) -> float:
+    """A double U >= tan(x) for a rational 0 <= x <= 1, within a few ulps of it.
+
+    With x the double just above x_exact (tan is increasing), sin x <= S(x) = sum_{i <= N-1} (-1)^i
+    x^(2i+1) / (2i+1)! and cos x >= C(x) = sum_{i <= N} (-1)^i x^(2i) / (2i)! for 0 <= x <= 1
+    (alternating series with decreasing terms, ending on a + and on a - term; proofs/arc_cover.py),
+    C(x) > 0, so tan x = sin x / cos x <= S(x) / C(x); U is the smallest double >= that.  With
+    x = m / 2^k both series are evaluated in integers.
     """
-    theta_half = Fraction(length) / (Fraction(radius) * 2 * pieces)
-    if theta_half == 0:
+    if x_exact == 0:
         return 0.0
-    x = float(theta_half)
-    if Fraction(x) < theta_half:
+    x = float(x_exact)
+    if Fraction(x) < x_exact:
         x = math.nextafter(x, math.inf)
     if not 0 < x <= 1:
-        raise ValueError(f"half-angle {x!r} outside (0, 1]")
+        raise ValueError(f"tan_upper needs 0 <= x <= 1, got {x!r}")
     m, k = Fraction(x).numerator, Fraction(x).denominator.bit_length() - 1   # x = m / 2^k exactly
     n = SERIES_TERMS
     top = factorial(2 * n - 1)

@@ -32,15 +32,18 @@ rounding error; the ellipse check is exact.  numpy and the standard library only
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
 
 from ..errors import InvalidArgument
-from . import exact
+from . import exact, sweep
 from .checks import Check
 from .ellipse import Ellipse
+from .footprint import Footprint
+from .motion import Motion
 
 #: Cells are marked known only this far (m) inside a free disc or sector: far above the rounding of the
 #: float corner positions and distances (coordinates <= 1e4 m: ~1e-11 m), so the exact cell is inside.
@@ -55,6 +58,8 @@ _MAX_SPAN_RAD = math.radians(30.0)
 _HALF_DIAGONAL = 0.71
 #: rounded operations per path of that lower bound, plus slack
 _CELL_BOUND_DEPTH = 20
+#: clear_duration finds the longest clear prefix to this many metres
+CLEAR_RESOLUTION_M = 1e-3
 
 
 @dataclass(frozen=True)
@@ -223,6 +228,86 @@ class KnownFree:
         x0 = Fraction(float(self.origin[0])) + int(index[0]) * h
         y0 = Fraction(float(self.origin[1])) + int(index[1]) * h
         return _meets(pqr, x0, y0, h)
+
+
+    # ------------------------------------------------------------------ motions inside known-free cells
+    def motion_clear(self, footprint: Footprint, motions: Sequence[Motion]) -> Check:
+        """Check ``motion_in_known_free``: the region the body sweeps along ``motions`` meets no unknown cell,
+        so it lies in known-free cells (they tile the plane), decided exactly: the sweep polygons of
+        :mod:`rawsafe.core.sweep`, against each unknown cell in their box, by a float filter with an error
+        bound and by exact rational separating axes where it cannot decide.  The cells considered are those
+        meeting the polygons' boxes widened by SEPARATION_M; a box reaching the grid's edge fails.  The
+        margin is a lower bound (m) of the distance to the nearest unknown cell considered."""
+        margin, h = math.inf, Fraction(self.cell)
+        ox, oy = Fraction(float(self.origin[0])), Fraction(float(self.origin[1]))
+        shape = self.known.shape
+        for i, m in enumerate(motions):
+            pieces = sweep.swept_points_float(footprint, m)
+            undecided = []
+            for k, pts in enumerate(pieces):
+                lo = np.floor((pts.min(axis=0) - sweep.SEPARATION_M - self.origin) / self.cell).astype(int)
+                hi = np.floor((pts.max(axis=0) + sweep.SEPARATION_M - self.origin) / self.cell).astype(int)
+                if lo.min() < 1 or hi[0] >= shape[0] - 1 or hi[1] >= shape[1] - 1:
+                    return Check("motion_in_known_free", False, -math.inf, "m", True,
+                                 f"segment {i} reaches the edge of the known-free grid")
+                ii, jj = np.nonzero(~self.known[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1])
+                if not len(ii):
+                    continue
+                cells = np.stack([ii + lo[0], jj + lo[1]], 1)
+                corners = self.origin + self.cell * cells.astype(float)
+                apart = sweep.clearly_apart(pts, corners, self.cell)
+                margin = min(margin, _separation(pts, corners, self.cell))
+                undecided += [(k, c) for c in cells[~apart]]
+            if not undecided:
+                continue
+            exact_pieces = sweep.swept_polygons(footprint, m)        # only where floats could not decide
+            for k, c in undecided:
+                if sweep.polygon_meets_square(exact_pieces[k], ox + int(c[0]) * h, oy + int(c[1]) * h, h):
+                    return Check("motion_in_known_free", False, -max(0.0, margin), "m", True,
+                                 f"segment {i} sweeps into the unknown cell at "
+                                 f"{(self.origin + self.cell * c).tolist()}")
+        return Check("motion_in_known_free", True, margin, "m", True, "")
+
+    def clear_duration(self, footprint: Footprint, motions: Sequence[Motion], t_max: float,
+                       resolution: float = CLEAR_RESOLUTION_M) -> tuple[float, list[Motion], Check]:
+        """The longest prefix (s at 1 m/s, <= t_max) of ``motions`` whose swept region lies in known-free
+        cells, to ``resolution`` metres (exact decisions; prefixes of a clear motion are clear), the
+        truncated motions and their ``motion_in_known_free`` check."""
+        total = min(t_max, sum(m.length for m in motions))
+        kept = _prefix(motions, total)
+        check = self.motion_clear(footprint, kept)
+        if check.passed:
+            return total, kept, check
+        lo, hi, best = 0.0, total, (0.0, _prefix(motions, 0.0), self.motion_clear(footprint, _prefix(motions, 0.0)))
+        if not best[2].passed:
+            return 0.0, best[1], best[2]
+        while hi - lo > resolution:
+            mid = 0.5 * (lo + hi)
+            trial = _prefix(motions, mid)
+            c = self.motion_clear(footprint, trial)
+            if c.passed:
+                lo, best = mid, (mid, trial, c)
+            else:
+                hi = mid
+        return best
+
+
+def _prefix(motions: Sequence[Motion], length: float) -> list[Motion]:
+    """The first ``length`` metres of ``motions`` (at least the first segment, possibly of length 0)."""
+    out, left = [], length
+    for m in motions:
+        out.append(m.truncated(max(left, 0.0)))
+        left -= out[-1].length
+        if left <= 0:
+            break
+    return out
+
+
+def _separation(points: np.ndarray, lower_left: np.ndarray, h: float) -> float:
+    """A lower bound (m) of the distance between the points' box and squares (k, 2 lower-left corners)."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    gap = np.maximum(lower_left - hi, lo - (lower_left + h)).max(axis=1)
+    return float(max(gap.min(), 0.0)) if len(gap) else math.inf
 
 
 def _to_float(v: Fraction) -> float:

@@ -313,7 +313,7 @@ def _certified_prefix(e: Ellipse, fp: Footprint, m: Motion) -> tuple[Motion, Geo
     crossing: the lower end is certified, the upper one decided unsafe.
     """
     zero = m.truncated(0.0)
-    prof = _float_profile(e, motion_geometry(fp, m), samples=PROPOSAL_SAMPLES)
+    prof = _driven_profile(e, fp, m, PROPOSAL_SAMPLES)
     above = np.flatnonzero((prof > 0).any(axis=0))
     if above.size and above[0] == 0:
         return zero, motion_geometry(fp, zero)
@@ -345,6 +345,22 @@ def _certified_prefix(e: Ellipse, fp: Footprint, m: Motion) -> tuple[Motion, Geo
         else:
             hi = mid
     return best
+
+
+def _driven_profile(e: Ellipse, fp: Footprint, m: Motion, samples: int) -> np.ndarray:
+    """f at every vertex at ``samples`` equally spaced lengths of the driven motion (floats, proposals only)."""
+    s = np.linspace(0.0, m.length, samples)
+    w = fp.at(m.start)
+    if isinstance(m, LineMotion):
+        pts = w[:, None, :] + s[None, :, None] * m.direction[None, None, :]
+    else:
+        psi = m.sense * s / m.turning_radius
+        rel = w - m.centre
+        c, sn = np.cos(psi), np.sin(psi)
+        pts = m.centre + np.stack([c[None] * rel[:, :1] - sn[None] * rel[:, 1:], sn[None] * rel[:, :1]
+                                   + c[None] * rel[:, 1:]], axis=-1)
+    with np.errstate(all="ignore"):
+        return e(pts.reshape(-1, 2)).reshape(len(w), samples)
 
 
 def _end_points(m: Motion, start_vertices: np.ndarray, fp: Footprint) -> np.ndarray:

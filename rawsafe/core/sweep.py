@@ -1,0 +1,165 @@
+"""The region a convex body sweeps along a motion, covered by convex polygons with exact rational vertices.
+
+* **Line** w_k + s d, s in [0, L]: the swept region is exactly conv{w_k, w_k + L d} (a convex body
+  translated along a segment is its Minkowski sum with the segment).
+* **Arc**: the rotation by theta = L / rho about the centre c is covered by consecutive rotations with
+  exact rational cos and sin (:func:`arc_rotations`): small-denominator ones of about 5.7 deg, and a last
+  one by 2 atan(U) with a rigorous U (``exact.tan_upper``).  During one of them, by phi, a vertex
+  moves from p to p' = c + R(phi)(p - c) along an arc that lies in the triangle (p, p', t) with
+  t = c + (p + p' - 2 c) / (1 + cos phi), where the tangents at p and p' meet (proofs/swept_region.py);
+  the body at any angle is the hull of its vertices, so the piece's swept region lies in
+  conv{p_k, p'_k, t_k}.
+
+:func:`polygon_meets_square` decides exactly whether such a polygon and a closed axis-aligned square
+meet (separating axes: the square's two and the polygon's edge normals); a float filter decides the
+clearly separated squares first.  numpy and the standard library only.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+
+from . import exact
+from .footprint import Footprint
+from .motion import LineMotion, Motion
+
+#: arc pieces rotate by 2 atan(1 / BASE_K) (about 5.7 deg: the polygons bulge by about R phi^2 / 8, 4 mm
+#: for R = 1.7 m), the last one by what is left
+BASE_K = 20
+SWEEP_PIECE_RAD = 2 * math.atan(1 / BASE_K)
+#: an arc of this angle or more sweeps as the whole circle (with a little more than 2 pi)
+_FULL_TURN_RAD = 2 * math.pi - 1e-9
+_BEYOND_FULL_TURN = 6.3
+#: error bound (m) of swept_points_float on the input domain, and the separation (m) along an axis beyond which
+#: the float filter calls a square apart from a polygon (far above that bound plus the filter's own rounding)
+FLOAT_POINT_ERROR_M = 1e-8
+SEPARATION_M = 1e-7
+
+Point = tuple[Fraction, Fraction]
+
+
+def swept_polygons(footprint: Footprint, motion: Motion) -> list[list[Point]]:
+    """Convex polygons (counter-clockwise, exact rational vertices) whose union covers the region the
+    body sweeps along ``motion``."""
+    w = [(Fraction(float(x)), Fraction(float(y))) for x, y in footprint.at(motion.start)]
+    if isinstance(motion, LineMotion):
+        L = Fraction(motion.length)
+        dx, dy = (Fraction(float(v)) for v in motion.direction)
+        return [convex_hull(w + [(x + L * dx, y + L * dy) for x, y in w])]
+    if motion.length == 0:
+        return [convex_hull(w)]
+    sigma = motion.sense
+    cx, cy = (Fraction(float(v)) for v in motion.centre)
+    out = []
+    for cos, sin in arc_rotations(motion.length, motion.turning_radius):
+        nxt = [(cx + cos * (x - cx) - sigma * sin * (y - cy), cy + sigma * sin * (x - cx) + cos * (y - cy))
+               for x, y in w]
+        tangents = [tangent_point((cx, cy), a, b, cos) for a, b in zip(w, nxt, strict=True)]
+        out.append(convex_hull(w + nxt + tangents))
+        w = nxt
+    return out
+
+
+def swept_points_float(footprint: Footprint, motion: Motion) -> list[np.ndarray]:
+    """The points whose hulls are the polygons of :func:`swept_polygons`, piece by piece, in floats: each
+    within FLOAT_POINT_ERROR_M of its exact counterpart on the input domain (a rounded rotation per piece
+    adds at most 8 u |p - c| + ulps; at most 71 pieces of coordinates <= 3e4 m give < 1e-8 m)."""
+    w = footprint.at(motion.start)
+    if isinstance(motion, LineMotion):
+        return [np.vstack([w, w + motion.length * motion.direction])]
+    if motion.length == 0:
+        return [w]
+    c, sigma, out = np.asarray(motion.centre, dtype=float), motion.sense, []
+    for cos_f, sin_f in ((float(a), float(b)) for a, b in arc_rotations(motion.length, motion.turning_radius)):
+        d = w - c
+        nxt = c + np.stack([cos_f * d[:, 0] - sigma * sin_f * d[:, 1], sigma * sin_f * d[:, 0] + cos_f * d[:, 1]], 1)
+        out.append(np.vstack([w, nxt, c + (w + nxt - 2 * c) / (1 + cos_f)]))
+        w = nxt
+    return out
+
+
+def arc_rotations(length: float, radius: float) -> list[tuple[Fraction, Fraction]]:
+    """(cos, sin) of consecutive rotations, exact rationals, that together cover the rotation by theta =
+    length / radius (a full turn or more: a little over 2 pi).
+
+    n rotations by phi0 = 2 atan(1/K) (cos = (K^2 - 1)/(K^2 + 1), sin = 2K/(K^2 + 1): small denominators)
+    with n phi0 <= theta, then one by 2 atan(U) with U >= tan(theta/2 - n atan_lo), atan_lo = 1/K - 1/(3K^3)
+    <= atan(1/K) (alternating series): n phi0 + 2 atan(U) >= n phi0 + theta - 2 n atan_lo >= theta.  n is
+    the largest with n phi0_hi <= theta, phi0_hi = 2 (1/K - 1/(3K^3) + 1/(5K^5)) >= phi0.
+    """
+    theta = Fraction(length) / Fraction(radius) if length / radius < _FULL_TURN_RAD else Fraction(_BEYOND_FULL_TURN)
+    x = Fraction(1, BASE_K)
+    atan_lo, atan_hi = x - x**3 / 3, x - x**3 / 3 + x**5 / 5
+    n = math.floor(theta / (2 * atan_hi))
+    U = Fraction(exact.tan_upper(theta / 2 - n * atan_lo))
+    base = (Fraction(BASE_K**2 - 1, BASE_K**2 + 1), Fraction(2 * BASE_K, BASE_K**2 + 1))
+    return [base] * n + [((1 - U * U) / (1 + U * U), 2 * U / (1 + U * U))]
+
+
+def tangent_point(centre, p, q, cos):
+    """Where the tangents at p and at q = the rotation of p by phi about ``centre`` (cos = cos phi, phi in
+    (0, pi)) meet: centre + (p + q - 2 centre) / (1 + cos phi)."""
+    return (centre[0] + (p[0] + q[0] - 2 * centre[0]) / (1 + cos),
+            centre[1] + (p[1] + q[1] - 2 * centre[1]) / (1 + cos))
+
+
+def convex_hull(points: list[Point]) -> list[Point]:
+    """Exact convex hull (Andrew's monotone chain), counter-clockwise, collinear points dropped."""
+    pts = sorted(set(points))
+    if len(pts) < 3:
+        return pts
+
+    def chain(seq: list[Point]) -> list[Point]:
+        out: list[Point] = []
+        for p in seq:
+            while len(out) >= 2 and _cross(out[-2], out[-1], p) <= 0:
+                out.pop()
+            out.append(p)
+        return out
+
+    lower, upper = chain(pts), chain(pts[::-1])
+    return lower[:-1] + upper[:-1]
+
+
+def _cross(o: Point, a: Point, b: Point) -> Fraction:
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def polygon_meets_square(polygon: list[Point], x0: Fraction, y0: Fraction, h: Fraction) -> bool:
+    """Does the convex polygon (counter-clockwise) meet the closed square [x0, x0 + h] x [y0, y0 + h]?
+    Exact: they are disjoint iff some axis separates them strictly (the square's two axes or an edge
+    normal of the polygon); touching counts as meeting."""
+    xs, ys = [p[0] for p in polygon], [p[1] for p in polygon]
+    if max(xs) < x0 or min(xs) > x0 + h or max(ys) < y0 or min(ys) > y0 + h:
+        return False
+    corners = ((x0, y0), (x0 + h, y0), (x0, y0 + h), (x0 + h, y0 + h))
+    n = len(polygon)
+    for i in range(n if n >= 2 else 0):
+        a, b = polygon[i], polygon[(i + 1) % n]
+        if all(_cross(a, b, c) < 0 for c in corners):   # every corner strictly right of a CCW edge: outside
+            return False
+    return True
+
+
+def clearly_apart(points_float: np.ndarray, lower_left: np.ndarray, h: float) -> np.ndarray:
+    """Float filter over many squares (k, 2) lower-left corners: True where an axis separates the square
+    from the hull of the (float) points by more than SEPARATION_M; False decides nothing.  The exact
+    polygon lies within FLOAT_POINT_ERROR_M of that hull, so True holds for it too."""
+    from .geometry import convex_hull_indices
+
+    p = points_float[convex_hull_indices(points_float)]
+    lo, hi = p.min(axis=0), p.max(axis=0)
+    sq_lo, sq_hi = lower_left, lower_left + h
+    apart = ((sq_lo > hi + SEPARATION_M) | (sq_hi < lo - SEPARATION_M)).any(axis=1)
+    a, b = p, np.roll(p, -1, axis=0)
+    edge = b - a
+    norm = np.hypot(edge[:, 0], edge[:, 1])
+    ok = norm > 0
+    a, edge, norm = a[ok], edge[ok], norm[ok]
+    corners = np.stack([sq_lo, np.c_[sq_hi[:, 0], sq_lo[:, 1]], np.c_[sq_lo[:, 0], sq_hi[:, 1]], sq_hi], axis=1)
+    rel = corners[:, None, :, :] - a[None, :, None, :]                      # (k, edges, 4, 2)
+    cross = (edge[None, :, None, 0] * rel[..., 1] - edge[None, :, None, 1] * rel[..., 0]) / norm[None, :, None]
+    return apart | (cross < -SEPARATION_M).all(axis=2).any(axis=1)
