@@ -126,6 +126,18 @@ class Footprint:
         o = (Fraction(0), Fraction(0))
         return all(_cross(F[i], F[(i + 1) % len(F)], o) > 0 for i in range(len(F)))
 
+    def grown(self, margin: float) -> Footprint:
+        """The polygon with every edge moved ``margin`` metres outward (corners mitred): it contains every
+        point within ``margin`` of the body."""
+        g = as_scalar(margin, "margin", low=0.0, high=MAX_COORDINATE_M)
+        v = self.vertices
+        e = np.roll(v, -1, axis=0) - v
+        normal = np.stack([e[:, 1], -e[:, 0]], axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]   # outward (CCW)
+        # vertex k joins edges k-1 and k: it moves to where both offset lines meet
+        n0, n1 = np.roll(normal, 1, axis=0), normal
+        out = v + g * (n0 + n1) / (1.0 + np.sum(n0 * n1, axis=1))[:, None]
+        return Footprint(out)
+
     def at(self, pose: Pose) -> np.ndarray:
         """World coordinates (n, 2) of the vertices at ``pose`` (computed in double precision)."""
         return pose.to_world(self.vertices)

@@ -93,6 +93,20 @@ class KnownFree:
         far = np.max(np.hypot(*(corners - centre).transpose(2, 0, 1)), axis=0)
         self._mark(i, j, far <= radius - MARGIN_M)
 
+    def add_polygon(self, vertices: np.ndarray) -> None:
+        """Mark the cells inside a convex polygon (counter-clockwise vertices, m) known to be free, e.g. the
+        body at the start grown by a margin (the "feasible start" the user states)."""
+        v = np.asarray(vertices, dtype=float)
+        centre = v.mean(axis=0)
+        i, j, corners = self._cells_near(centre, float(np.max(np.hypot(*(v - centre).T))))
+        a, b = v, np.roll(v, -1, axis=0)
+        e = b - a
+        n = np.hypot(e[:, 0], e[:, 1])
+        # signed distance of every corner to every edge line (positive inside); a cell is inside with MARGIN_M
+        dist = (e[None, None, :, 0] * (corners[..., None, 1] - a[None, None, :, 1])
+                - e[None, None, :, 1] * (corners[..., None, 0] - a[None, None, :, 0])) / n
+        self._mark(i, j, (dist >= MARGIN_M).all(axis=(0, 2)))
+
     def add_scan(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, ranges: np.ndarray,
                  max_range: float) -> int:
         """Mark the cells a scan shows free; ``ranges`` (m) per ray, inf where nothing was hit within range.

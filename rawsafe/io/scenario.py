@@ -34,7 +34,8 @@ from ..modes import Mode
 from ..world import World, validate_start_goal, world_from_dict, world_to_dict
 
 _PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
-           "sensor_resolution_deg", "mode", "backend", "initial_free_radius", "footprint"}
+           "sensor_resolution_deg", "mode", "backend", "initial_free_radius", "start_free_margin", "footprint",
+           "policy", "candidates"}
 
 
 @dataclass(frozen=True)

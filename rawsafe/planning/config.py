@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 from ..core.footprint import Footprint
 from ..core.known_free import SensorAssumption
@@ -15,12 +16,25 @@ from ..modes import Mode
 from .policy import GOAL_REACHED_M
 
 
+class PolicyKind(StrEnum):
+    """How waypoints are chosen: ``memory`` (cost-to-go over the map, rawsafe.planning.navigation) or
+    ``paper`` (the paper's linear-Q agent, rawsafe.planning.policy)."""
+
+    MEMORY = "memory"
+    PAPER = "paper"
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     """Parameters of an episode (paper §V defaults).
 
-    ``mode``: :class:`~rawsafe.modes.Mode` ("sound", the default: the ellipse stays in space sensed
-    free; "paper" or its alias "raw": the paper-faithful RAW; "awgs": no filter, the paper's baseline).
+    ``mode``: :class:`~rawsafe.modes.Mode` ("sound", the default: every executed motion's swept body stays
+    in space sensed free; "paper" or its alias "raw": the paper-faithful RAW, motions inside the ellipse;
+    "awgs": no filter, the paper's baseline).  ``policy``: :class:`PolicyKind` ("memory", the default:
+    cost-to-go over the accumulated map, ``candidates`` waypoints tried in order, backing out along the
+    driven path when none gives a certified motion; "paper": the paper's greedy linear-Q agent, one
+    waypoint per cycle).  Sound mode assumes the body grown by ``start_free_margin`` metres is free at
+    the start (or the disc of ``initial_free_radius`` metres, when that is set).
     """
 
     mode: Mode = Mode.SOUND
@@ -36,10 +50,18 @@ class PlannerConfig:
     backend: Backend = DEFAULT_BACKEND
     #: start each cycle's solve from the previous cycle's ellipse moved into the new frame (same optimum)
     warm_start: bool = False
-    #: sound mode: radius (m) of the disc about the start known to be free (the "feasible start")
-    initial_free_radius: float = 1.5
+    #: sound mode's "feasible start": the body grown by this (m) is assumed free at the start ...
+    start_free_margin: float = 0.15
+    #: ... or, when set, the disc of this radius (m) about the start
+    initial_free_radius: float | None = None
     known_free_cell: float = 0.1
     sensor_assumption: SensorAssumption = SensorAssumption()
+    policy: PolicyKind = PolicyKind.MEMORY
+    #: memory policy: waypoints tried per cycle, best first, before backing out
+    candidates: int = 8
+    #: a waypoint whose certified motion is shorter than this (m) is passed over (no creeping): one
+    #: known-free cell; a shorter motion rarely changes what the robot sees or can certify next cycle
+    min_step: float = 0.1
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", Mode.parse(self.mode))
@@ -54,6 +76,13 @@ class PlannerConfig:
             raise InvalidArgument("max_steps", f"must be a positive integer, got {self.max_steps!r}")
         if not self.goal_tolerance > 0:
             raise InvalidArgument("goal_tolerance", f"must be > 0 m, got {self.goal_tolerance!r}")
+        try:
+            object.__setattr__(self, "policy", PolicyKind(self.policy))
+        except ValueError:
+            raise InvalidArgument("policy", f"must be one of {[k.value for k in PolicyKind]}, "
+                                  f"got {self.policy!r}") from None
+        if not isinstance(self.candidates, int) or self.candidates < 1:
+            raise InvalidArgument("candidates", f"must be a positive integer, got {self.candidates!r}")
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, mode: Mode | str | None = None) -> PlannerConfig:

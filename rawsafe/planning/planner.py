@@ -28,7 +28,7 @@ from ..core.checks import Verdict, check_step, check_transition
 from ..core.ellipse import Ellipse
 from ..core.footprint import Pose
 from ..core.known_free import KnownFree
-from ..core.motion import Motion
+from ..core.motion import ArcMotion, LineMotion, Motion
 from ..core.motion_check import safe_duration
 from ..errors import InfeasibleScene, InvalidArgument, SolverFailed
 from ..filter.api import safety_filter
@@ -38,7 +38,8 @@ from ..filter.result import FilterResult
 from ..filter.scene import LocalScene
 from ..modes import Mode
 from ..world import World, motion_collides, obstacle_distance, validate_start_goal
-from .config import PlannerConfig
+from .config import PlannerConfig, PolicyKind
+from .navigation import MemoryPolicy, NavigationMap
 from .policy import LinearPolicy, features, shipped_policy
 from .records import EpisodeResult, EpisodeStatus, StepRecord, Stopwatch
 from .reeds_shepp import shortest_path
@@ -55,6 +56,9 @@ FRONTIER_REACH_M = 3.0
 #: Sound mode: the known-free map spans the start +- min(steps * dt_max + FOV radius + this, KNOWN_FREE_MAX_M).
 KNOWN_FREE_PAD_M = 2.0
 KNOWN_FREE_MAX_M = 150.0
+#: memory policy: the navigation map blocks cells whose centre lies within the body's circumradius plus this (m)
+#: of a sensed obstacle point (routes the whole body clear; the monitor decides what it may actually do)
+BLOCK_MARGIN_M = 0.1
 #: Corners and centre of a unit cell: where a met frontier cell becomes obstacle points.
 _CELL_POINTS = np.array([[0, 0], [1, 0], [0, 1], [1, 1], [0.5, 0.5]])
 
@@ -107,7 +111,8 @@ class _Stop(Exception):
 
 class Planner:
     """One episode's planning state: the world (sensed through the simulated sensor), the goal, the
-    configuration, the policy, the FOV grid and, in sound mode, the known-free map.
+    configuration, the policy, the FOV grid, the known-free map (sound mode, and the memory policy's map)
+    and the motions driven so far.
 
     ``cycle(k, pose, previous_ellipse)`` runs one planning cycle from ``pose``; ``run_episode`` loops it.
     """
@@ -121,8 +126,14 @@ class Planner:
         self.sensor = RangeSensor(cfg.fov, cfg.sensor_resolution)
         self.grid = cfg.fov.grid()
         self.known: KnownFree | None = None
-        if cfg.mode == Mode.SOUND:
+        self.nav: NavigationMap | None = None
+        self.driven: list[list[Motion]] = []     # the certified motions of each cycle, for backing out
+        if cfg.mode == Mode.SOUND or cfg.policy == PolicyKind.MEMORY:
             self.known = _known_free_map(world, start, cfg)
+        if cfg.policy == PolicyKind.MEMORY:
+            self.nav = NavigationMap(self.known, start.position, self.goal,
+                                     cfg.footprint.circumradius + BLOCK_MARGIN_M)
+            self.memory = MemoryPolicy()
 
     # ------------------------------------------------------------------ one cycle
     def cycle(self, k: int, pose: Pose, previous: Ellipse | None) -> Cycle:
@@ -133,25 +144,21 @@ class Planner:
         goal_local = pose.to_local(self.goal)[0]
         goal_in_fov = _in_fov(goal_local, cfg.fov)
         candidates = np.vstack([self.grid, goal_local[None]]) if goal_in_fov else self.grid
-        with watch.stage("features"):
-            phi = features(candidates, scan.points, goal_local, cfg.fov.radius)
         base = {"step": k, "pose": pose.as_tuple(), "n_points": len(scan.points), "timings_ms": watch.ms}
-        filtered, certs, note = None, [], ""
+        filtered, note = None, ""
         try:
+            feasible = np.ones(len(candidates), dtype=bool)
             if cfg.mode != Mode.AWGS:
                 filtered = self.filter(pose, scan, goal_local, previous, watch)
-                certs, note = filtered.certificates(), filtered.note
-                feasible = filtered.result.feasible
-                if goal_in_fov:
-                    feasible = np.append(feasible, filtered.result.ellipse(goal_local) < 0)
-            else:
-                feasible = np.ones(len(candidates), dtype=bool)
+                if filtered is not None:
+                    feasible = filtered.result.feasible
+                    if goal_in_fov:
+                        feasible = np.append(feasible, filtered.result.ellipse(goal_local) < 0)
+                    note = filtered.note
             with watch.stage("policy"):
-                j = self.choose(candidates, phi, feasible)
-            is_goal = goal_in_fov and j == len(candidates) - 1
-            waypoint, motions, budget = self.path(pose, candidates[j], is_goal, watch)
-            with watch.stage("delta_t"):
-                dt, executed, motion_v = self.certify(motions, budget, filtered)
+                order = self.choose(pose, scan, candidates, goal_local, feasible, watch)
+            waypoint, dt, executed, verdict, kf = self.first_certified(pose, candidates, order, goal_in_fov,
+                                                                       filtered, watch)
         except _Stop as stop:
             filtered = stop.filtered or filtered
             rec = StepRecord(**base, waypoint=None, dt=0.0,
@@ -160,76 +167,124 @@ class Planner:
                              certificates=tuple(filtered.certificates()) if filtered else (),
                              note=stop.note or note)
             return Cycle(rec, (), None, stop.reason)
-        if motion_v is not None:
-            certs.append(certificate(motion_v))
-        ok = dt > 0 and (motion_v is None or motion_v.safe)
+        certs = filtered.certificates() if filtered is not None else []
+        if verdict is not None:
+            certs.append(certificate(verdict))
+        if kf is not None:
+            note = "; ".join(x for x in (note, f"known free: {kf.name} {'ok' if kf.passed else 'FAIL'}, "
+                                         f"margin {kf.margin:.3g} m") if x)
         rec = StepRecord(**base, waypoint=waypoint, dt=dt,
                          ellipse=None if filtered is None else filtered.ellipse.to_dict(),
                          solve=None if filtered is None else filtered.result.report.to_dict(),
-                         safe=ok, certificates=tuple(certs), note=note)
-        if not ok:
-            return Cycle(rec, (), None, "no safe motion (Delta-T = 0)")
+                         safe=True, certificates=tuple(certs), note=note)
+        self.driven.append(list(executed))
         return Cycle(rec, tuple(executed), None if filtered is None else filtered.ellipse, "")
 
     # ------------------------------------------------------------------ the stages
     def sense(self, pose: Pose) -> Scan:
-        """Ray-cast the FOV from ``pose``; in sound mode, add the scan to the known-free map."""
+        """Ray-cast the FOV from ``pose``; add the scan to the known-free map and its hits to the navigation
+        map."""
         ranges = self.sensor.ranges(self.world, pose)
         if self.known is not None:
             self.known.add_scan(pose.position, pose.theta, self.sensor.ray_angles, ranges, self.config.fov.radius)
-        return Scan(ranges, self.sensor.points(pose, ranges))
+        scan = Scan(ranges, self.sensor.points(pose, ranges))
+        if self.nav is not None:
+            self.nav.add_hits(pose.to_world(scan.points))
+            self.nav.visit(pose.position)
+        return scan
 
     def filter(self, pose: Pose, scan: Scan, goal_local: np.ndarray, previous: Ellipse | None,
-               watch: Stopwatch) -> Filtered:
-        """The SDP on the sensed points (sound mode: plus the frontier of sensed-free space, re-solved with
-        every frontier cell the ellipse still meets, up to SOUND_ROUNDS), the ellipse moved to the world
-        frame, and the monitor's step and transition verdicts there."""
-        cfg, known = self.config, self.known
-        note = ""
+               watch: Stopwatch) -> Filtered | None:
+        """The SDP on the sensed points, the ellipse moved to the world frame, and the monitor's step and
+        transition verdicts there.  In paper mode the robot moves only inside that ellipse, so any failure
+        stops it; in sound mode the ellipse only ranks waypoints (the known-free check certifies the
+        motion), so a failure leaves every waypoint in play (None)."""
+        cfg = self.config
         with watch.stage("sdp"):
-            obstacles = scan.points
-            if known is not None:  # the frontier of sensed-free space is an obstacle too
-                frontier = known.frontier_points(pose.position, cfg.fov.radius + FRONTIER_REACH_M)
-                obstacles = np.unique(np.vstack([scan.points, pose.to_local(frontier)]), axis=0)
             warm = in_frame(previous, pose) if cfg.warm_start and previous is not None else None
-            for _ in range(SOUND_ROUNDS):
-                try:
-                    res = safety_filter(LocalScene(cfg.footprint, obstacles, self.grid, goal_local),
-                                        backend=cfg.backend, warm_start=warm)
-                except (InfeasibleScene, SolverFailed) as exc:
-                    raise _Stop(f"{type(exc).__name__}: {exc}", note=note) from None
-                if known is None:
-                    break
-                clear, met = known.ellipse_clear(res.ellipse.transformed(*pose.as_tuple()))
-                note = clear.detail
-                if clear.passed:
-                    break
-                met_points = (met[:, None, :] + known.cell * _CELL_POINTS).reshape(-1, 2)
-                obstacles = np.unique(np.vstack([obstacles, pose.to_local(met_points)]), axis=0)
-                warm = res.ellipse if cfg.warm_start else None
-            else:
-                raise _Stop(f"the ellipse still reaches unsensed space after {SOUND_ROUNDS} rounds", note=note)
+            try:
+                res = safety_filter(LocalScene(cfg.footprint, scan.points, self.grid, goal_local),
+                                    backend=cfg.backend, warm_start=warm)
+            except (InfeasibleScene, SolverFailed) as exc:
+                if cfg.mode == Mode.SOUND:
+                    return None
+                raise _Stop(f"{type(exc).__name__}: {exc}") from None
         with watch.stage("monitor"):
-            # The monitor certifies against what was sensed; in sound mode the frontier (SDP inputs too) is
-            # judged by the exact known-free check above, not by the level f >= 1 at its corners.
             ellipse, step_v = _world_frame(res.ellipse, pose, cfg, pose.to_world(scan.points))
-            transition = None if previous is None else check_transition(previous, ellipse, cfg.footprint, pose)
-        filtered = Filtered(res, ellipse, step_v, transition, note)
+            transition = None
+            if previous is not None and cfg.mode == Mode.PAPER:
+                transition = check_transition(previous, ellipse, cfg.footprint, pose)
+        filtered = Filtered(res, ellipse, step_v, transition, "")
         if not filtered.safe:
-            raise _Stop("monitor rejected the ellipse in the world frame", filtered, note)
+            if cfg.mode == Mode.SOUND:
+                return None
+            raise _Stop("monitor rejected the ellipse in the world frame", filtered)
         return filtered
 
-    def choose(self, candidates: np.ndarray, phi: np.ndarray, feasible: np.ndarray) -> int:
-        """The policy's waypoint among the feasible candidates that are not inside the body (the grid starts
-        at 0.2 m, inside the 1 x 1 m body: the robot is there already)."""
-        j = self.policy.choose(phi, feasible & ~self.config.footprint.contains(candidates))
-        if j is None:
-            raise _Stop("no feasible waypoint")
-        return j
+    def choose(self, pose: Pose, scan: Scan, candidates: np.ndarray, goal_local: np.ndarray,
+               feasible: np.ndarray, watch: Stopwatch) -> np.ndarray:
+        """Candidate indices to try, best first: the paper's agent's single greedy choice among the feasible
+        ones, or the memory policy's ranking (feasible ones first).  Candidates inside the body (the grid
+        starts at 0.2 m, inside the 1 x 1 m body) are never waypoints: the robot is there already."""
+        cfg = self.config
+        feasible = feasible & ~cfg.footprint.contains(candidates)
+        if cfg.policy == PolicyKind.PAPER:
+            with watch.stage("features"):
+                phi = features(candidates, scan.points, goal_local, cfg.fov.radius)
+            j = self.policy.choose(phi, feasible)
+            if j is None:
+                raise _Stop("no feasible waypoint")
+            return np.array([j])
+        order = self.memory.rank(self.nav, pose.to_world(candidates), pose.position, pose.theta, feasible).order
+        if cfg.mode == Mode.PAPER:          # the robot moves only inside the ellipse: no waypoint outside it
+            order = order[feasible[order]]
+        if not len(order):
+            raise _Stop("no waypoint has a finite cost-to-go: no route to the goal in what the robot has seen")
+        return order[:cfg.candidates]
 
-    def path(self, pose: Pose, waypoint_local: np.ndarray, is_goal: bool, watch: Stopwatch
-             ) -> tuple[tuple[float, float, float], list[Motion], float]:
-        """The Reeds–Shepp path to the waypoint (heading: its bearing), its motions and the time budget."""
+    def first_certified(self, pose: Pose, candidates: np.ndarray, order: np.ndarray, goal_in_fov: bool,
+                        filtered: Filtered | None, watch: Stopwatch):
+        """The certified motion to drive: of the ranked waypoints' paths, the certified prefix (at least
+        ``min_step`` long, or reaching the goal) that ends where the memory policy's map values least (the
+        paper's agent offers one waypoint); failing every one, with the memory policy, backing out along the
+        last driven motion."""
+        cfg = self.config
+        best, best_value = None, (math.inf, math.inf)
+        for rank, j in enumerate(order):
+            is_goal = goal_in_fov and j == len(candidates) - 1
+            waypoint, motions, budget = self.path(pose, candidates[j], is_goal, watch)
+            if motions is None:
+                continue
+            with watch.stage("delta_t"):
+                dt, executed, verdict, kf = self.certify(motions, budget, filtered)
+            if not (dt > 0 and dt >= min(cfg.min_step, budget)):
+                continue
+            if self.nav is None:
+                return waypoint, dt, executed, verdict, kf
+            end = executed[-1].end
+            # an end the map calls blocked (too near a hit for its conservative band) ranks after every
+            # other, by the waypoint's rank
+            value = (-math.inf, rank) if is_goal and dt >= budget else \
+                (float(self.nav.value(np.array([end.x, end.y]))[0]), rank)
+            if value < best_value:
+                best, best_value = (waypoint, dt, executed, verdict, kf), value
+        if best is not None:
+            return best
+        if cfg.policy == PolicyKind.MEMORY and self.driven:
+            self.nav.mark_stuck(pose.position)
+            back = [_reversed(m) for m in reversed(self.driven.pop())]
+            with watch.stage("delta_t"):
+                dt, executed, verdict, kf = self.certify(back, min(cfg.dt_max, sum(m.length for m in back)),
+                                                         filtered)
+            if dt > 0:
+                end = back[-1].end
+                return (end.x, end.y, end.theta), dt, executed, verdict, kf
+        raise _Stop("no safe motion (Delta-T = 0)" if len(order) == 1 else
+                    f"no certified motion toward any of the {len(order)} best waypoints")
+
+    def path(self, pose: Pose, waypoint_local: np.ndarray, is_goal: bool, watch: Stopwatch):
+        """The Reeds–Shepp path to the waypoint (heading: its bearing), its motions and the time budget
+        (None for a path too short to drive)."""
         cfg = self.config
         wp = pose.to_world(waypoint_local[None])[0]
         heading = pose.theta + math.atan2(waypoint_local[1], waypoint_local[0])
@@ -237,18 +292,22 @@ class Planner:
             path = shortest_path(pose, Pose(wp[0], wp[1], heading), cfg.turning_radius)
         budget = min(cfg.dt_max, path.length if is_goal else max(0.0, path.length - SHORT_OF_WAYPOINT_M))
         motions = path.motions()
-        if not motions or budget <= 0:
-            raise _Stop("waypoint reached without motion (path too short)")
-        return (float(wp[0]), float(wp[1]), heading), motions, budget
+        waypoint = (float(wp[0]), float(wp[1]), heading)
+        return waypoint, (motions if motions and budget > 0 else None), budget
 
-    def certify(self, motions: list[Motion], budget: float, filtered: Filtered | None
-                ) -> tuple[float, list[Motion], Verdict | None]:
-        """Delta-T: the largest time <= budget the monitor certifies the body stays in Psi_t, with its
-        verdict; AWGS drives the whole budget unchecked (verdict None)."""
-        if filtered is None:
-            return budget, _truncate(motions, budget), None
-        dt, verdict = safe_duration(filtered.ellipse, self.config.footprint, motions, t_max=budget)
-        return dt, list(verdict.inputs["motions"]), verdict
+    def certify(self, motions: list[Motion], budget: float, filtered: Filtered | None):
+        """Delta-T and what certifies it: in sound mode the longest prefix whose swept body stays in known-free
+        cells (``KnownFree.clear_duration``); in paper mode the largest time the body stays in Psi_t
+        (``safe_duration``, with its motion verdict); AWGS drives the whole budget unchecked.
+        Returns (dt, executed motions, the ellipse motion verdict or None, the known-free check or None)."""
+        cfg = self.config
+        if cfg.mode == Mode.SOUND:
+            dt, kept, check = self.known.clear_duration(cfg.footprint, motions, budget)
+            return dt, [m for m in kept if m.length > 0] if dt > 0 else [], None, check
+        if cfg.mode == Mode.AWGS:
+            return budget, _truncate(motions, budget), None, None
+        dt, verdict = safe_duration(filtered.ellipse, cfg.footprint, motions, t_max=budget)
+        return dt, list(verdict.inputs["motions"]) if verdict.safe else [], verdict, None
 
 
 def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig | None = None,
@@ -288,22 +347,42 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
 
 
 def _known_free_map(world: World, start: Pose, cfg: PlannerConfig) -> KnownFree:
-    """Sound mode's map, with the "feasible start" disc marked free (and checked against the world)."""
-    clear = float(obstacle_distance(world, start.position[None])[0])
-    if clear < cfg.initial_free_radius:
-        raise InvalidArgument("initial_free_radius", f"{cfg.initial_free_radius} m, but the nearest obstacle is "
-                              f"{clear:.3f} m from the start: sound mode's feasible-start assumption fails in "
-                              "this world")
-    ray_gap = 2 * cfg.fov.radius * math.sin(cfg.sensor_resolution / 2)
-    if ray_gap > cfg.sensor_assumption.min_width:
-        raise InvalidArgument("sensor_resolution", f"{math.degrees(cfg.sensor_resolution):g} deg leaves "
-                              f"{ray_gap * 100:.1f} cm between rays at the FOV radius, wider than the sensor "
-                              f"assumption's {cfg.sensor_assumption.min_width * 100:g} cm (sound mode)")
+    """The known-free map, with the "feasible start" region marked free: the body grown by
+    ``start_free_margin`` (or the disc of ``initial_free_radius``).  The planner assumes it; the simulation
+    refuses a world in which it does not hold (the guarantee would not apply)."""
+    if cfg.initial_free_radius is not None:
+        clear = float(obstacle_distance(world, start.position[None])[0])
+        if clear < cfg.initial_free_radius:
+            raise InvalidArgument("initial_free_radius", f"{cfg.initial_free_radius} m, but the nearest obstacle is "
+                                  f"{clear:.3f} m from the start: the assumed free start disc is not free here")
+    else:
+        region = cfg.footprint.grown(cfg.start_free_margin).at(start)
+        if world.collides(cfg.footprint.grown(cfg.start_free_margin), start):
+            raise InvalidArgument("start_free_margin", f"{cfg.start_free_margin} m: the body grown by it at the "
+                                  f"start {start.as_tuple()} touches an obstacle, so the assumed free start "
+                                  "region is not free here")
+    if cfg.mode == Mode.SOUND:
+        ray_gap = 2 * cfg.fov.radius * math.sin(cfg.sensor_resolution / 2)
+        if ray_gap > cfg.sensor_assumption.min_width:
+            raise InvalidArgument("sensor_resolution", f"{math.degrees(cfg.sensor_resolution):g} deg leaves "
+                                  f"{ray_gap * 100:.1f} cm between rays at the FOV radius, wider than the sensor "
+                                  f"assumption's {cfg.sensor_assumption.min_width * 100:g} cm (sound mode)")
     reach = min(cfg.max_steps * cfg.dt_max + cfg.fov.radius + KNOWN_FREE_PAD_M, KNOWN_FREE_MAX_M)
     known = KnownFree((start.x - reach, start.y - reach, start.x + reach, start.y + reach),
                       cfg.known_free_cell, cfg.sensor_assumption)
-    known.add_disc(start.position, cfg.initial_free_radius)
+    if cfg.initial_free_radius is not None:
+        known.add_disc(start.position, cfg.initial_free_radius)
+    else:
+        known.add_polygon(region)
     return known
+
+
+def _reversed(m: Motion) -> Motion:
+    """The motion that drives ``m`` backwards from its end: the same path, the other gear."""
+    end = m.end
+    if isinstance(m, LineMotion):
+        return LineMotion(end, m.length, -m.gear)
+    return ArcMotion(end, m.length, -m.gear, m.steer, m.turning_radius)
 
 
 def _world_frame(local: Ellipse, pose: Pose, cfg: PlannerConfig, sensed: np.ndarray) -> tuple[Ellipse, Verdict]:
