@@ -20,7 +20,7 @@ CASES = sorted((Path(__file__).parent / "counterexamples").glob("*.json"))
 @pytest.mark.parametrize("path", CASES, ids=lambda p: p.stem)
 def test_paper_mode_collides_with_every_certificate_valid(path):
     sc = load_scenario(path)
-    res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "raw"))
+    res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "raw", "paper"))
     assert res.status == "collided"
     certs = [c for s in res.steps for c in s.certificates]
     assert certs and all(verify_certificate(c).valid for c in certs)

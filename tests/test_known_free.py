@@ -111,10 +111,11 @@ def test_sound_mode_avoids_the_unseen_wall_that_the_paper_mode_hits():
     sc = load_scenario(COUNTEREXAMPLES / "unseen_wall_turning.json")
     res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "sound"))
     assert res.status != "collided"
-    assert all(s.note.endswith("none met") for s in res.steps if s.safe)
+    executed = [s for s in res.steps if s.safe]
+    assert executed and all(s.known_free["passed"] for s in executed)
 
 
 def test_sound_mode_refuses_a_start_whose_assumed_free_disc_is_not_free():
     sc = load_scenario(COUNTEREXAMPLES / "reverse_into_unseen.json")
-    with pytest.raises(InvalidArgument, match="initial_free_radius"):
+    with pytest.raises(InvalidArgument, match="start_free_margin: the assumed free start disc"):
         run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "sound"))

@@ -18,7 +18,7 @@ def all_certificates_valid(result):
 
 def test_raw_reaches_the_goal_on_the_default_world_with_valid_certificates():
     sc = load_scenario(default_scenario_path())
-    res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "raw"))
+    res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "raw", "paper"))
     assert res.status == "reached", res.reason
     assert res.collision_pose is None
     assert all_certificates_valid(res)
@@ -29,8 +29,8 @@ def test_raw_reaches_the_goal_on_the_default_world_with_valid_certificates():
 
 def test_corridor_awgs_collides_raw_does_not():
     sc = load_scenario(EXAMPLES / "corridor_dead_end.json")
-    awgs = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "awgs"))
-    raw = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "raw"))
+    awgs = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "awgs", "paper"))
+    raw = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "raw", "paper"))
     assert awgs.status == "collided"
     assert raw.status != "collided" and raw.collision_pose is None
     assert raw.status == "reached"
@@ -76,7 +76,7 @@ def test_warm_start_drives_the_same_episode():
     import dataclasses
 
     sc = load_scenario(default_scenario_path())
-    cfg = PlannerConfig.from_scenario(sc, "raw")
+    cfg = PlannerConfig.from_scenario(sc, "raw", "paper")
     cold = run_episode(sc.world, sc.start, sc.goal, cfg)
     warm = run_episode(sc.world, sc.start, sc.goal, dataclasses.replace(cfg, warm_start=True))
     assert warm.status == cold.status == "reached" and len(warm.steps) == len(cold.steps)

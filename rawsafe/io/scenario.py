@@ -145,11 +145,11 @@ class Suite:
 
     def scenario(self, k: int) -> Scenario:
         """Pair ``k`` as a scenario that ``run_episode`` (or ``rawsafe run FILE --pair K``) replays, paper-faithful
-        by default as in the experiments (``--mode`` overrides)."""
+        by default (the paper's mode and agent; ``--mode`` and ``--policy`` override)."""
         if not 0 <= k < len(self.pairs):
             raise InvalidArgument("pair", f"must lie in [0, {len(self.pairs) - 1}], got {k}")
         start, goal = self.pairs[k]
-        return Scenario(f"{self.name} pair {k}", self.world, start, goal, {"mode": "raw"})  # as in the experiments
+        return Scenario(f"{self.name} pair {k}", self.world, start, goal, {"mode": "paper", "policy": "paper"})
 
     def to_dict(self) -> dict:
         return {"name": self.name, "seed": self.seed, "rrt_iterations": self.rrt_iterations,

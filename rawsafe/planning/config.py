@@ -33,8 +33,7 @@ class PlannerConfig:
     "awgs": no filter, the paper's baseline).  ``policy``: :class:`PolicyKind` ("memory", the default:
     cost-to-go over the accumulated map, ``candidates`` waypoints tried in order, backing out along the
     driven path when none gives a certified motion; "paper": the paper's greedy linear-Q agent, one
-    waypoint per cycle).  Sound mode assumes the body grown by ``start_free_margin`` metres is free at
-    the start (or the disc of ``initial_free_radius`` metres, when that is set).
+    waypoint per cycle).  Sound mode assumes the disc of ``start_region_radius`` about the start is free.
     """
 
     mode: Mode = Mode.SOUND
@@ -50,9 +49,10 @@ class PlannerConfig:
     backend: Backend = DEFAULT_BACKEND
     #: start each cycle's solve from the previous cycle's ellipse moved into the new frame (same optimum)
     warm_start: bool = False
-    #: sound mode's "feasible start": the body grown by this (m) is assumed free at the start ...
-    start_free_margin: float = 0.15
-    #: ... or, when set, the disc of this radius (m) about the start
+    #: the "feasible start": the disc of the body's circumradius plus this (m) about the start is assumed free
+    #: (room to turn on the spot) ...
+    start_free_margin: float = 0.3
+    #: ... or, when set, the disc of this radius (m)
     initial_free_radius: float | None = None
     known_free_cell: float = 0.1
     sensor_assumption: SensorAssumption = SensorAssumption()
@@ -84,15 +84,25 @@ class PlannerConfig:
         if not isinstance(self.candidates, int) or self.candidates < 1:
             raise InvalidArgument("candidates", f"must be a positive integer, got {self.candidates!r}")
 
+    @property
+    def start_region_radius(self) -> float:
+        """Radius (m) of the disc about the start assumed free."""
+        if self.initial_free_radius is not None:
+            return float(self.initial_free_radius)
+        return self.footprint.circumradius + self.start_free_margin
+
     @classmethod
-    def from_scenario(cls, scenario: Scenario, mode: Mode | str | None = None) -> PlannerConfig:
-        """The configuration a scenario's parameters describe; ``mode`` overrides the scenario's (default
-        sound)."""
+    def from_scenario(cls, scenario: Scenario, mode: Mode | str | None = None,
+                      policy: PolicyKind | str | None = None) -> PlannerConfig:
+        """The configuration a scenario's parameters describe; ``mode`` and ``policy`` override the
+        scenario's (defaults: sound, memory)."""
         p = dict(scenario.params)
         for key in ("fov_radius", "dr", "fov_half_angle_deg", "dtheta_deg", "footprint"):
             p.pop(key, None)
         res = math.radians(p.pop("sensor_resolution_deg", 0.5))
         chosen = mode or p.pop("mode", Mode.SOUND)
+        chosen_policy = policy or p.pop("policy", PolicyKind.MEMORY)
         p.pop("mode", None)
-        return cls(mode=chosen, fov=scenario_fov(scenario.params), sensor_resolution=res,
+        p.pop("policy", None)
+        return cls(mode=chosen, policy=chosen_policy, fov=scenario_fov(scenario.params), sensor_resolution=res,
                    footprint=scenario_footprint(scenario.params), **p)

@@ -4,7 +4,8 @@ The :class:`NavigationMap` keeps, on a coarse grid aligned with the known-free m
 occupied (scan hits), the cells known free (every fine known-free cell inside) and how often the robot
 has been in each.  Its cost-to-go is Dijkstra from the goal over 8-connected cells: known free cells
 cost their length, unknown ones UNKNOWN_COST times it (the map is optimistic: unknown space may be
-free), cells within the body's inradius of a hit are blocked and cells a little farther cost more.
+free), cells within the block radius of a hit cost BAND_COST times it (a route passes there only to get
+out) and cells a little farther cost more.
 :class:`MemoryPolicy` ranks candidate waypoints by cost-to-go there plus the distance from the robot
 plus a penalty per earlier visit of that cell, so dead ends, once seen, are left and not re-entered.
 
@@ -25,7 +26,9 @@ from ..core.known_free import KnownFree
 COARSE = 3
 #: cost factor of an unknown cell (>= 1: known routes are preferred a little)
 UNKNOWN_COST = 1.3
-#: extra cost per metre of a cell within SOFT_CLEARANCE_M beyond the blocked band around hits
+#: cost factor of a cell within the block radius of a hit (routes avoid it; from inside it, it leads out)
+BAND_COST = 30.0
+#: extra cost per metre of a cell within SOFT_CLEARANCE_M beyond the band around hits
 PROXIMITY_COST = 2.0
 SOFT_CLEARANCE_M = 0.6
 #: metres added to a candidate's score per earlier visit of its cell, and per visit of the cells around it
@@ -99,7 +102,8 @@ class NavigationMap:
         if self.hits.any():
             dist = distance_transform_edt(~self.hits) * self.cell
             cost = cost + PROXIMITY_COST * np.clip(self.block_radius + SOFT_CLEARANCE_M - dist, 0.0, None)
-            cost[dist <= self.block_radius] = np.inf
+            cost[dist <= self.block_radius] = BAND_COST       # passable at a price: a way out of a tight spot
+            cost[self.hits] = np.inf
         return cost
 
     def _dijkstra(self) -> np.ndarray:

@@ -39,6 +39,7 @@ from ..filter.scene import LocalScene
 from ..modes import Mode
 from ..world import World, motion_collides, obstacle_distance, validate_start_goal
 from .config import PlannerConfig, PolicyKind
+from .maneuver import PROGRESS_M, ManeuverSearch
 from .navigation import MemoryPolicy, NavigationMap
 from .policy import LinearPolicy, features, shipped_policy
 from .records import EpisodeResult, EpisodeStatus, StepRecord, Stopwatch
@@ -130,10 +131,12 @@ class Planner:
         self.driven: list[list[Motion]] = []     # the certified motions of each cycle, for backing out
         if cfg.mode == Mode.SOUND or cfg.policy == PolicyKind.MEMORY:
             self.known = _known_free_map(world, start, cfg)
+        self.plan: list[Motion] = []              # the rest of a manoeuvre under way
         if cfg.policy == PolicyKind.MEMORY:
             self.nav = NavigationMap(self.known, start.position, self.goal,
                                      cfg.footprint.circumradius + BLOCK_MARGIN_M)
             self.memory = MemoryPolicy()
+            self.maneuvers = ManeuverSearch(self.known, self.nav, cfg.footprint, cfg.turning_radius)
 
     # ------------------------------------------------------------------ one cycle
     def cycle(self, k: int, pose: Pose, previous: Ellipse | None) -> Cycle:
@@ -170,13 +173,11 @@ class Planner:
         certs = filtered.certificates() if filtered is not None else []
         if verdict is not None:
             certs.append(certificate(verdict))
-        if kf is not None:
-            note = "; ".join(x for x in (note, f"known free: {kf.name} {'ok' if kf.passed else 'FAIL'}, "
-                                         f"margin {kf.margin:.3g} m") if x)
         rec = StepRecord(**base, waypoint=waypoint, dt=dt,
                          ellipse=None if filtered is None else filtered.ellipse.to_dict(),
                          solve=None if filtered is None else filtered.result.report.to_dict(),
-                         safe=True, certificates=tuple(certs), note=note)
+                         safe=True, certificates=tuple(certs), note=note,
+                         known_free=None if kf is None else kf.to_dict())
         self.driven.append(list(executed))
         return Cycle(rec, tuple(executed), None if filtered is None else filtered.ellipse, "")
 
@@ -244,11 +245,18 @@ class Planner:
 
     def first_certified(self, pose: Pose, candidates: np.ndarray, order: np.ndarray, goal_in_fov: bool,
                         filtered: Filtered | None, watch: Stopwatch):
-        """The certified motion to drive: of the ranked waypoints' paths, the certified prefix (at least
-        ``min_step`` long, or reaching the goal) that ends where the memory policy's map values least (the
-        paper's agent offers one waypoint); failing every one, with the memory policy, backing out along the
-        last driven motion."""
+        """The certified motion to drive.  The paper's agent offers one waypoint.  The memory policy, in turn:
+        the rest of a manoeuvre under way; of the ranked waypoints' paths, the certified prefix (at least
+        ``min_step``, or reaching the goal) ending where the map values least, if that makes progress; a
+        manoeuvre (:mod:`rawsafe.planning.maneuver`); that waypoint prefix even without progress; a motion
+        primitive; backing out along the last driven motion.  Returns (waypoint, dt, motions, ellipse
+        verdict or None, known-free check or None)."""
         cfg = self.config
+        if self.plan:
+            found = self._certified(self.plan, filtered, watch)
+            self.plan = self.plan[len(found[2]):] if found is not None else []
+            if found is not None:
+                return found
         best, best_value = None, (math.inf, math.inf)
         for rank, j in enumerate(order):
             is_goal = goal_in_fov and j == len(candidates) - 1
@@ -257,30 +265,69 @@ class Planner:
                 continue
             with watch.stage("delta_t"):
                 dt, executed, verdict, kf = self.certify(motions, budget, filtered)
+            if self.nav is None:            # the paper's agent: its one waypoint, however short the motion
+                if dt > 0:
+                    return waypoint, dt, executed, verdict, kf
+                continue
             if not (dt > 0 and dt >= min(cfg.min_step, budget)):
                 continue
-            if self.nav is None:
-                return waypoint, dt, executed, verdict, kf
-            end = executed[-1].end
-            # an end the map calls blocked (too near a hit for its conservative band) ranks after every
-            # other, by the waypoint's rank
-            value = (-math.inf, rank) if is_goal and dt >= budget else \
-                (float(self.nav.value(np.array([end.x, end.y]))[0]), rank)
+            value = (-math.inf, rank) if is_goal and dt >= budget else (self._value(executed[-1].end), rank)
             if value < best_value:
                 best, best_value = (waypoint, dt, executed, verdict, kf), value
+        if self.nav is None:
+            raise _Stop("no safe motion (Delta-T = 0)")
+        now = self._value(pose)
+        if best is not None and best_value[0] < now - PROGRESS_M:
+            return best
+        with watch.stage("policy"):
+            plan = self.maneuvers.plan(pose)
+        if plan:
+            found = self._certified(plan, filtered, watch)
+            if found is not None:
+                self.plan = plan[len(found[2]):]
+                return found
         if best is not None:
             return best
-        if cfg.policy == PolicyKind.MEMORY and self.driven:
+        for m in self.primitives(pose):
+            found = self._certified([m], filtered, watch)
+            if found is not None:
+                value = (self._value(found[2][-1].end), 0)
+                if value < best_value:
+                    best, best_value = found, value
+        if best is not None:
+            return best
+        if self.driven:
             self.nav.mark_stuck(pose.position)
-            back = [_reversed(m) for m in reversed(self.driven.pop())]
-            with watch.stage("delta_t"):
-                dt, executed, verdict, kf = self.certify(back, min(cfg.dt_max, sum(m.length for m in back)),
-                                                         filtered)
-            if dt > 0:
-                end = back[-1].end
-                return (end.x, end.y, end.theta), dt, executed, verdict, kf
-        raise _Stop("no safe motion (Delta-T = 0)" if len(order) == 1 else
-                    f"no certified motion toward any of the {len(order)} best waypoints")
+            found = self._certified([_reversed(m) for m in reversed(self.driven.pop())], filtered, watch)
+            if found is not None:
+                return found
+        raise _Stop(f"no certified motion toward any of the {len(order)} best waypoints, no manoeuvre, no way back")
+
+    def _value(self, pose: Pose) -> float:
+        """What the memory policy's map says a pose is worth (m; lower is better), heading included."""
+        return float(self.maneuvers.value(np.array([pose.as_tuple()]))[0])
+
+    def _certified(self, motions: list[Motion], filtered: Filtered | None, watch: Stopwatch):
+        """The certified prefix (at most dt_max, at least min_step) of ``motions``, as first_certified returns
+        it, or None."""
+        cfg = self.config
+        with watch.stage("delta_t"):
+            dt, executed, verdict, kf = self.certify(motions, min(cfg.dt_max, sum(m.length for m in motions)),
+                                                     filtered)
+        if not dt >= cfg.min_step:
+            return None
+        end = executed[-1].end
+        return (end.x, end.y, end.theta), dt, executed, verdict, kf
+
+    def primitives(self, pose: Pose) -> list[Motion]:
+        """One second of driving straight or at full lock, forward and in reverse: options that need no
+        waypoint (to leave a cramped start, or to make room for a turn)."""
+        cfg = self.config
+        out: list[Motion] = []
+        for gear in (1, -1):
+            out.append(LineMotion(pose, cfg.dt_max, gear))
+            out += [ArcMotion(pose, cfg.dt_max, gear, steer, cfg.turning_radius) for steer in (1, -1)]
+        return out
 
     def path(self, pose: Pose, waypoint_local: np.ndarray, is_goal: bool, watch: Stopwatch):
         """The Reeds–Shepp path to the waypoint (heading: its bearing), its motions and the time budget
@@ -347,20 +394,15 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
 
 
 def _known_free_map(world: World, start: Pose, cfg: PlannerConfig) -> KnownFree:
-    """The known-free map, with the "feasible start" region marked free: the body grown by
-    ``start_free_margin`` (or the disc of ``initial_free_radius``).  The planner assumes it; the simulation
-    refuses a world in which it does not hold (the guarantee would not apply)."""
-    if cfg.initial_free_radius is not None:
-        clear = float(obstacle_distance(world, start.position[None])[0])
-        if clear < cfg.initial_free_radius:
-            raise InvalidArgument("initial_free_radius", f"{cfg.initial_free_radius} m, but the nearest obstacle is "
-                                  f"{clear:.3f} m from the start: the assumed free start disc is not free here")
-    else:
-        region = cfg.footprint.grown(cfg.start_free_margin).at(start)
-        if world.collides(cfg.footprint.grown(cfg.start_free_margin), start):
-            raise InvalidArgument("start_free_margin", f"{cfg.start_free_margin} m: the body grown by it at the "
-                                  f"start {start.as_tuple()} touches an obstacle, so the assumed free start "
-                                  "region is not free here")
+    """The known-free map, with the "feasible start" disc marked free: radius ``initial_free_radius``, or by
+    default the body's circumradius plus ``start_free_margin`` (room to turn on the spot).  The planner
+    assumes it; the simulation refuses a world in which it does not hold (the guarantee would not apply)."""
+    radius = cfg.start_region_radius
+    clear = float(obstacle_distance(world, start.position[None])[0])
+    if clear < radius:
+        raise InvalidArgument("start_free_margin" if cfg.initial_free_radius is None else "initial_free_radius",
+                              f"the assumed free start disc (radius {radius:.3f} m) is not free here: the nearest "
+                              f"obstacle is {clear:.3f} m from the start; state a smaller start region")
     if cfg.mode == Mode.SOUND:
         ray_gap = 2 * cfg.fov.radius * math.sin(cfg.sensor_resolution / 2)
         if ray_gap > cfg.sensor_assumption.min_width:
@@ -370,10 +412,7 @@ def _known_free_map(world: World, start: Pose, cfg: PlannerConfig) -> KnownFree:
     reach = min(cfg.max_steps * cfg.dt_max + cfg.fov.radius + KNOWN_FREE_PAD_M, KNOWN_FREE_MAX_M)
     known = KnownFree((start.x - reach, start.y - reach, start.x + reach, start.y + reach),
                       cfg.known_free_cell, cfg.sensor_assumption)
-    if cfg.initial_free_radius is not None:
-        known.add_disc(start.position, cfg.initial_free_radius)
-    else:
-        known.add_polygon(region)
+    known.add_disc(start.position, radius)
     return known
 
 

@@ -42,7 +42,7 @@ class Stopwatch:
 class StepRecord:
     """One planning cycle: the pose (m, m, rad), the cloud size, the chosen waypoint, the certified
     Delta-T (s), the world-frame ellipse, the solver report, whether the robot moved on a safe verdict,
-    every certificate, per-stage milliseconds and a note (sound mode: the known-free check)."""
+    every certificate, per-stage milliseconds, a note, and (sound mode) the known-free check."""
 
     step: int
     pose: tuple[float, float, float]
@@ -55,6 +55,8 @@ class StepRecord:
     certificates: tuple[dict, ...]
     timings_ms: dict[str, float]
     note: str = ""
+    #: sound mode: the known-free check of the executed motion (``Check.to_dict()``)
+    known_free: dict | None = None
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)

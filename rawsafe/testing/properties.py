@@ -6,10 +6,11 @@ trusting the monitor's verdict alone, so a monitor bug shows up as a violation:
 * ``filter``  -- on a local scene, the SDP's ellipse has every body corner at f <= -1, every
   obstacle point at f >= 1 and P - I >= 0 (all decided exactly), the monitor accepts it, and
   the feasible mask equals f(gamma_j) < 0 decided exactly (on 64 sampled grid points).
-* ``step``    -- from a random pose, one planning cycle's executed motion keeps every body
-  corner at f_t <= 0 (sampled every 1 cm, each sample decided exactly), the body touches no
-  obstacle (ground truth), and the next body C_{t+1} lies in Gamma_t^{t+1}: its corners at
-  f_t <= 0 and f_{t+1} <= -1 (the next cycle's ellipse); every certificate re-verifies.
+* ``step``    -- from a random pose, one planning cycle's executed motion touches no obstacle (ground
+  truth) and every certificate re-verifies; in paper mode it keeps every body corner at f_t <= 0
+  (sampled every 1 cm, each sample decided exactly) and the next body C_{t+1} lies in Gamma_t^{t+1}
+  (corners at f_t <= 0 and f_{t+1} <= -1, the next cycle's ellipse); in sound mode the body's outline,
+  sampled every 1 cm along the motion, lies in cells the known-free map knows free.
 * ``episode`` -- an episode has no ground-truth collision, every certificate of an executed motion
   re-verifies (a step the monitor rejected must re-verify to the same failed checks), and it ends
   with a stated status.
@@ -40,6 +41,7 @@ PROPERTIES = ("filter", "step", "episode")
 #: The end states a safe episode may have (collided is a violation).
 EPISODE_STATUSES = tuple(s for s in EpisodeStatus if s != EpisodeStatus.COLLIDED)
 MOTION_SAMPLE_M = 0.01
+OUTLINE_SAMPLE_M = 0.02
 
 
 def _f_exact(e: Ellipse, points: np.ndarray) -> list[Fraction]:
@@ -86,10 +88,10 @@ def filter_property(scene: LocalScene, backend: str = "structured") -> list[str]
 
 
 def step_property(sc: Scenario, mode: str | None = None) -> list[str]:
-    """The step-level property: one cycle from ``sc.start`` and the next cycle's ellipse."""
+    """The step-level property: one cycle from ``sc.start`` and, in paper mode, the next cycle's ellipse."""
     cfg = PlannerConfig.from_scenario(sc, mode)
     if cfg.mode == Mode.AWGS:
-        raise ValueError("the step-level property needs an ellipse: mode 'paper' or 'sound'")
+        raise ValueError("the step-level property needs a safety argument: mode 'paper' or 'sound'")
     planner = Planner(sc.world, sc.start, sc.goal, cfg)
     first = planner.cycle(0, sc.start, None)
     if first.stop:
@@ -98,6 +100,10 @@ def step_property(sc: Scenario, mode: str | None = None) -> list[str]:
     out = [f"certificate {c.get('kind')} does not re-verify" for c in rec.certificates
            if not verify_certificate(c).valid]
     fp = cfg.footprint
+    if motion_collides(sc.world, fp, list(motions)) is not None:
+        out.append("the executed motion touches an obstacle (ground truth)")
+    if cfg.mode == Mode.SOUND:
+        return out + _known_free_violations(planner.known, fp, motions, rec.known_free)
     for m in motions:
         n = max(2, math.ceil(m.length / MOTION_SAMPLE_M) + 1)
         for s in np.linspace(0.0, m.length, n):
@@ -105,8 +111,6 @@ def step_property(sc: Scenario, mode: str | None = None) -> list[str]:
             if worst > 0:
                 out.append(f"the executed motion leaves the ellipse: f = {float(worst):.3g} at s = {s:.3f} m")
                 break
-    if motion_collides(sc.world, fp, motions) is not None:
-        out.append("the executed motion touches an obstacle (ground truth)")
     end = motions[-1].end
     corners = fp.at(end)
     if max(_f_exact(ellipse, corners)) > 0:
@@ -117,6 +121,29 @@ def step_property(sc: Scenario, mode: str | None = None) -> list[str]:
         out.append("C_{t+1} is not inside Psi_{t+1} at the body level f <= -1")
     out += [f"certificate {c.get('kind')} of cycle t+1 does not re-verify" for c in rec2.certificates
             if not verify_certificate(c).valid]
+    return out
+
+
+def _known_free_violations(known, footprint, motions, recorded: dict | None) -> list[str]:
+    """Sound mode: the recorded known-free check passed, and the body's outline sampled every 1 cm along the
+    motion (every OUTLINE_SAMPLE_M along its edges) lies in cells the map knows free, each point's cell found
+    in exact arithmetic."""
+    out = [] if recorded and recorded.get("passed") else ["the executed motion has no passing known-free check"]
+    h, ox, oy = Fraction(known.cell), Fraction(float(known.origin[0])), Fraction(float(known.origin[1]))
+    v = footprint.vertices
+    e = np.roll(v, -1, axis=0) - v
+    outline = np.vstack([v[k] + np.outer(np.linspace(0, 1, max(2, math.ceil(np.hypot(*e[k]) / OUTLINE_SAMPLE_M)),
+                                                     endpoint=False), e[k]) for k in range(len(v))])
+    for m in motions:
+        for s in np.linspace(0.0, m.length, max(2, math.ceil(m.length / MOTION_SAMPLE_M) + 1)):
+            for x, y in m.pose_at(s).to_world(outline):
+                u, w = (Fraction(float(x)) - ox) / h, (Fraction(float(y)) - oy) / h
+                i, j = math.floor(u), math.floor(w)
+                # a point on a cell boundary belongs to the cells on both sides (closed cells)
+                cells = [(i - a, j - b) for a in ((0, 1) if u == i else (0,)) for b in ((0, 1) if w == j else (0,))]
+                if not any(0 <= ci < known.known.shape[0] and 0 <= cj < known.known.shape[1] and known.known[ci, cj]
+                           for ci, cj in cells):
+                    return out + [f"the body at s = {s:.3f} m of a motion reaches the unknown point ({x:.3f}, {y:.3f})"]
     return out
 
 
