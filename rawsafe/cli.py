@@ -14,6 +14,7 @@ from .errors import InvalidArgument, MissingExtra
 from .filter.api import DEFAULT_BACKEND, Backend
 from .modes import CHOICES as MODE_CHOICES
 from .modes import Mode
+from .planning.config import PolicyKind
 
 EXIT_OK, EXIT_VIOLATION, EXIT_MALFORMED = 0, 1, 2
 
@@ -114,7 +115,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     else:
         sc = load_scenario(path)
     try:
-        cfg = PlannerConfig.from_scenario(sc, args.mode)
+        cfg = PlannerConfig.from_scenario(sc, args.mode, args.policy)
     except InvalidArgument as exc:
         raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     out = Path(args.out)
@@ -127,11 +128,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
             bar.update()
 
         result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=on_step)
-    summary = {"scenario": str(path), "mode": str(cfg.mode), **result.summary()}
+    summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy), **result.summary()}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     png = plot_episode(sc.world, result, out / "trajectory.png", goal=sc.goal, fov=cfg.fov,
                        title=f"{cfg.mode.upper()} {sc.name}: {result.status}, {result.path_length:.1f} m")
-    print(f"rawsafe run: {path} ({cfg.mode})")
+    print(f"rawsafe run: {path} ({cfg.mode} mode, {cfg.policy} policy)")
     print(f"  status   {result.status} ({result.reason}) after {len(result.steps)} steps, "
           f"{result.path_length:.2f} m driven")
     print(f"  timing   {summary['step_ms_mean']:.0f} +- {summary['step_ms_sd']:.0f} ms per step")
@@ -148,7 +149,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     require("experiments")
     suites = SUITES if args.suite == "all" else (args.suite,)
     t0 = time.perf_counter()
-    store = reproduce.run(suites, args.out, workers=args.workers,
+    planners = reproduce.planner_set(args.modes, args.policy)
+    if args.scheduler:
+        require("distributed")
+    store = reproduce.run(suites, args.out, workers=args.workers, planners=planners, scheduler=args.scheduler,
                           budget=reproduce.QUICK if args.quick else reproduce.Budget(), progress=not args.quiet)
     md = Path(args.out) / "results.md"
     print(md.read_text(), end="")
@@ -216,6 +220,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--mode", choices=MODE_CHOICES, default=None,
                    help="planner: sound (known-free space), paper or raw (paper-faithful), awgs (no filter); "
                         "default: the scenario's, else sound")
+    p.add_argument("--policy", choices=[k.value for k in PolicyKind], default=None,
+                   help="waypoint choice: memory (cost-to-go over the map) or paper (the paper's linear-Q agent); "
+                        "default: the scenario's, else memory")
     p.add_argument("--out", default="rawsafe-out", help="output folder (default: rawsafe-out)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--pair", type=int, default=None, help="start-goal pair of a suite file (default 0)")
@@ -225,6 +232,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="rawsafe-reproduce", help="output folder (default: rawsafe-reproduce)")
     p.add_argument("--workers", type=int, default=2, help="parallel processes (default 2)")
     p.add_argument("--quick", action="store_true", help="pair 0 of each world, 2 short RRT runs (minutes)")
+    p.add_argument("--modes", default="sound,paper,awgs", help="comma-separated planner modes (default: all three)")
+    p.add_argument("--policy", choices=[k.value for k in PolicyKind], default=PolicyKind.MEMORY.value,
+                   help="waypoint choice (default memory; --modes paper,awgs --policy paper is the paper's set-up)")
+    p.add_argument("--scheduler", default=None, help="address of a Dask distributed scheduler (tcp://host:port)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("fuzz", help="hypothesis campaign of a named property; saves replayable counterexamples")

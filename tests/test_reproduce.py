@@ -101,17 +101,25 @@ def test_reproduce_quick_writes_tables_and_resumes_without_recomputing(tmp_path)
     from rawsafe.experiments.reproduce import load
 
     out = tmp_path / "rep"
-    assert main(["reproduce", "convex", "--quick", "--quiet", "--out", str(out)]) == 0
+    quick = ["reproduce", "convex", "--quick", "--quiet", "--out", str(out)]
+    assert main(quick + ["--modes", "sound"]) == 0
     rows = load(out / "results.jsonl")
-    assert {r["task"] for r in rows} == {"planners", "ompl", "bound"}
+    assert {r["task"] for r in rows} == {"episode", "ompl", "bound"}
+    assert {(r["mode"], r["policy"]) for r in rows if r["task"] == "episode"} == {("sound", "memory")}
     for name in ("convex.csv", "results.md", "convex_lengths.png", "convex_trajectories.png"):
         assert (out / name).stat().st_size > 0
     header, line = (out / "convex.csv").read_text().splitlines()[:2]
     assert "optimum_lower" in header and "rrt_min" in header
+    assert "sound (memory policy)" in (out / "results.md").read_text()
     # A kill mid-write leaves a cut line: it is ignored, and the finished tasks are not recomputed.
     with (out / "results.jsonl").open("a") as f:
         f.write('{"suite": "convex", "pair": 0, "ta')
-    assert main(["reproduce", "convex", "--quick", "--quiet", "--out", str(out)]) == 0
+    assert main(quick + ["--modes", "sound"]) == 0
     assert load(out / "results.jsonl") == rows
+    # another planner adds its episodes only
+    assert main(quick + ["--modes", "awgs", "--policy", "paper"]) == 0
+    added = load(out / "results.jsonl")[len(rows):]
+    assert [(r["task"], r["mode"], r["policy"]) for r in added] == [("episode", "awgs", "paper")]
     # a full run would take quick results for finished ones: refused, naming the folder
     assert main(["reproduce", "convex", "--quiet", "--out", str(out)]) == 2
+    assert main(quick + ["--modes", "sound,astar"]) == 2

@@ -29,6 +29,7 @@ from pathlib import Path
 
 from ..errors import InvalidArgument
 from ..modes import Mode
+from ..parallel import run_tasks
 from .properties import PROPERTIES, episode_property, filter_property, step_property
 
 #: Episode campaigns: steps per episode (the sound mode's 2000-episode campaign uses this).
@@ -200,7 +201,8 @@ def run_campaign(c: Campaign, *, workers: int = 1, scheduler: str | None = None,
     bar = tqdm(total=c.examples, unit="ex", desc=f"fuzz {c.key}", disable=not progress)
     log = open(out / "campaign.jsonl", "a")
     try:
-        for res in _map_chunks(c, sizes, workers, scheduler):
+        chunks = [(c, k, n) for k, n in enumerate(sizes)]
+        for res in run_tasks(run_chunk, chunks, workers=workers, scheduler=scheduler):
             results.append(res)
             if res["failure"]:
                 path = out / "counterexamples" / res["failure"]["file"]
@@ -225,29 +227,3 @@ def run_campaign(c: Campaign, *, workers: int = 1, scheduler: str | None = None,
                               time.time() - t0, min((r["first_failure"] - t0 for r in failing), default=None))
     _atomic_write(out / f"summary-{c.key}.json", json.dumps(summary.to_dict(), indent=1))
     return summary
-
-
-def _map_chunks(c: Campaign, sizes: list[int], workers: int, scheduler: str | None):
-    """Yield chunk results as they finish, from local processes or a Dask cluster."""
-    if scheduler is not None:
-        try:
-            from distributed import Client, as_completed
-        except ImportError:
-            raise InvalidArgument("scheduler", "needs Dask distributed: pip install 'rawsafe[distributed]'") from None
-        with Client(scheduler) as client:
-            futures = [client.submit(run_chunk, c, k, n, pure=False) for k, n in enumerate(sizes)]
-            for fut in as_completed(futures):
-                yield fut.result()
-        return
-    if workers <= 1:
-        for k, n in enumerate(sizes):
-            yield run_chunk(c, k, n)
-        return
-    from concurrent.futures import as_completed
-
-    from ..parallel import process_pool
-
-    with process_pool(workers) as pool:
-        futures = [pool.submit(run_chunk, c, k, n) for k, n in enumerate(sizes)]
-        for fut in as_completed(futures):
-            yield fut.result()
