@@ -144,12 +144,12 @@ class Suite:
     seed: int
 
     def scenario(self, k: int) -> Scenario:
-        """Pair ``k`` as a scenario that ``run_episode`` (or ``rawsafe run FILE --pair K``) replays, paper-faithful
-        by default (the paper's mode and agent; ``--mode`` and ``--policy`` override)."""
+        """Pair ``k`` as a scenario that ``run_episode`` (or ``rawsafe run FILE --pair K``) runs with the
+        defaults (sound mode, memory policy; ``--mode paper --policy paper`` is the paper-faithful RAW)."""
         if not 0 <= k < len(self.pairs):
             raise InvalidArgument("pair", f"must lie in [0, {len(self.pairs) - 1}], got {k}")
         start, goal = self.pairs[k]
-        return Scenario(f"{self.name} pair {k}", self.world, start, goal, {"mode": "paper", "policy": "paper"})
+        return Scenario(f"{self.name} pair {k}", self.world, start, goal, {})
 
     def to_dict(self) -> dict:
         return {"name": self.name, "seed": self.seed, "rrt_iterations": self.rrt_iterations,
