@@ -22,7 +22,7 @@ def test_filter_bad_scene_file_names_file_and_field(tmp_path, capsys):
     assert main(["filter", str(bad), "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert str(bad) in err and "obstacles" in err
-    bad.write_text(json.dumps({"obstacles": [], "goal": [3, 0], "fov": {"half_angle_deg": 180}}))
+    bad.write_text(json.dumps({"obstacles": [], "goal": [3, 0], "fov": {"half_angle_deg": 181}}))
     assert main(["filter", str(bad), "--out", str(tmp_path)]) == 2
     assert "half_angle_deg" in capsys.readouterr().err
     bad.write_text("{not json")

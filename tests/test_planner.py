@@ -93,3 +93,28 @@ def test_an_ellipse_moved_into_a_pose_frame_and_back_is_unchanged():
     pose = Pose(3.0, -1.5, 0.7)
     back = _in_frame(e.transformed(*pose.as_tuple()), pose)
     assert abs(back.P - e.P).max() < 1e-12 and abs(back.q - e.q).max() < 1e-12 and abs(back.r - e.r) < 1e-12
+
+
+def test_a_full_circle_fov_has_no_duplicate_bearing_and_its_scan_leaves_no_seam_behind():
+    import numpy as np
+
+    from rawsafe.filter.grid import FieldOfView
+    from rawsafe.planning.planner import Planner
+
+    fov = FieldOfView.from_degrees(half_angle_deg=180)
+    angles = fov.angles()
+    assert len(angles) == 360 and len(np.unique(np.round(fov.grid(), 9), axis=0)) == len(fov.grid())
+    gaps = np.diff(np.append(angles, angles[0] + 2 * math.pi))
+    assert np.allclose(gaps, math.radians(1.0))
+    world = World((0, 0, 20, 20), ())
+    planner = Planner(world, Pose(10, 10, 0), [18, 10], PlannerConfig(fov=fov, initial_free_radius=0.8))
+    planner.sense(Pose(10, 10, 0))
+    known = planner.known
+    behind = [known.known[tuple(np.floor((np.array([10 - d, 10.05]) - known.origin) / known.cell).astype(int))]
+              for d in (1.5, 3.0, 4.5)]
+    assert all(behind)   # straight behind the robot, where the rays' seam lies
+    ahead = PlannerConfig(initial_free_radius=0.8)   # the paper's 120 deg sector sees nothing behind
+    p2 = Planner(world, Pose(10, 10, 0), [18, 10], ahead)
+    p2.sense(Pose(10, 10, 0))
+    assert not p2.known.known[tuple(np.floor((np.array([7.0, 10.05]) - p2.known.origin) / p2.known.cell)
+                                    .astype(int))]

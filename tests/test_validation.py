@@ -54,7 +54,7 @@ def test_bad_pose():
     ({"radius": -1.0}, "fov.radius"),
     ({"dr": 6.0}, "fov.dr"),
     ({"dr": 0.3}, "fov.dr"),  # does not divide 5 m
-    ({"half_angle": math.pi}, "fov.half_angle"),
+    ({"half_angle": 3.2}, "fov.half_angle"),
     ({"dtheta": 0.0}, "fov.dtheta"),
 ])
 def test_bad_fov(kwargs, field):

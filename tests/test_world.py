@@ -64,7 +64,7 @@ def test_scenario_errors_name_file_and_field(tmp_path):
     assert "radius" in str(info.value)
     doc["world"]["obstacles"] = []
     for key, value, needle in (("start", [0.2, 1, 0], "start"), ("goal", [11, 5], "goal"),
-                               ("params", {"warp": 9}, "params"), ("params", {"fov_half_angle_deg": 180}, "half_angle"),
+                               ("params", {"warp": 9}, "params"), ("params", {"fov_half_angle_deg": 190}, "half_angle"),
                                ("params", {"fov_radius": -1}, "radius"), ("params", {"dr": 6.0}, "dr"),
                                ("params", {"mode": "teleport"}, "mode")):
         bad = {**doc, key: value}

@@ -187,7 +187,13 @@ class Planner:
         map."""
         ranges = self.sensor.ranges(self.world, pose)
         if self.known is not None:
-            self.known.add_scan(pose.position, pose.theta, self.sensor.ray_angles, ranges, self.config.fov.radius)
+            angles, radius = self.sensor.ray_angles, self.config.fov.radius
+            self.known.add_scan(pose.position, pose.theta, angles, ranges, radius)
+            if self.config.fov.full_circle:
+                # a scan only vouches for cells between its rays: again with the seam in front of the robot
+                behind = np.argsort(angles % (2 * math.pi))
+                self.known.add_scan(pose.position, pose.theta + math.pi, angles[behind] % (2 * math.pi) - math.pi,
+                                    ranges[behind], radius)
         scan = Scan(ranges, self.sensor.points(pose, ranges))
         if self.nav is not None:
             self.nav.add_hits(pose.to_world(scan.points))

@@ -33,8 +33,10 @@ class RangeSensor:
 
     @property
     def ray_angles(self) -> np.ndarray:
-        n = max(2, int(round(2 * self.fov.half_angle / self.resolution)) + 1)
-        return np.linspace(-self.fov.half_angle, self.fov.half_angle, n)
+        """Bearings of the rays (rad, robot frame), increasing; a full circle leaves out +pi (= -pi)."""
+        full = self.fov.full_circle
+        n = max(2, int(round(2 * self.fov.half_angle / self.resolution)) + (0 if full else 1))
+        return np.linspace(-self.fov.half_angle, self.fov.half_angle, n, endpoint=not full)
 
     def scan(self, world: World, pose: Pose) -> np.ndarray:
         """Visible obstacle points O_t, shape (m, 2), in the robot frame (metres)."""

@@ -213,13 +213,14 @@ def footprints() -> st.SearchStrategy[Footprint]:
 
 @st.composite
 def sensor_params(draw, min_width: float = 0.05) -> dict:
-    """Scenario parameters of the FOV and the range sensor: radius 3-8 m, half-angle 30-90 deg, grid
+    """Scenario parameters of the FOV and the range sensor: radius 3-8 m, half-angle 30-180 deg, grid
     step 0.2-0.5 m / 1-3 deg, angular resolution at most what keeps the ray gap at the FOV radius
     below ``min_width`` (2 R sin(dphi / 2) <= w)."""
     radius = draw(st.integers(3, 8))
     finest = 2 * math.degrees(math.asin(min_width / (2 * radius)))
     steps = int(finest // 0.05)  # resolution in multiples of 0.05 deg, from 0.1 deg up to the finest allowed
-    return {"fov_radius": float(radius), "fov_half_angle_deg": float(draw(st.sampled_from([30, 45, 60, 75, 90]))),
+    half_angle = draw(st.sampled_from([30, 45, 60, 75, 90, 120, 180]))
+    return {"fov_radius": float(radius), "fov_half_angle_deg": float(half_angle),
             "dr": draw(st.sampled_from([0.2, 0.25, 0.5])), "dtheta_deg": float(draw(st.integers(1, 3))),
             "sensor_resolution_deg": round(0.05 * draw(st.integers(2, max(2, steps))), 2)}
 
