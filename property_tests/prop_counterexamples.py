@@ -27,6 +27,16 @@ def test_paper_mode_collides_with_every_certificate_valid(path):
     assert all(s.safe for s in res.steps)  # the monitor approved every executed motion
 
 
+@pytest.mark.parametrize("path", CASES, ids=lambda p: p.stem)
+def test_sound_mode_reaches_the_goal_of_every_counterexample(path):
+    # reverse_into_unseen states its start region (0.79 m: the body and 8 cm; the default 0.3 m margin does
+    # not fit there); the others run with the default
+    sc = load_scenario(path)
+    res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "sound", "memory"))
+    assert res.status == "reached", res.reason
+    assert res.collision_pose is None
+
+
 def test_counterexamples_exist():
     assert len(CASES) >= 2
 

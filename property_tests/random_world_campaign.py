@@ -1,16 +1,17 @@
 """Random-world episode campaign: the same worlds for each planner mode, judged by the ground truth.
 
-    python property_tests/random_world_campaign.py --seed 1000 --episodes 86 --modes raw
-    python property_tests/random_world_campaign.py --seed 2000 --episodes 60 --modes sound,raw,awgs \\
+    python property_tests/random_world_campaign.py --seed 3000 --episodes 100 --modes sound,paper \\
         --start-clearance 1.5 --workers 2 --out campaign-out
 
-Each episode: a 20 x 20 m world with 3-11 random boxes (0.2-4 m sides, 90 degree corners) and discs
-(radius 0.3-1.5 m), so the sound mode's sensor assumption S(20 deg, 5 cm) holds; a start whose
-nearest obstacle is at least ``--start-clearance`` away (sound mode assumes a 1.5 m free disc at
-the start; 0 = only collision-free), a free goal at least 6 m away, at most 40 steps.  Every
-collision is written as a scenario file that ``rawsafe run FILE --mode MODE`` replays, and the
-summary (per mode: statuses, collisions, whether every certificate was valid, path lengths on
-the episodes every mode reached, the time to the first collision) goes to ``OUT/summary.json``.
+Each episode: a 20 x 20 m world with 3-11 random boxes (0.2-4 m sides) and discs (radius 0.3-1.5 m),
+so the sound mode's sensor assumption S(20 deg, 5 cm) holds; a start whose nearest obstacle is at
+least ``--start-clearance`` away (0 = only collision-free), a free goal at least 6 m away, at most
+``--max-steps`` steps.  A path exists at most where the visibility-graph lower bound
+(rawsafe.experiments.visibility, the body's inscribed disc) is finite; the summary counts the goals
+reached among those worlds.  Every collision is written as a scenario file that ``rawsafe run FILE``
+replays, and the summary (per mode: statuses, collisions, whether every certificate was valid, path
+lengths on the episodes every mode reached, the time to the first collision) goes to
+``OUT/summary.json``, the episodes to ``OUT/episodes.jsonl``.
 """
 
 from __future__ import annotations
@@ -20,12 +21,15 @@ import json
 import math
 import time
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from rawsafe import Circle, Footprint, PlannerConfig, Polygon, Pose, World, run_episode, verify_certificate
+from rawsafe.experiments.visibility import VisibilityGraph
+from rawsafe.modes import Mode
+from rawsafe.parallel import run_tasks
+from rawsafe.planning.policy import GOAL_REACHED_M
 from rawsafe.world import obstacle_distance, world_to_dict
 
 
@@ -57,62 +61,77 @@ def episode_setup(seed: int, start_clearance: float):
     return None
 
 
-def run_one(seed: int, modes: tuple[str, ...], start_clearance: float) -> dict | None:
+def run_one(seed: int, modes: tuple[str, ...], policy: str, start_clearance: float, max_steps: int) -> dict | None:
     setup = episode_setup(seed, start_clearance)
     if setup is None:
         return None
     world, start, goal = setup
+    fp = Footprint.square()
+    lower = VisibilityGraph(world, fp.inradius).shortest(start.position, goal)
     row = {"seed": seed, "world": world_to_dict(world), "start": [start.x, start.y, math.degrees(start.theta)],
-           "goal": goal.tolist()}
+           "goal": goal.tolist(), "optimum_lower": max(0.0, lower - GOAL_REACHED_M), "policy": policy}
     for mode in modes:
         t0 = time.perf_counter()
-        res = run_episode(world, start, goal, PlannerConfig(mode=mode, max_steps=40, oscillation_window=15))
-        row[mode] = {"status": res.status, "length": res.path_length, "steps": len(res.steps),
+        res = run_episode(world, start, goal, PlannerConfig(mode=mode, policy=policy, max_steps=max_steps,
+                                                            oscillation_window=15))
+        row[mode] = {"status": res.status, "reason": res.reason, "length": res.path_length, "steps": len(res.steps),
                      "seconds": time.perf_counter() - t0,
                      "certificates_valid": all(verify_certificate(c).valid for s in res.steps for c in s.certificates)}
     return row
 
 
 def main() -> None:
+    from tqdm import tqdm
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=1000)
-    ap.add_argument("--episodes", type=int, default=86)
-    ap.add_argument("--modes", default="raw", help="comma-separated: sound, raw, awgs")
-    ap.add_argument("--start-clearance", type=float, default=0.0)
-    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--seed", type=int, default=3000)
+    ap.add_argument("--episodes", type=int, default=100)
+    ap.add_argument("--modes", default="sound,paper", help="comma-separated: sound, paper (or raw), awgs")
+    ap.add_argument("--policy", default="memory", choices=["memory", "paper"])
+    ap.add_argument("--start-clearance", type=float, default=1.5)
+    ap.add_argument("--max-steps", type=int, default=40)
+    ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="campaign-out")
     args = ap.parse_args()
-    modes = tuple(args.modes.split(","))
+    modes = tuple(dict.fromkeys(Mode.parse(m, "modes").value for m in args.modes.split(",")))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     first_collision: dict[str, float] = {}
     rows = []
-    seeds = [args.seed + k for k in range(args.episodes)]
-    with ProcessPoolExecutor(max(1, args.workers)) as pool:
-        for row in pool.map(run_one, seeds, [modes] * len(seeds), [args.start_clearance] * len(seeds)):
-            if row is None:
-                continue
-            rows.append(row)
-            for mode in modes:
-                if row[mode]["status"] == "collided":
-                    first_collision.setdefault(mode, time.perf_counter() - t_start)
-                    doc = {"name": f"campaign seed {row['seed']} ({mode} collided)", "world": row["world"],
-                           "start": row["start"], "goal": row["goal"], "params": {"max_steps": 40, "mode": mode}}
-                    (out / f"collided_{mode}_{row['seed']}.json").write_text(json.dumps(doc, indent=1))
-                    print(f"seed {row['seed']}: {mode} collided after {row[mode]['steps']} steps; "
-                          f"all certificates valid: {row[mode]['certificates_valid']}", flush=True)
+    tasks = [(args.seed + k, modes, args.policy, args.start_clearance, args.max_steps) for k in range(args.episodes)]
+    for row in tqdm(run_tasks(run_one, tasks, workers=args.workers), total=len(tasks), unit="world"):
+        if row is None:
+            continue
+        rows.append(row)
+        for mode in modes:
+            if row[mode]["status"] == "collided":
+                first_collision.setdefault(mode, time.perf_counter() - t_start)
+                doc = {"name": f"campaign seed {row['seed']} ({mode} collided)", "world": row["world"],
+                       "start": row["start"], "goal": row["goal"],
+                       "params": {"max_steps": args.max_steps, "mode": mode, "policy": args.policy}}
+                (out / f"collided_{mode}_{row['seed']}.json").write_text(json.dumps(doc, indent=1))
+                tqdm.write(f"seed {row['seed']}: {mode} collided after {row[mode]['steps']} steps; "
+                           f"all certificates valid: {row[mode]['certificates_valid']}")
+    rows.sort(key=lambda r: r["seed"])
+    possible = [r for r in rows if math.isfinite(r["optimum_lower"])]
     both = [r for r in rows if all(r[m]["status"] == "reached" for m in modes)]
-    summary = {"episodes": len(rows), "seconds": time.perf_counter() - t_start, "start_clearance": args.start_clearance,
-               "modes": {m: {"statuses": dict(Counter(r[m]["status"] for r in rows)),
-                             "collided_with_valid_certificates": sum(r[m]["status"] == "collided"
-                                                                     and r[m]["certificates_valid"] for r in rows),
-                             "seconds_to_first_collision": first_collision.get(m),
-                             "mean_length_where_all_reached": float(np.mean([r[m]["length"] for r in both]))
-                             if both else None,
-                             "mean_seconds_per_episode": float(np.mean([r[m]["seconds"] for r in rows]))}
-                         for m in modes},
-               "episodes_all_reached": len(both)}
+    summary = {
+        "episodes": len(rows), "with_finite_lower_bound": len(possible), "seconds": time.perf_counter() - t_start,
+        "start_clearance": args.start_clearance, "max_steps": args.max_steps, "policy": args.policy,
+        "modes": {m: {"statuses": dict(Counter(r[m]["status"] for r in rows)),
+                      "reached_where_a_path_may_exist": sum(r[m]["status"] == "reached" for r in possible),
+                      "collided_with_valid_certificates": sum(r[m]["status"] == "collided"
+                                                              and r[m]["certificates_valid"] for r in rows),
+                      "seconds_to_first_collision": first_collision.get(m),
+                      "median_length_over_lower_bound": float(np.median(
+                          [r[m]["length"] / r["optimum_lower"] for r in rows
+                           if r[m]["status"] == "reached" and r["optimum_lower"] > 0] or [math.nan])),
+                      "mean_length_where_all_reached": float(np.mean([r[m]["length"] for r in both]))
+                      if both else None,
+                      "seconds_per_step": sum(r[m]["seconds"] for r in rows) / max(1, sum(r[m]["steps"] for r in rows))}
+                  for m in modes},
+        "episodes_all_reached": len(both)}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     (out / "episodes.jsonl").write_text("".join(json.dumps({k: v for k, v in r.items() if k != "world"}) + "\n"
                                                 for r in rows))

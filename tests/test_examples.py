@@ -19,3 +19,9 @@ def test_example_scene_file_solves(tmp_path):
 def test_strategy_worlds_example_draws(tmp_path):
     runpy.run_path(str(EXAMPLES / "strategy_worlds.py"), run_name="not_main")["main"](str(tmp_path / "w.png"))
     assert (tmp_path / "w.png").stat().st_size > 10_000
+
+
+def test_fov_width_example_runs_a_full_circle_episode():
+    one = runpy.run_path(str(EXAMPLES / "fov_width.py"), run_name="not_main")["one"]
+    row = one("convex", 0, 180.0)
+    assert row["status"] == "reached" and row["half_angle_deg"] == 180.0
