@@ -118,3 +118,17 @@ def test_a_full_circle_fov_has_no_duplicate_bearing_and_its_scan_leaves_no_seam_
     p2.sense(Pose(10, 10, 0))
     assert not p2.known.known[tuple(np.floor((np.array([7.0, 10.05]) - p2.known.origin) / p2.known.cell)
                                     .astype(int))]
+
+
+def test_the_summary_and_the_first_step_record_state_what_the_safety_claim_rests_on():
+    world = World((0, 0, 20, 20), ())
+    start = Pose(4, 10, 0)
+    sound = run_episode(world, start, [12, 10], PlannerConfig(max_steps=2, initial_free_radius=0.9))
+    stated = sound.summary()["assumptions"]
+    assert stated["start_region"] == {"centre_m": [4.0, 10.0], "radius_m": 0.9, "stated_by": "initial_free_radius"}
+    assert stated["sensor"]["min_width_m"] == 0.05 and stated["sensor"]["ray_gap_at_fov_radius_m"] < 0.05
+    assert sound.steps[0].to_dict()["assumptions"] == stated and sound.steps[1].assumptions is None
+    paper = run_episode(world, start, [12, 10], PlannerConfig(mode="paper", max_steps=1))
+    assert "sensed" in paper.summary()["assumptions"]["holds_if"]
+    assert PlannerConfig(mode="awgs").assumptions(start) == {"claim": "none (no safety filter)"}
+    assert PlannerConfig().assumptions(start)["start_region"]["radius_m"] == pytest.approx(2**0.5 / 2 + 0.3)

@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass, field
 from enum import StrEnum
 
-from ..core.footprint import Footprint
+from ..core.footprint import Footprint, Pose
 from ..core.known_free import SensorAssumption
 from ..errors import InvalidArgument
 from ..filter.api import DEFAULT_BACKEND, Backend
@@ -90,6 +90,27 @@ class PlannerConfig:
         if self.initial_free_radius is not None:
             return float(self.initial_free_radius)
         return self.footprint.circumradius + self.start_free_margin
+
+    def assumptions(self, start: Pose) -> dict:
+        """What the mode's safety claim rests on, stated for the summary and the step log (units in the keys).
+
+        Sound mode: the start region (a disc about the start, m) is free, and obstacles satisfy the sensor
+        assumption S(alpha, w) (``rawsafe.core.known_free``), under which a scan shows the cells between
+        neighbouring rays free.  Paper mode: the paper's conditions, sufficient only if everything inside
+        each ellipse was sensed (the counterexamples in ``property_tests/counterexamples`` break it).
+        AWGS: no claim."""
+        if self.mode == Mode.AWGS:
+            return {"claim": "none (no safety filter)"}
+        if self.mode == Mode.PAPER:
+            return {"claim": "the paper's: body corners inside successive ellipses with the level-set gap",
+                    "holds_if": "everything inside each ellipse was sensed"}
+        a = self.sensor_assumption
+        return {"claim": "every executed motion's swept body lies in cells shown free",
+                "start_region": {"centre_m": [start.x, start.y], "radius_m": self.start_region_radius,
+                                 "stated_by": "initial_free_radius" if self.initial_free_radius is not None
+                                 else "footprint circumradius + start_free_margin"},
+                "sensor": {"min_corner_angle_deg": math.degrees(a.min_corner_angle), "min_width_m": a.min_width,
+                           "ray_gap_at_fov_radius_m": 2 * self.fov.radius * math.sin(self.sensor_resolution / 2)}}
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, mode: Mode | str | None = None,

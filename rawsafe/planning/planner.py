@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -372,13 +372,17 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
     pose, traj, steps, length = start, [start], [], 0.0
     previous: Ellipse | None = None
 
+    assumptions = cfg.assumptions(start)
+
     def end(status: EpisodeStatus, reason: str, hit: Pose | None = None) -> EpisodeResult:
-        return EpisodeResult(status, reason, tuple(steps), tuple(traj), length, hit)
+        return EpisodeResult(status, reason, tuple(steps), tuple(traj), length, hit, assumptions)
 
     for k in range(cfg.max_steps):
         if math.hypot(*(planner.goal - pose.position)) <= cfg.goal_tolerance:
             return end(EpisodeStatus.REACHED, "within goal tolerance")
         cyc = planner.cycle(k, pose, previous)
+        if k == 0:
+            cyc = replace(cyc, record=replace(cyc.record, assumptions=assumptions))
         steps.append(cyc.record)
         if on_step:
             on_step(cyc.record)

@@ -42,7 +42,8 @@ class Stopwatch:
 class StepRecord:
     """One planning cycle: the pose (m, m, rad), the cloud size, the chosen waypoint, the certified
     Delta-T (s), the world-frame ellipse, the solver report, whether the robot moved on a safe verdict,
-    every certificate, per-stage milliseconds, a note, and (sound mode) the known-free check."""
+    every certificate, per-stage milliseconds, a note, (sound mode) the known-free check, and (first
+    record) the assumptions the episode's safety claim rests on."""
 
     step: int
     pose: tuple[float, float, float]
@@ -57,6 +58,7 @@ class StepRecord:
     note: str = ""
     #: sound mode: the known-free check of the executed motion (``Check.to_dict()``)
     known_free: dict | None = None
+    assumptions: dict | None = None
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)
@@ -75,6 +77,8 @@ class EpisodeResult:
     trajectory: tuple[Pose, ...]
     path_length: float
     collision_pose: Pose | None = None
+    #: what the safety claim rests on (``PlannerConfig.assumptions``)
+    assumptions: dict | None = None
 
     def summary(self) -> dict:
         times = [sum(s.timings_ms.values()) for s in self.steps]
@@ -83,4 +87,4 @@ class EpisodeResult:
                 else list(self.collision_pose.as_tuple()),
                 "step_ms_mean": float(np.mean(times)) if times else 0.0,
                 "step_ms_sd": float(np.std(times)) if times else 0.0,
-                "all_steps_certified": all(s.safe for s in self.steps)}
+                "all_steps_certified": all(s.safe for s in self.steps), "assumptions": self.assumptions}
