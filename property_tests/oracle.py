@@ -8,12 +8,16 @@ turn ends at tan of an irrational angle, bracketed in 60-digit interval arithmet
 A decision is ``True`` (the condition holds), ``False`` (it fails), or ``None`` only when a crossing
 lies within the bracket's width (1e-55) of the end of an arc.
 
+For the swept-region check it is a falsifier: its own kinematics, sampled and refined, measure how deep
+a body vertex gets into a cell; depth > 0 proves the body meets it.
+
 What it decides is the driven motion: an arc of the exact angle L / rho about the recorded centre, not
 the monitor's (covering) checked arc.  Everything is decided on the doubles the monitor recorded.
 """
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import mpmath
@@ -167,3 +171,50 @@ def covers(geometry, length: float, radius: float) -> bool:
     if geometry.pieces == 4 and geometry.half_tan == 1.0:
         return True                   # four exact quarter turns: the whole circle
     return bool(mpmath.iv.mpf(geometry.half_tan) >= mpmath.iv.tan(theta / (2 * geometry.pieces)).b)
+
+
+# ------------------------------------------------------------------ swept body against a cell (falsifier)
+def _body_at(local: np.ndarray, motion, s: float) -> np.ndarray:
+    """The body's vertices (k, 2) after driving ``s`` metres of ``motion``, from its recorded fields
+    (start pose, gear, steer, radius) -- this module's own kinematics, not the motion's ``pose_at``."""
+    x0, y0, th0 = motion.start.x, motion.start.y, motion.start.theta
+    if hasattr(motion, "steer"):
+        rho = motion.turning_radius
+        cx, cy = x0 - motion.steer * rho * np.sin(th0), y0 + motion.steer * rho * np.cos(th0)
+        phi = motion.gear * motion.steer * s / rho
+        x = cx + np.cos(phi) * (x0 - cx) - np.sin(phi) * (y0 - cy)
+        y = cy + np.sin(phi) * (x0 - cx) + np.cos(phi) * (y0 - cy)
+        th = th0 + phi
+    else:
+        x, y, th = x0 + motion.gear * s * np.cos(th0), y0 + motion.gear * s * np.sin(th0), th0
+    rot = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+    return local @ rot.T + np.array([x, y])
+
+
+def deepest_vertex_in_cell(local: np.ndarray, motion, lower_left, size: float, samples: int = 3000) -> float:
+    """How deep (m) some body vertex gets inside the square cell [lower_left, lower_left + size]^2 while
+    driving ``motion``: max over sampled s and vertices of the distance to the cell's boundary, refined by
+    golden-section search about the best sample (negative: outside).  A lower bound of the true depth, so
+    depth > 0 proves the body meets the cell -- a falsifier, it never proves a motion clear."""
+    lo = np.asarray(lower_left, float)
+
+    def depth(s: float) -> np.ndarray:
+        v = _body_at(local, motion, s)
+        return np.minimum(np.minimum(v - lo, lo + size - v)[:, 0], np.minimum(v - lo, lo + size - v)[:, 1])
+
+    grid = np.linspace(0.0, motion.length, samples + 1)
+    table = np.array([depth(s) for s in grid])                         # (samples + 1, k)
+    best = float(table.max())
+    step = motion.length / samples
+    for vertex in range(table.shape[1]):
+        k = int(np.argmax(table[:, vertex]))
+        a, b = max(0.0, grid[k] - step), min(motion.length, grid[k] + step)
+        golden = (math.sqrt(5) - 1) / 2
+        for _ in range(60):
+            c, d = b - golden * (b - a), a + golden * (b - a)
+            if depth(c)[vertex] >= depth(d)[vertex]:
+                b = d
+            else:
+                a = c
+        best = max(best, float(depth(0.5 * (a + b))[vertex]))
+    return best

@@ -2,9 +2,10 @@
 
     python3 property_tests/oracle_campaign.py --examples 20000 --workers 2 --seed 0 --out docs/campaigns
 
-Each worker runs hypothesis over the four case strategies (step, transition, motion, chain) with its
-own seed; the tallies are summed and printed (checks, point/matrix flags, motion checks,
-safe_duration calls, certificates verified and mutated, and every kind of violation) and written to
+Each worker runs hypothesis over the five case strategies (step, transition, motion, chain, sweep) with
+its own seed; the tallies are summed and printed (checks, point/matrix flags, motion checks,
+safe_duration calls, certificates verified and mutated, swept-region and clear_duration checks, and
+every kind of violation) and written to
 ``OUT/oracle-campaign.json``.  Exit 1 when any violation was counted.
 """
 
@@ -34,7 +35,8 @@ def run(kind: str, examples: int, seed: int) -> dict:
     strategy, body = {"step": (p.step_cases(), p.run_step_case),
                       "transition": (p.transition_cases(), p.run_transition_case),
                       "motion": (p.motion_cases(), p.run_motion_case),
-                      "chain": (p.chain_cases(), p.run_chain_case)}[kind]
+                      "chain": (p.chain_cases(), p.run_chain_case),
+                      "sweep": (p.sweep_cases(), p.run_sweep_case)}[kind]
     tally: Counter = Counter()
 
     @settings(max_examples=examples, database=None, deadline=None, phases=[Phase.generate],
@@ -63,8 +65,8 @@ def main(argv: list[str] | None = None) -> int:
 
     from rawsafe.parallel import process_pool
 
-    kinds = ("step", "transition", "motion", "chain")
-    shares = {"step": 4, "transition": 2, "motion": 1, "chain": 1}      # motions cost ~40 x a step case
+    kinds = ("step", "transition", "motion", "chain", "sweep")
+    shares = {"step": 4, "transition": 2, "motion": 1, "chain": 1, "sweep": 1}   # motions cost ~40 x a step case
     tasks = [(k, max(1, args.examples * shares[k] // 2), args.seed + 1000 * i + w)
              for i, k in enumerate(kinds) for w in range(args.workers)]
     t0 = time.time()
@@ -75,7 +77,8 @@ def main(argv: list[str] | None = None) -> int:
             bar.update()
     seconds = time.time() - t0
     total["all checks"] = total["point and matrix flags"] + total["motion checks"] + \
-        total["safe_duration calls"] + total["certificates verified"] + total["mutated certificates"]
+        total["safe_duration calls"] + total["certificates verified"] + total["mutated certificates"] + \
+        total["swept-region checks"] + total["clear_duration calls"]
     summary = {"command": " ".join(["python3 property_tests/oracle_campaign.py", *(argv or sys.argv[1:])]),
                "seconds": round(seconds, 1), "tally": dict(sorted(total.items()))}
     out = Path(args.out)

@@ -4,9 +4,12 @@ Strategies put a body vertex or an obstacle point within a few ulps of the level
 equal I plus a rank-one term give or take ulps, scale coefficients into the subnormal range, tune the
 maximum of f along a motion to 1e-15 of 0 on either side, drive arcs whose half-angle tangent is
 near 1 (1 to 7 quarter turns) or along which a vertex stays exactly on f = 0, join motions with gaps,
-and mutate real certificates.  Each case returns a tally; the properties assert that no verdict is a
-false "safe", that point checks are exact both ways, that safe_duration never exceeds the first
-crossing and stays within its tolerance of it, and that no unsafe or malformed certificate verifies.
+mutate real certificates, and place an unknown cell so that the body's extreme point along a motion
+reaches 3 nm to 1 cm into it (or stops short of it) for the sound mode's swept-region check.  Each
+case returns a tally; the properties assert that no verdict is a false "safe", that point checks are
+exact both ways, that safe_duration never exceeds the first crossing and stays within its tolerance of
+it, that no unsafe or malformed certificate verifies, and that no motion (or clear_duration prefix)
+passed as clear drives a body vertex into an unknown cell.
 
 ``python3 property_tests/oracle_campaign.py`` runs the same cases as a large campaign and prints the
 counts (README, "Rigorous arithmetic").
@@ -182,6 +185,18 @@ def chain_cases(draw):
     return e, fp, [a, b], gap
 
 
+@st.composite
+def sweep_cases(draw):
+    """A motion, and one unknown cell (0.1 m) placed so that the body's extreme point along the motion, in
+    one of the four axis directions, reaches delta into it (delta < 0: stops that short of it)."""
+    fp, pose = draw(footprints_and_poses())
+    m = draw(motions_at(pose))
+    assume(m.length <= 200.0)
+    axis, sign = draw(st.sampled_from([0, 1])), draw(st.sampled_from([1, -1]))
+    delta = draw(st.sampled_from([1e-2, 1e-4, 1e-6, 3e-9, 0.0, -1e-9, -1e-7, -1e-4, -1e-2]))
+    return fp, m, axis, sign, delta, draw(st.floats(0.05, 0.95, **_finite))
+
+
 # ----------------------------------------------------------------------------------------- the cases
 def _compare(tally: Counter, checks, truth: dict[str, bool], flags: int) -> None:
     tally["point and matrix flags"] += flags
@@ -245,6 +260,45 @@ def run_chain_case(case) -> Counter:
     if v.check("motion_continuous").passed != (actual <= CONTINUITY_M):
         tally["continuity misjudged"] += 1
     _certificate_cases(tally, v, lambda cert: _motion_claim_holds(cert))
+    return tally
+
+
+#: a body vertex this deep (m) inside an unknown cell is a collision with unknown space: far above the
+#: kinematics' float error at 9 km (~1e-11 m)
+SWEEP_DEPTH_M = 1e-9
+
+
+def run_sweep_case(case) -> Counter:
+    from rawsafe.core.known_free import KnownFree
+
+    fp, m, axis, sign, delta, along = case
+    tally = Counter()
+    cell = 0.1
+    pts = np.vstack([oracle._body_at(fp.vertices, m, s) for s in np.linspace(0.0, m.length, 2001)])
+    extreme = pts[int(np.argmax(sign * pts[:, axis]))]
+    lower = np.empty(2)
+    lower[axis] = extreme[axis] - delta if sign > 0 else extreme[axis] + delta - cell
+    lower[1 - axis] = extreme[1 - axis] - along * cell
+    index = np.ceil((lower - pts.min(axis=0) + 1.5) / cell).astype(int)
+    origin = lower - index * cell
+    size = np.ceil((pts.max(axis=0) + 1.5 - origin) / cell) * cell
+    known = KnownFree((origin[0], origin[1], origin[0] + size[0], origin[1] + size[1]), cell)
+    known.known[:] = True
+    known.known[index[0], index[1]] = False
+    corner = [float(Fraction(float(known.origin[k])) + int(index[k]) * Fraction(cell)) for k in (0, 1)]
+    depth = oracle.deepest_vertex_in_cell(fp.vertices, m, corner, cell)
+    tally["swept-region checks"] += 1
+    passed = known.motion_clear(fp, [m]).passed
+    if passed and depth > SWEEP_DEPTH_M:
+        tally["false safe"] += 1
+        tally["false safe: swept region"] += 1
+    elif not passed and delta <= -1e-2:
+        tally["conservative (swept region, cell 1 cm away)"] += 1
+    T, kept, check = known.clear_duration(fp, [m], t_max=m.length)
+    tally["clear_duration calls"] += 1
+    if check.passed and max(oracle.deepest_vertex_in_cell(fp.vertices, k, corner, cell) for k in kept) > SWEEP_DEPTH_M:
+        tally["false safe"] += 1
+        tally["false safe: clear_duration"] += 1
     return tally
 
 
@@ -405,3 +459,8 @@ def test_motion_checks_and_safe_duration_agree_with_the_oracle(case):
 @given(chain_cases())
 def test_continuity_is_decided_and_re_decided(case):
     _no_violation(run_chain_case(case))
+
+
+@given(sweep_cases())
+def test_no_passed_swept_region_reaches_into_an_unknown_cell(case):
+    _no_violation(run_sweep_case(case))
