@@ -6,12 +6,13 @@
 Each episode: a 20 x 20 m world with 3-11 random boxes (0.2-4 m sides) and discs (radius 0.3-1.5 m),
 so the sound mode's sensor assumption S(20 deg, 5 cm) holds; a start whose nearest obstacle is at
 least ``--start-clearance`` away (0 = only collision-free), a free goal at least 6 m away, at most
-``--max-steps`` steps.  A path exists at most where the visibility-graph lower bound
-(rawsafe.experiments.visibility, the body's inscribed disc) is finite; the summary counts the goals
-reached among those worlds.  Every collision is written as a scenario file that ``rawsafe run FILE``
-replays, and the summary (per mode: statuses, collisions, whether every certificate was valid, path
-lengths on the episodes every mode reached, the time to the first collision) goes to
-``OUT/summary.json``, the episodes to ``OUT/episodes.jsonl``.
+``--max-steps`` steps.  A path exists where OMPL's Informed RRT* (extra ``experiments``; 2000
+iterations, the path re-checked every 1 cm in ground truth) finds one, or where some mode reached the
+goal; the visibility-graph lower bound (the body's inscribed disc) to the goal point is recorded too.
+Every collision is written as a scenario file that ``rawsafe run FILE`` replays; the summary (per
+mode: statuses, goals reached among the worlds with a known path, collisions, whether every
+certificate was valid, path lengths, the time to the first collision) goes to ``OUT/summary.json``,
+the episodes to ``OUT/episodes.jsonl``.
 """
 
 from __future__ import annotations
@@ -61,7 +62,8 @@ def episode_setup(seed: int, start_clearance: float):
     return None
 
 
-def run_one(seed: int, modes: tuple[str, ...], policy: str, start_clearance: float, max_steps: int) -> dict | None:
+def run_one(seed: int, modes: tuple[str, ...], policy: str, start_clearance: float, max_steps: int,
+            ompl: bool) -> dict | None:
     setup = episode_setup(seed, start_clearance)
     if setup is None:
         return None
@@ -70,6 +72,12 @@ def run_one(seed: int, modes: tuple[str, ...], policy: str, start_clearance: flo
     lower = VisibilityGraph(world, fp.inradius).shortest(start.position, goal)
     row = {"seed": seed, "world": world_to_dict(world), "start": [start.x, start.y, math.degrees(start.theta)],
            "goal": goal.tolist(), "optimum_lower": max(0.0, lower - GOAL_REACHED_M), "policy": policy}
+    if ompl:
+        from rawsafe.experiments.baselines import optimum_upper_bound, set_seed
+
+        set_seed(seed)
+        upper = optimum_upper_bound(world, fp, start, goal)
+        row["optimum_upper"] = upper.length if upper.solved else math.inf
     for mode in modes:
         t0 = time.perf_counter()
         res = run_episode(world, start, goal, PlannerConfig(mode=mode, policy=policy, max_steps=max_steps,
@@ -92,15 +100,23 @@ def main() -> None:
     ap.add_argument("--max-steps", type=int, default=40)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="campaign-out")
+    ap.add_argument("--no-ompl", action="store_true", help="skip the OMPL path that shows a path exists")
     args = ap.parse_args()
+    ompl = not args.no_ompl
+    if ompl:
+        from rawsafe._extras import require
+
+        require("experiments")
     modes = tuple(dict.fromkeys(Mode.parse(m, "modes").value for m in args.modes.split(",")))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
     first_collision: dict[str, float] = {}
     rows = []
-    tasks = [(args.seed + k, modes, args.policy, args.start_clearance, args.max_steps) for k in range(args.episodes)]
-    for row in tqdm(run_tasks(run_one, tasks, workers=args.workers), total=len(tasks), unit="world"):
+    tasks = [(args.seed + k, modes, args.policy, args.start_clearance, args.max_steps, ompl)
+             for k in range(args.episodes)]
+    fresh = {"max_tasks_per_child": 1} if ompl else {}    # OMPL's seed can be set once per process
+    for row in tqdm(run_tasks(run_one, tasks, workers=args.workers, **fresh), total=len(tasks), unit="world"):
         if row is None:
             continue
         rows.append(row)
@@ -114,13 +130,16 @@ def main() -> None:
                 tqdm.write(f"seed {row['seed']}: {mode} collided after {row[mode]['steps']} steps; "
                            f"all certificates valid: {row[mode]['certificates_valid']}")
     rows.sort(key=lambda r: r["seed"])
-    possible = [r for r in rows if math.isfinite(r["optimum_lower"])]
+    possible = [r for r in rows if math.isfinite(r.get("optimum_upper", math.inf))
+                or any(r[m]["status"] == "reached" for m in modes)]
     both = [r for r in rows if all(r[m]["status"] == "reached" for m in modes)]
     summary = {
-        "episodes": len(rows), "with_finite_lower_bound": len(possible), "seconds": time.perf_counter() - t_start,
+        "episodes": len(rows), "with_a_known_path": len(possible),
+        "with_finite_lower_bound": sum(math.isfinite(r["optimum_lower"]) for r in rows),
+        "seconds": time.perf_counter() - t_start,
         "start_clearance": args.start_clearance, "max_steps": args.max_steps, "policy": args.policy,
         "modes": {m: {"statuses": dict(Counter(r[m]["status"] for r in rows)),
-                      "reached_where_a_path_may_exist": sum(r[m]["status"] == "reached" for r in possible),
+                      "reached_where_a_path_is_known": sum(r[m]["status"] == "reached" for r in possible),
                       "collided_with_valid_certificates": sum(r[m]["status"] == "collided"
                                                               and r[m]["certificates_valid"] for r in rows),
                       "seconds_to_first_collision": first_collision.get(m),
