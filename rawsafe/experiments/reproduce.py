@@ -291,7 +291,7 @@ def report(out: str | Path) -> Path:
                 for st in STAGES) + " |")
             for r in mine:
                 if r["status"] != "reached":
-                    reasons.setdefault(planner, Counter())[f"{r['status']}: {r['reason']}"] += 1
+                    reasons.setdefault(planner, Counter())[f"{r['status']}: {_short(r['reason'])}"] += 1
         _plot_lengths(table, planners, name, out / f"{name}_lengths.png")
         _plot_samples(rows, planners[0] if planners else None, name, out / f"{name}_trajectories.png")
     why = ["| planner | how an episode ended without reaching the goal | episodes |", "|---|---|---|"]
@@ -301,6 +301,13 @@ def report(out: str | Path) -> Path:
     md.write_text("\n".join(lines + ["", "Episodes that did not reach the goal:", ""] + why
                             + ["", "Time per step by stage (ms, mean over all steps):", ""] + stages) + "\n")
     return md
+
+
+def _short(reason: str, width: int = 90) -> str:
+    """A stop reason's first clause ("SolverFailed: no back-end returned a certified ellipse"), at most
+    ``width`` characters: the back-end attempts that follow are in the CSV."""
+    head = ": ".join(reason.split(": ")[:2])
+    return head if len(head) <= width else head[:width - 1] + "…"
 
 
 def _max_median(values) -> str:
