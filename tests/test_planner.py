@@ -132,3 +132,17 @@ def test_the_summary_and_the_first_step_record_state_what_the_safety_claim_rests
     assert "sensed" in paper.summary()["assumptions"]["holds_if"]
     assert PlannerConfig(mode="awgs").assumptions(start) == {"claim": "none (no safety filter)"}
     assert PlannerConfig().assumptions(start)["start_region"]["radius_m"] == pytest.approx(2**0.5 / 2 + 0.3)
+
+
+@pytest.mark.parametrize("policy", ["paper", "memory"])
+def test_stage_timings_do_not_nest(policy):
+    from rawsafe.planning.planner import Planner
+    from rawsafe.planning.records import Stopwatch
+
+    sc = load_scenario(default_scenario_path())
+    planner = Planner(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "paper", policy))
+    rec = planner.cycle(0, sc.start, None).record       # a nested stage raises
+    assert {"sensing", "sdp", "policy", "path"} <= set(rec.timings_ms)
+    watch = Stopwatch()
+    with pytest.raises(RuntimeError, match="inside"), watch.stage("policy"), watch.stage("features"):
+        pass

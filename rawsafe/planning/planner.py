@@ -158,8 +158,7 @@ class Planner:
                     if goal_in_fov:
                         feasible = np.append(feasible, filtered.result.ellipse(goal_local) < 0)
                     note = filtered.note
-            with watch.stage("policy"):
-                order = self.choose(pose, scan, candidates, goal_local, feasible, watch)
+            order = self.choose(pose, scan, candidates, goal_local, feasible, watch)
             waypoint, dt, executed, verdict, kf = self.first_certified(pose, candidates, order, goal_in_fov,
                                                                        filtered, watch)
         except _Stop as stop:
@@ -238,11 +237,13 @@ class Planner:
         if cfg.policy == PolicyKind.PAPER:
             with watch.stage("features"):
                 phi = features(candidates, scan.points, goal_local, cfg.fov.radius)
-            j = self.policy.choose(phi, feasible)
+            with watch.stage("policy"):
+                j = self.policy.choose(phi, feasible)
             if j is None:
                 raise _Stop("no feasible waypoint")
             return np.array([j])
-        order = self.memory.rank(self.nav, pose.to_world(candidates), pose.position, pose.theta, feasible).order
+        with watch.stage("policy"):
+            order = self.memory.rank(self.nav, pose.to_world(candidates), pose.position, pose.theta, feasible).order
         if cfg.mode == Mode.PAPER:          # the robot moves only inside the ellipse: no waypoint outside it
             order = order[feasible[order]]
         if not len(order):

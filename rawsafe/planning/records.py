@@ -24,17 +24,22 @@ class EpisodeStatus(StrEnum):
 
 
 class Stopwatch:
-    """Milliseconds per named stage of one planning cycle (``with watch.stage("sdp"): ...``)."""
+    """Milliseconds per named stage of one planning cycle (``with watch.stage("sdp"): ...``).  Stages do
+    not nest (a stage inside another would be counted twice in the cycle's total)."""
 
     def __init__(self) -> None:
         self.ms: dict[str, float] = {}
+        self._open: str | None = None
 
     @contextmanager
     def stage(self, name: str) -> Iterator[None]:
-        t0 = time.perf_counter()
+        if self._open is not None:
+            raise RuntimeError(f"stage {name!r} started inside stage {self._open!r}")
+        self._open, t0 = name, time.perf_counter()
         try:
             yield
         finally:
+            self._open = None
             self.ms[name] = self.ms.get(name, 0.0) + (time.perf_counter() - t0) * 1e3
 
 
