@@ -56,7 +56,8 @@ def plot_filter(scene: LocalScene, result: FilterResult, path: str | Path, *, ti
 
 
 def plot_episode(world, result, path: str | Path, *, goal=None, fov=None, every: int = 5, title: str = "") -> Path:
-    """PNG of an episode: obstacles, trajectory, the 0-level ellipses and the FOV every ``every`` steps."""
+    """PNG of an episode: obstacles, the cells known free at the end (when the episode kept a known-free
+    map), trajectory, the 0-level ellipses and the FOV every ``every`` steps."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -64,6 +65,15 @@ def plot_episode(world, result, path: str | Path, *, goal=None, fov=None, every:
 
     fig, ax = plt.subplots(figsize=(8, 6), dpi=120)
     x0, y0, x1, y1 = world.bounds
+    known = getattr(result, "known_free", None)
+    if known is not None:
+        from matplotlib.colors import ListedColormap
+
+        gx, gy = known.origin
+        extent = (gx, gx + known.cell * known.known.shape[0], gy, gy + known.cell * known.known.shape[1])
+        ax.imshow(np.where(known.known.T, 1.0, np.nan), origin="lower", extent=extent, interpolation="nearest",
+                  cmap=ListedColormap(["#b7e4c7"]), alpha=0.8, zorder=0)
+        ax.plot([], [], "s", color="#b7e4c7", ms=8, label="known free at the end")
     draw_world(ax, world)
     for k, s in enumerate(result.steps):
         if s.ellipse is not None and not k % every:

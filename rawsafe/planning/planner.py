@@ -376,7 +376,7 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
     assumptions = cfg.assumptions(start)
 
     def end(status: EpisodeStatus, reason: str, hit: Pose | None = None) -> EpisodeResult:
-        return EpisodeResult(status, reason, tuple(steps), tuple(traj), length, hit, assumptions)
+        return EpisodeResult(status, reason, tuple(steps), tuple(traj), length, hit, assumptions, planner.known)
 
     for k in range(cfg.max_steps):
         if math.hypot(*(planner.goal - pose.position)) <= cfg.goal_tolerance:

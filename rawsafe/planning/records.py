@@ -84,6 +84,8 @@ class EpisodeResult:
     collision_pose: Pose | None = None
     #: what the safety claim rests on (``PlannerConfig.assumptions``)
     assumptions: dict | None = None
+    #: the known-free map at the end (sound mode and the memory policy; not serialised)
+    known_free: object | None = None
 
     def summary(self) -> dict:
         times = [sum(s.timings_ms.values()) for s in self.steps]
