@@ -155,8 +155,10 @@ STAGES = ("sensing", "features", "sdp", "monitor", "policy", "path", "delta_t")
 
 
 def bench_planner() -> str:
-    """Per-stage medians of every planning cycle of one episode on the default world: sound, paper-faithful
-    RAW (also with the previous cycle's ellipse as warm start) and AWGS."""
+    """Per-stage medians of every planning cycle of one episode on the default world: the sound mode (memory
+    policy), the paper-faithful RAW (paper mode and agent; also with the previous cycle's ellipse as warm
+    start), the paper mode with the memory policy, and AWGS.  ``delta_t`` holds the sound mode's swept-region
+    search, ``policy`` the memory policy's ranking and manoeuvre search."""
     import dataclasses
 
     from ..io.scenario import default_scenario_path, load_scenario
@@ -166,9 +168,11 @@ def bench_planner() -> str:
     lines = ["| planning cycle (default world) | steps | " + " | ".join(STAGES) + " | total median ms | total p95 ms |",
              "|---|---:|" + "---:|" * (len(STAGES) + 2)]
     totals = {}
-    for label, mode, warm in (("sound", "sound", False), ("raw", "raw", False), ("raw, warm start", "raw", True),
-                              ("awgs", "awgs", False)):
-        cfg = dataclasses.replace(PlannerConfig.from_scenario(sc, mode), warm_start=warm)
+    for label, mode, policy, warm in (("sound", "sound", "memory", False), ("RAW", "paper", "paper", False),
+                                      ("RAW, warm start", "paper", "paper", True),
+                                      ("paper mode, memory policy", "paper", "memory", False),
+                                      ("AWGS", "awgs", "paper", False)):
+        cfg = dataclasses.replace(PlannerConfig.from_scenario(sc, mode, policy), warm_start=warm)
         res = run_episode(sc.world, sc.start, sc.goal, cfg)
         per = {k: [s.timings_ms.get(k, 0.0) for s in res.steps] for k in STAGES}
         tot = [sum(s.timings_ms.values()) for s in res.steps]
@@ -176,9 +180,9 @@ def bench_planner() -> str:
         lines.append(f"| {label} ({res.status}) | {len(res.steps)} | "
                      + " | ".join(f"{np.median(per[k]):.1f}" for k in STAGES)
                      + f" | {np.median(tot):.1f} | {np.percentile(tot, 95):.1f} |")
-    warm = totals["raw, warm start"] / totals["raw"]
-    lines.append(f"RAW / AWGS cycle time (same run): {totals['raw'] / totals['awgs']:.1f}x, sound / RAW "
-                 f"{totals['sound'] / totals['raw']:.1f}x, warm / cold start {warm:.2f}x; "
+    warm = totals["RAW, warm start"] / totals["RAW"]
+    lines.append(f"RAW / AWGS cycle time (same run): {totals['RAW'] / totals['AWGS']:.1f}x, sound / RAW "
+                 f"{totals['sound'] / totals['RAW']:.1f}x, warm / cold start {warm:.2f}x; "
                  "the paper reports 98.36 +- 8.68 ms per RAW step (MATLAB/CVX).")
     return "\n".join(lines)
 
