@@ -1,5 +1,6 @@
 """Sound mode: sensed-free cells are free, the frontier check is exact, and the planner stays in known space."""
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -116,6 +117,7 @@ def test_sound_mode_avoids_the_unseen_wall_that_the_paper_mode_hits():
 
 
 def test_sound_mode_refuses_a_start_whose_assumed_free_disc_is_not_free():
-    sc = load_scenario(COUNTEREXAMPLES / "reverse_into_unseen.json")
+    sc = load_scenario(COUNTEREXAMPLES / "reverse_into_unseen.json")   # the file states a smaller region
+    default = dataclasses.replace(sc, params={k: v for k, v in sc.params.items() if k != "initial_free_radius"})
     with pytest.raises(InvalidArgument, match="start_free_margin: the assumed free start disc"):
-        run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "sound"))
+        run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(default, "sound"))

@@ -146,3 +146,21 @@ def test_stage_timings_do_not_nest(policy):
     watch = Stopwatch()
     with pytest.raises(RuntimeError, match="inside"), watch.stage("policy"), watch.stage("features"):
         pass
+
+
+def test_a_manoeuvre_cut_short_is_not_continued_from_where_it_would_have_ended():
+    # corridors pair 11: at step 3 the certified prefix of a manoeuvre stops inside its first motion; the
+    # rest of the manoeuvre started 29 cm away, and the robot jumped there (the chain check catches it)
+    import dataclasses
+
+    from rawsafe.core.motion import ArcMotion, LineMotion
+    from rawsafe.experiments.suites import build_suite
+    from rawsafe.planning.planner import _rest_of_plan
+    from rawsafe.testing.properties import episode_property
+
+    a = LineMotion(Pose(0, 0, 0), 0.3)
+    b = ArcMotion(a.end, 0.3, 1, 1, 1.0)
+    assert _rest_of_plan([a, b], [a]) == [b] and _rest_of_plan([a, b], [a.truncated(0.2)]) == []
+    sc = build_suite("corridors").scenario(11)
+    violations, summary = episode_property(dataclasses.replace(sc, params={**sc.params, "max_steps": 8}))
+    assert violations == [], violations

@@ -1,8 +1,8 @@
-"""Space the robot has sensed free, and the exact check that an ellipse stays inside it (sound mode).
+"""Space the robot has sensed free, and the exact checks that a motion (or an ellipse) stays inside it.
 
 The paper's guarantee needs every obstacle inside an ellipse to have been sensed
 (H1 in proofs/overlap.py); a limited FOV breaks it (property_tests/counterexamples).
-Sound mode instead keeps the ellipse inside space known to be free:
+The sound mode instead keeps the body inside space known to be free:
 
 * **Sensor assumption S(alpha, w).**  Each ray reports the distance to the first obstacle
   along it (or none within range).  Obstacles are unions of convex pieces (polygons with
@@ -15,18 +15,22 @@ Sound mode instead keeps the ellipse inside space known to be free:
   (d - depth / cos(dphi/2)) cos(dphi/2) inside the wedge is free.
 * **Known cells.**  A grid of square cells; a cell becomes known free when it lies inside
   such a sector (its corners' bearing span within one run of wedges, its farthest corner
-  inside the smallest radius of that run), or inside the initial free disc (the paper's
+  inside the smallest radius of that run), or inside the initial free region (the paper's
   "feasible start", stated by the user).  Cells never become unknown again.
-* **Frontier.**  Unknown cells with a known neighbour (8-neighbourhood; the grid's outer
-  ring stays unknown).  An ellipse {f <= 0} that contains a known point and meets no
-  closed frontier cell lies inside the known cells: a path inside it from the known point
-  to an unknown cell would first enter an unknown cell next to a known one.
-* **The check** (``ellipse_clear``): for every frontier cell in the ellipse's bounding box,
-  the ellipse's centre is not in the cell and f > 0 on its four edges, decided in
-  rational arithmetic where floats are not conclusive.
+* **The motion check** (``motion_clear``, check ``motion_in_known_free``; the sound mode's):
+  the region the body sweeps along the motion, covered by convex polygons with exact vertices
+  (rawsafe.core.sweep, proofs/swept_region.py), meets no unknown cell, decided by exact separating
+  axes where a float filter with an error bound cannot.  Known cells tile the plane, so the body
+  stays in known-free space.  ``clear_duration`` finds the longest clear prefix.
+* **The ellipse check** (``ellipse_clear``, check ``inside_known_free``; for a planner that keeps the
+  paper's argument): an ellipse {f <= 0} that contains a known point and meets no closed frontier
+  cell (unknown, with a known neighbour) lies inside the known cells -- a path inside it from the
+  known point to an unknown cell would first enter a frontier cell.  For every frontier cell in
+  the ellipse's bounding box: the centre is not in the cell and f > 0 on its four edges, in
+  rationals where floats are not conclusive.
 
 Cell membership is decided in floats with a margin (``MARGIN_M``) far above their
-rounding error; the ellipse check is exact.  numpy and the standard library only.
+rounding error; both checks are exact.  numpy and the standard library only.
 """
 
 from __future__ import annotations

@@ -120,7 +120,17 @@ class ArcMotion:
 Motion = LineMotion | ArcMotion
 
 
+def motion_from_dict(d: dict) -> Motion:
+    """The motion ``motion_to_dict`` wrote (floats: metres, radians)."""
+    start = Pose(*d["start"])
+    if d["kind"] == "line":
+        return LineMotion(start, d["length"], d["gear"])
+    return ArcMotion(start, d["length"], d["gear"], d["steer"], d["turning_radius"])
+
+
 def motion_to_dict(m: Motion) -> dict:
+    """A motion as JSON-ready numbers: kind, start pose (m, m, rad), length (m), gear, and for an arc steer
+    and turning radius (m)."""
     base = {"start": list(m.start.as_tuple()), "length": m.length, "gear": m.gear}
     if isinstance(m, LineMotion):
         return {"kind": "line", **base}

@@ -28,7 +28,7 @@ from ..core.checks import Verdict, check_step, check_transition
 from ..core.ellipse import Ellipse
 from ..core.footprint import Pose
 from ..core.known_free import KnownFree
-from ..core.motion import ArcMotion, LineMotion, Motion
+from ..core.motion import ArcMotion, LineMotion, Motion, motion_to_dict
 from ..core.motion_check import safe_duration
 from ..errors import InfeasibleScene, InvalidArgument, SolverFailed
 from ..filter.api import safety_filter
@@ -161,6 +161,8 @@ class Planner:
             order = self.choose(pose, scan, candidates, goal_local, feasible, watch)
             waypoint, dt, executed, verdict, kf = self.first_certified(pose, candidates, order, goal_in_fov,
                                                                        filtered, watch)
+            if not _chained(pose, executed):
+                raise _Stop("the motion to drive does not start where the robot is (planner error)")
         except _Stop as stop:
             filtered = stop.filtered or filtered
             rec = StepRecord(**base, waypoint=None, dt=0.0,
@@ -176,7 +178,8 @@ class Planner:
                          ellipse=None if filtered is None else filtered.ellipse.to_dict(),
                          solve=None if filtered is None else filtered.result.report.to_dict(),
                          safe=True, certificates=tuple(certs), note=note,
-                         known_free=None if kf is None else kf.to_dict())
+                         known_free=None if kf is None else kf.to_dict(),
+                         motions=tuple(motion_to_dict(m) for m in executed))
         self.driven.append(list(executed))
         return Cycle(rec, tuple(executed), None if filtered is None else filtered.ellipse, "")
 
@@ -261,7 +264,7 @@ class Planner:
         cfg = self.config
         if self.plan:
             found = self._certified(self.plan, filtered, watch)
-            self.plan = self.plan[len(found[2]):] if found is not None else []
+            self.plan = _rest_of_plan(self.plan, found[2]) if found is not None else []
             if found is not None:
                 return found
         best, best_value = None, (math.inf, math.inf)
@@ -291,7 +294,7 @@ class Planner:
         if plan:
             found = self._certified(plan, filtered, watch)
             if found is not None:
-                self.plan = plan[len(found[2]):]
+                self.plan = _rest_of_plan(plan, found[2])
                 return found
         if best is not None:
             return best
@@ -305,7 +308,7 @@ class Planner:
             return best
         if self.driven:
             self.nav.mark_stuck(pose.position)
-            found = self._certified([_reversed(m) for m in reversed(self.driven.pop())], filtered, watch)
+            found = self._certified(_backwards(self.driven.pop(), pose), filtered, watch)
             if found is not None:
                 return found
         raise _Stop(f"no certified motion toward any of the {len(order)} best waypoints, no manoeuvre, no way back")
@@ -427,12 +430,39 @@ def _known_free_map(world: World, start: Pose, cfg: PlannerConfig) -> KnownFree:
     return known
 
 
-def _reversed(m: Motion) -> Motion:
-    """The motion that drives ``m`` backwards from its end: the same path, the other gear."""
-    end = m.end
-    if isinstance(m, LineMotion):
-        return LineMotion(end, m.length, -m.gear)
-    return ArcMotion(end, m.length, -m.gear, m.steer, m.turning_radius)
+def _backwards(motions: list[Motion], pose: Pose) -> list[Motion]:
+    """The motions that drive ``motions`` backwards from ``pose`` (their end): the same path, the other gear,
+    each starting where the one before ends (so the chain is continuous on the numbers)."""
+    out: list[Motion] = []
+    for m in reversed(motions):
+        if isinstance(m, LineMotion):
+            r: Motion = LineMotion(pose, m.length, -m.gear)
+        else:
+            r = ArcMotion(pose, m.length, -m.gear, m.steer, m.turning_radius)
+        out.append(r)
+        pose = r.end
+    return out
+
+
+def _same_pose(a: Pose, b: Pose) -> bool:
+    """The same position exactly and the same heading modulo 2 pi (as run_episode normalises it)."""
+    return a.x == b.x and a.y == b.y and math.remainder(a.theta, 2 * math.pi) == math.remainder(b.theta, 2 * math.pi)
+
+
+def _chained(pose: Pose, motions: list[Motion]) -> bool:
+    """Each motion starts exactly where the previous one ends, the first at ``pose``."""
+    for m in motions:
+        if not _same_pose(m.start, pose):
+            return False
+        pose = m.end
+    return bool(motions)
+
+
+def _rest_of_plan(plan: list[Motion], executed: list[Motion]) -> list[Motion]:
+    """What is left of a manoeuvre after ``executed`` (a prefix of it): nothing when the last executed motion
+    was cut short, since the next one starts where the whole motion ends, not where the robot stopped."""
+    k = len(executed)
+    return plan[k:] if executed[-1].length == plan[k - 1].length else []
 
 
 def _world_frame(local: Ellipse, pose: Pose, cfg: PlannerConfig, sensed: np.ndarray) -> tuple[Ellipse, Verdict]:

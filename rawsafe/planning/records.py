@@ -47,8 +47,8 @@ class Stopwatch:
 class StepRecord:
     """One planning cycle: the pose (m, m, rad), the cloud size, the chosen waypoint, the certified
     Delta-T (s), the world-frame ellipse, the solver report, whether the robot moved on a safe verdict,
-    every certificate, per-stage milliseconds, a note, (sound mode) the known-free check, and (first
-    record) the assumptions the episode's safety claim rests on."""
+    every certificate, per-stage milliseconds, a note, (sound mode) the known-free check, (first
+    record) the assumptions the episode's safety claim rests on, and the executed motions."""
 
     step: int
     pose: tuple[float, float, float]
@@ -64,10 +64,13 @@ class StepRecord:
     #: sound mode: the known-free check of the executed motion (``Check.to_dict()``)
     known_free: dict | None = None
     assumptions: dict | None = None
+    #: the executed motions (``motion_to_dict``: metres, radians), empty when the robot stopped
+    motions: tuple[dict, ...] = ()
 
     def to_dict(self) -> dict:
         d = dict(self.__dict__)
         d["certificates"] = list(self.certificates)
+        d["motions"] = list(self.motions)
         return d
 
 

@@ -29,6 +29,7 @@ import numpy as np
 from ..core import exact
 from ..core.certificate import verify_certificate
 from ..core.ellipse import Ellipse
+from ..core.motion import motion_from_dict
 from ..errors import InfeasibleScene
 from ..filter import LocalScene, safety_filter
 from ..io.scenario import Scenario
@@ -98,7 +99,7 @@ def step_property(sc: Scenario, mode: str | None = None) -> list[str]:
         return []
     rec, motions, ellipse = first.record, first.motions, first.ellipse
     out = [f"certificate {c.get('kind')} does not re-verify" for c in rec.certificates
-           if not verify_certificate(c).valid]
+           if not verify_certificate(c).valid] + _chain_violations(sc.start.as_tuple(), [rec])
     fp = cfg.footprint
     if motion_collides(sc.world, fp, list(motions)) is not None:
         out.append("the executed motion touches an obstacle (ground truth)")
@@ -147,10 +148,29 @@ def _known_free_violations(known, footprint, motions, recorded: dict | None) -> 
     return out
 
 
+def _same_pose(a: tuple, b: tuple) -> bool:
+    return a[0] == b[0] and a[1] == b[1] and math.remainder(a[2], 2 * math.pi) == math.remainder(b[2], 2 * math.pi)
+
+
+def _chain_violations(start: tuple, steps) -> list[str]:
+    """The robot never jumps: each cycle starts where the last executed motion ended, and each executed motion
+    starts exactly where the one before it ended (positions exactly, headings modulo 2 pi)."""
+    out, here = [], start
+    for s in steps:
+        if not _same_pose(s.pose, here):
+            out.append(f"step {s.step}: the cycle starts at {s.pose}, the robot is at {here}")
+        for k, d in enumerate(s.motions):
+            m = motion_from_dict(d)
+            if not _same_pose(m.start.as_tuple(), here):
+                out.append(f"step {s.step}: motion {k} starts at {m.start.as_tuple()}, the robot is at {here}")
+            here = m.end.as_tuple()
+    return out
+
+
 def episode_property(sc: Scenario, mode: str | None = None) -> tuple[list[str], dict]:
     """The episode-level property; also returns the episode's summary (status, steps, length)."""
     res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, mode))
-    out = []
+    out = _chain_violations(sc.start.as_tuple(), res.steps)
     if res.status == EpisodeStatus.COLLIDED:
         out.append(f"ground-truth collision at {res.collision_pose.as_tuple()} after {len(res.steps)} steps")
     elif res.status not in EPISODE_STATUSES:
