@@ -24,7 +24,7 @@ import json
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from decimal import Decimal, InvalidOperation
+from decimal import Decimal
 from pathlib import Path
 from typing import Any
 
@@ -33,8 +33,8 @@ import numpy as np
 from ..errors import InvalidArgument
 from .checks import Check, Verdict, step_checks, transition_checks
 from .ellipse import Ellipse
-from .footprint import Footprint, Pose
-from .motion import ArcMotion, LineMotion, Motion, motion_to_dict
+from .footprint import Footprint
+from .motion import motion_to_dict
 from .motion_check import (
     POSE_ROUNDING_M,
     ArcGeometry,
@@ -43,6 +43,7 @@ from .motion_check import (
     decide_geometry,
     motion_geometry,
 )
+from .schema import array, ellipse_field, json_object, motion_field, number, one_of, pose_field, show, typed
 from .validate import require_type
 
 FORMAT = "rawsafe-certificate"
@@ -104,135 +105,36 @@ def _enc_geometry(g: LineGeometry | ArcGeometry) -> dict:
 
 
 # ----------------------------------------------------------------------------- the schema
-def _num(value: Any, field: str) -> float:
-    """One recorded number: a JSON number, or a decimal string that denotes a double exactly."""
-    if isinstance(value, bool) or not isinstance(value, (str, int, float)):
-        raise InvalidArgument(field, f"must be a number or a decimal string, got {_show(value)}")
-    if isinstance(value, float):  # a JSON number already denotes a double
-        if not math.isfinite(value):
-            raise InvalidArgument(field, f"must be finite, got {value!r}")
-        return value
-    if isinstance(value, str) and len(value) > 1100:   # the longest exact expansion of a double has ~1080
-        raise InvalidArgument(field, f"is a {len(value)}-character string, longer than any double's expansion")
-    try:
-        dec = Decimal(value)    # an int of any size, or a string
-    except (InvalidOperation, ValueError):
-        raise InvalidArgument(field, f"is not a decimal number: {_show(value)}") from None
-    if not dec.is_finite():
-        raise InvalidArgument(field, f"must be finite, got {_show(value)}")
-    x = float(dec)
-    if not math.isfinite(x) or Decimal(x) != dec:  # Decimal(float) is exact, so is the comparison
-        raise InvalidArgument(field, f"{_show(value)} is not exactly a double")
-    return x
-
-
-def _show(value: Any) -> str:
-    if isinstance(value, int) and abs(value) > 10**50:
-        return f"an integer of {value.bit_length()} bits"
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _arr(value: Any, field: str, shape: tuple[int | None, ...]) -> np.ndarray:
-    def walk(v: Any, path: str, depth: int) -> Any:
-        if depth == len(shape):
-            return _num(v, path)
-        if not isinstance(v, list) or (shape[depth] is not None and len(v) != shape[depth]):
-            raise InvalidArgument(path, f"must be a list of length {shape[depth] or 'n'}, got {_show(v)}")
-        return [walk(x, f"{path}[{i}]", depth + 1) for i, x in enumerate(v)]
-
-    arr = np.array(walk(value, field, 0), dtype=float)
-    return arr.reshape((0,) + tuple(s or 0 for s in shape[1:])) if arr.size == 0 else arr
-
-
-def _object(value: Any, field: str, required: set[str], optional: set[str] = frozenset()) -> dict:
-    """``value`` as a JSON object with exactly the ``required`` keys (and some ``optional`` ones)."""
-    if not isinstance(value, dict):
-        raise InvalidArgument(field, f"must be a JSON object, got {_show(value)}")
-    missing = sorted(required - set(value))
-    if missing:
-        raise InvalidArgument(f"{field}.{missing[0]}" if field else missing[0], "is missing from the certificate")
-    unknown = sorted(set(value) - required - optional)
-    if unknown:
-        where = f"{field}.{unknown[0]}" if field else unknown[0]
-        known = ", ".join(sorted(required | optional))
-        raise InvalidArgument(where, f"is not a certificate field here (known: {known})")
-    return value
-
-
-def _one_of(value: Any, field: str, allowed: tuple) -> Any:
-    if isinstance(value, bool) or value not in allowed:
-        raise InvalidArgument(field, f"must be one of {list(allowed)}, got {_show(value)}")
-    return value
-
-
-def _typed(value: Any, field: str, kind: type) -> Any:
-    if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
-        raise InvalidArgument(field, f"must be a {kind.__name__}, got {_show(value)}")
-    return value
-
-
-def _ellipse(value: Any, field: str) -> Ellipse:
-    e = _object(value, field, {"P", "q", "r"})
-    P, q, r = _arr(e["P"], f"{field}.P", (2, 2)), _arr(e["q"], f"{field}.q", (2,)), _num(e["r"], f"{field}.r")
-    try:
-        return Ellipse(P, q, r)
-    except InvalidArgument as exc:
-        raise InvalidArgument(f"{field}.{exc.field}", str(exc).split(": ", 1)[-1]) from None
-
-
-def _pose(value: Any, field: str) -> Pose:
-    x, y, theta = _arr(value, field, (3,))
-    try:
-        return Pose(x, y, theta)
-    except InvalidArgument as exc:
-        raise InvalidArgument(field, str(exc)) from None
-
-
-def _motion(value: Any, field: str) -> Motion:
-    kind = _one_of(value.get("kind") if isinstance(value, dict) else None, f"{field}.kind", ("line", "arc"))
-    base = {"kind", "start", "length", "gear"}
-    d = _object(value, field, base | ({"steer", "turning_radius"} if kind == "arc" else set()))
-    pose, length = _pose(d["start"], f"{field}.start"), _num(d["length"], f"{field}.length")
-    gear = _one_of(d["gear"], f"{field}.gear", (1, -1))
-    try:
-        if kind == "line":
-            return LineMotion(pose, length, gear)
-        return ArcMotion(pose, length, gear, _one_of(d["steer"], f"{field}.steer", (1, -1)),
-                         _num(d["turning_radius"], f"{field}.turning_radius"))
-    except InvalidArgument as exc:
-        raise InvalidArgument(f"{field}.{exc.field}", str(exc).split(": ", 1)[-1]) from None
-
-
 def _geometry(value: Any, field: str, n: int) -> LineGeometry | ArcGeometry:
-    kind = _one_of(value.get("kind") if isinstance(value, dict) else None, f"{field}.kind", ("line", "arc"))
+    kind = one_of(value.get("kind") if isinstance(value, dict) else None, f"{field}.kind", ("line", "arc"))
     if kind == "line":
-        d = _object(value, field, {"kind", "vertices", "direction", "length"})
-        return LineGeometry(_arr(d["vertices"], f"{field}.vertices", (n, 2)),
-                            _arr(d["direction"], f"{field}.direction", (2,)), _num(d["length"], f"{field}.length"))
-    d = _object(value, field, {"kind", "vertices", "centre", "sense", "pieces", "half_tan"})
-    pieces = _typed(d["pieces"], f"{field}.pieces", int)
+        d = json_object(value, field, {"kind", "vertices", "direction", "length"})
+        return LineGeometry(array(d["vertices"], f"{field}.vertices", (n, 2)),
+                            array(d["direction"], f"{field}.direction", (2,)), number(d["length"], f"{field}.length"))
+    d = json_object(value, field, {"kind", "vertices", "centre", "sense", "pieces", "half_tan"})
+    pieces = typed(d["pieces"], f"{field}.pieces", int)
     if not 1 <= pieces <= MAX_PIECES:
         raise InvalidArgument(f"{field}.pieces", f"must lie in 1..{MAX_PIECES}, got {pieces}")
-    return ArcGeometry(_arr(d["vertices"], f"{field}.vertices", (n, 2)), _arr(d["centre"], f"{field}.centre", (2,)),
-                       _one_of(d["sense"], f"{field}.sense", (1, -1)), pieces, _num(d["half_tan"], f"{field}.half_tan"))
+    return ArcGeometry(array(d["vertices"], f"{field}.vertices", (n, 2)),
+                       array(d["centre"], f"{field}.centre", (2,)), one_of(d["sense"], f"{field}.sense", (1, -1)),
+                       pieces, number(d["half_tan"], f"{field}.half_tan"))
 
 
 def _recorded_checks(value: Any) -> list[tuple[str, bool]]:
     if not isinstance(value, list):
-        raise InvalidArgument("checks", f"must be a list, got {_show(value)}")
+        raise InvalidArgument("checks", f"must be a list, got {show(value)}")
     out = []
     for i, c in enumerate(value):
         f = f"checks[{i}]"
-        d = _object(c, f, {"name", "passed", "margin", "unit", "exact", "detail"})
-        name, passed = _typed(d["name"], f"{f}.name", str), _typed(d["passed"], f"{f}.passed", bool)
+        d = json_object(c, f, {"name", "passed", "margin", "unit", "exact", "detail"})
+        name, passed = typed(d["name"], f"{f}.name", str), typed(d["passed"], f"{f}.passed", bool)
         margin = d["margin"]
         if isinstance(margin, bool) or not isinstance(margin, (int, float, str)) or (
                 isinstance(margin, str) and margin not in ("inf", "-inf", "nan")):
-            raise InvalidArgument(f"{f}.margin", f"must be a number or 'inf' / '-inf' / 'nan', got {_show(margin)}")
-        _typed(d["unit"], f"{f}.unit", str)
-        _typed(d["exact"], f"{f}.exact", bool)
-        _typed(d["detail"], f"{f}.detail", str)
+            raise InvalidArgument(f"{f}.margin", f"must be a number or 'inf' / '-inf' / 'nan', got {show(margin)}")
+        typed(d["unit"], f"{f}.unit", str)
+        typed(d["exact"], f"{f}.exact", bool)
+        typed(d["detail"], f"{f}.detail", str)
         out.append((name, passed))
     return out
 
@@ -270,42 +172,42 @@ def verify_certificate(cert: Any) -> VerificationResult:
     top = {"format", "version", "kind", "ellipse", "footprint", "checks", "exact_checks", "verdict"}
     if not isinstance(cert, dict):
         raise InvalidArgument("certificate", f"must be a JSON object, got {type(cert).__name__}")
-    kind = _one_of(cert.get("kind"), "kind", KINDS)
+    kind = one_of(cert.get("kind"), "kind", KINDS)
     extra = {"step": {"pose", "vertices", "obstacles"}, "transition": {"pose", "vertices", "next_ellipse"},
              "motion": {"motions", "geometries"}}[kind]
-    _object(cert, "", top | extra)
+    json_object(cert, "", top | extra)
     if cert["format"] != FORMAT:
-        raise InvalidArgument("format", f"must be {FORMAT!r}, got {_show(cert['format'])}")
-    if _typed(cert["version"], "version", int) != VERSION:
+        raise InvalidArgument("format", f"must be {FORMAT!r}, got {show(cert['format'])}")
+    if typed(cert["version"], "version", int) != VERSION:
         raise InvalidArgument("version", f"must be {VERSION} (this library's format), got {cert['version']!r}")
     recorded = _recorded_checks(cert["checks"])
     exact_names = cert["exact_checks"]
     if not isinstance(exact_names, list) or not all(isinstance(n, str) for n in exact_names):
-        raise InvalidArgument("exact_checks", f"must be a list of check names, got {_show(exact_names)}")
-    verdict = _one_of(cert["verdict"], "verdict", ("safe", "unsafe"))
+        raise InvalidArgument("exact_checks", f"must be a list of check names, got {show(exact_names)}")
+    verdict = one_of(cert["verdict"], "verdict", ("safe", "unsafe"))
     try:
-        fp = Footprint(_arr(cert["footprint"], "footprint", (None, 2)))
+        fp = Footprint(array(cert["footprint"], "footprint", (None, 2)))
     except InvalidArgument as exc:
         raise InvalidArgument("footprint", str(exc).split(": ", 1)[-1]) from None
-    ellipse = _ellipse(cert["ellipse"], "ellipse")
+    ellipse = ellipse_field(cert["ellipse"], "ellipse")
     problems: list[str] = []
     n = len(fp.vertices)
     if kind in ("step", "transition"):
-        pose = _pose(cert["pose"], "pose")
-        recorded_vertices = _arr(cert["vertices"], "vertices", (n, 2))
+        pose = pose_field(cert["pose"], "pose")
+        recorded_vertices = array(cert["vertices"], "vertices", (n, 2))
         verts = fp.at(pose)
         problems += _mismatch("vertices_match_pose", "recorded vertices", verts, recorded_vertices)
         if kind == "step":
-            checks = step_checks(ellipse, verts, _arr(cert["obstacles"], "obstacles", (None, 2)))
+            checks = step_checks(ellipse, verts, array(cert["obstacles"], "obstacles", (None, 2)))
         else:
-            checks = transition_checks(ellipse, _ellipse(cert["next_ellipse"], "next_ellipse"), verts)
+            checks = transition_checks(ellipse, ellipse_field(cert["next_ellipse"], "next_ellipse"), verts)
     else:
         raw_m, raw_g = cert["motions"], cert["geometries"]
         if not isinstance(raw_m, list) or not raw_m:
-            raise InvalidArgument("motions", f"must be a non-empty list, got {_show(raw_m)}")
+            raise InvalidArgument("motions", f"must be a non-empty list, got {show(raw_m)}")
         if not isinstance(raw_g, list) or len(raw_g) != len(raw_m):
-            raise InvalidArgument("geometries", f"must be a list of {len(raw_m)} geometries, got {_show(raw_g)}")
-        motions = [_motion(m, f"motions[{i}]") for i, m in enumerate(raw_m)]
+            raise InvalidArgument("geometries", f"must be a list of {len(raw_m)} geometries, got {show(raw_g)}")
+        motions = [motion_field(m, f"motions[{i}]") for i, m in enumerate(raw_m)]
         geoms = [motion_geometry(fp, m) for m in motions]
         for i, (g, rec) in enumerate(zip(geoms, raw_g, strict=True)):
             problems += _geometry_mismatch(g, _geometry(rec, f"geometries[{i}]", n), i)
@@ -400,7 +302,7 @@ def iter_certificates(path: str | Path) -> Iterator[tuple[str, Any]]:
         if isinstance(doc, dict) and doc.get("format") != FORMAT and "certificates" in doc:
             inner = doc["certificates"]
             if not isinstance(inner, list):
-                raise InvalidArgument(f"record {k}.certificates", f"must be a list, got {_show(inner)}")
+                raise InvalidArgument(f"record {k}.certificates", f"must be a list, got {show(inner)}")
             for j, c in enumerate(inner):
                 yield f"record {k} certificate {j}", c
         else:
