@@ -87,7 +87,8 @@ class KnownFree:
         x0, y0, x1, y1 = (float(v) for v in extent)
         if not (x1 > x0 and y1 > y0 and cell > 0):
             raise InvalidArgument("extent", f"must be (xmin, ymin, xmax, ymax) with min < max, got {extent!r}")
-        self.origin, self.cell, self.assumption = np.array([x0, y0]), float(cell), assumption
+        self.extent, self.origin, self.cell, self.assumption = (x0, y0, x1, y1), np.array([x0, y0]), float(cell), \
+            assumption
         self.known = np.zeros((math.ceil((x1 - x0) / cell), math.ceil((y1 - y0) / cell)), dtype=bool)
 
     # ------------------------------------------------------------------ marking
@@ -112,13 +113,42 @@ class KnownFree:
         self._mark(i, j, (dist >= MARGIN_M).all(axis=(0, 2)))
 
     def add_scan(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, ranges: np.ndarray,
-                 max_range: float) -> int:
-        """Mark the cells a scan shows free; ``ranges`` (m) per ray, inf where nothing was hit within range.
+                 max_range: float, full_circle: bool = False) -> int:
+        """Mark the cells a scan from ``sensor`` (m, world frame) looking along ``heading`` (rad) shows free:
+        rays at ``ray_angles`` (rad about the heading, increasing), ``ranges`` (m) per ray, inf where nothing
+        was hit within ``max_range``.  ``full_circle``: the rays go all the way round (a 360 deg lidar), so
+        the scan is added a second time with the seam between the last and the first ray in front.
 
-        Returns the number of newly known cells.
+        Raises InvalidArgument when the rays are farther apart at ``max_range`` than the sensor assumption's
+        width (an obstacle could hide between them).  Returns the number of newly known cells.
         """
-        sensor = np.asarray(sensor, float)
-        rho = np.minimum(np.asarray(ranges, float), max_range)
+        sensor = np.asarray(sensor, float).reshape(2)
+        angles, rho = np.asarray(ray_angles, float).ravel(), np.asarray(ranges, float).ravel()
+        if not (np.isfinite(sensor).all() and math.isfinite(heading) and math.isfinite(max_range) and max_range > 0):
+            raise InvalidArgument("scan", f"sensor, heading and max_range must be finite (max_range > 0), got "
+                                          f"{sensor.tolist()}, {heading!r}, {max_range!r}")
+        if len(angles) < 2 or len(rho) != len(angles) or not np.isfinite(angles).all():
+            raise InvalidArgument("ray_angles", f"need >= 2 finite angles, one range each; got {len(angles)} angles, "
+                                                f"{len(rho)} ranges")
+        if np.isnan(rho).any() or (rho < 0).any():
+            raise InvalidArgument("ranges", "must be >= 0 m (inf: nothing within range), got NaN or a negative range")
+        gaps = np.diff(np.append(angles, angles[0] + 2 * math.pi)) if full_circle else np.diff(angles)
+        if (gaps <= 0).any() or gaps.max() >= math.pi:
+            raise InvalidArgument("ray_angles", "must increase, less than 180 deg apart (and, full circle, span "
+                                                "less than 360 deg)")
+        widest = 2 * max_range * math.sin(float(gaps.max()) / 2)
+        if widest > self.assumption.min_width:
+            raise InvalidArgument("ray_angles", f"rays {widest * 100:.2f} cm apart at {max_range:g} m exceed the "
+                                                f"sensor assumption's width {self.assumption.min_width * 100:g} cm")
+        added = self._add_wedges(sensor, float(heading), angles, np.minimum(rho, max_range), float(max_range))
+        if full_circle:
+            behind = np.argsort(angles % (2 * math.pi))
+            added += self._add_wedges(sensor, float(heading) + math.pi, angles[behind] % (2 * math.pi) - math.pi,
+                                      np.minimum(rho[behind], max_range), float(max_range))
+        return added
+
+    def _add_wedges(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, rho: np.ndarray,
+                    max_range: float) -> int:
         dphi = np.diff(ray_angles)
         if (dphi <= 0).any():
             raise InvalidArgument("ray_angles", "must increase")
@@ -141,9 +171,9 @@ class KnownFree:
         for k in range(int(np.max(last - first, initial=0)) + 1):
             w = np.minimum(first + k, len(radius) - 1)
             limit = np.where(first + k <= last, np.minimum(limit, radius[w]), limit)
-        before = int(self.known.sum())
-        self._mark(i, j, ok & (far <= limit))
-        return int(self.known.sum()) - before
+        inside = ok & (far <= limit)
+        self._mark(i, j, inside)
+        return int(np.count_nonzero(inside))      # the cells considered were all unknown
 
     def _cells_near(self, centre: np.ndarray, radius: float):
         lo = np.floor((centre - radius - self.origin) / self.cell).astype(int)
