@@ -66,8 +66,12 @@ def _cmd_filter(args: argparse.Namespace) -> int:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from .core.certificate import iter_certificates, verify_certificate
+    from .core.certificate import iter_certificates, read_json_documents, verify_certificate
+    from .core.episode import FORMAT as EPISODE_FORMAT
 
+    docs = read_json_documents(args.file)
+    if docs and isinstance(docs[0], dict) and docs[0].get("format") == EPISODE_FORMAT:
+        return _verify_episodes(args.file, docs, args.require)
     worst = EXIT_OK
     count = 0
     for label, cert in iter_certificates(args.file):
@@ -86,6 +90,26 @@ def _cmd_verify(args: argparse.Namespace) -> int:
         print(f"{args.file}: no certificate found", file=sys.stderr)
         return EXIT_MALFORMED
     print(f"rawsafe verify: {count} certificate(s), " + ("all valid" if worst == EXIT_OK else "VIOLATION found"))
+    return worst
+
+
+def _verify_episodes(path: str, docs: list, require: str | None) -> int:
+    """Each episode of a log (a header starts one) verified as a whole; exit 0 when every one is certified
+    (or conditional, unless ``require`` is "sound"), 1 otherwise."""
+    from .core.episode import verify_episode
+
+    starts = [k for k, d in enumerate(docs) if isinstance(d, dict) and d.get("record") == "header"]
+    worst = EXIT_OK
+    for n, (a, b) in enumerate(zip(starts, starts[1:] + [len(docs)], strict=True)):
+        try:
+            v = verify_episode(docs[a:b])
+        except InvalidArgument as exc:
+            raise InvalidArgument(f"{path}: episode {n}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
+        except (TypeError, ValueError, KeyError, IndexError, RecursionError, OverflowError) as exc:
+            raise InvalidArgument(f"{path}: episode {n}", f"malformed ({type(exc).__name__}: {exc})") from None
+        print(f"{path}: episode {n}: {v}")
+        if v.verdict in ("violated", "uncertified") or (require == "sound" and v.verdict != "certified"):
+            worst = EXIT_VIOLATION
     return worst
 
 
@@ -123,11 +147,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     log_path = out / "steps.jsonl"
     with log_path.open("w") as log, tqdm(total=cfg.max_steps, desc=f"{cfg.mode} {sc.name}"[:40], unit="step",
                                          leave=False, disable=args.quiet) as bar:
-        def on_step(rec) -> None:
-            log.write(json.dumps(rec.to_dict()) + "\n")
-            bar.update()
+        def write(record: dict) -> None:
+            log.write(json.dumps(record) + "\n")
+            log.flush()
 
-        result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=on_step)
+        result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=lambda _: bar.update(), log=write)
     summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy), **result.summary()}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     png = plot_episode(sc.world, result, out / "trajectory.png", goal=sc.goal, fov=cfg.fov,
@@ -205,8 +229,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--backend", choices=[b.value for b in Backend], default=DEFAULT_BACKEND.value,
                    help=f"SDP back-end (default: {DEFAULT_BACKEND.value}; reference = cvxpy + Clarabel)")
     p.set_defaults(func=_cmd_filter)
-    p = sub.add_parser("verify", help="re-check certificates (a JSON file or a JSON-lines step log)")
-    p.add_argument("file")
+    p = sub.add_parser("verify", help="verify an episode log as a whole, or re-check certificates")
+    p.add_argument("file", help="an episode log (rawsafe run's steps.jsonl), a certificate, or a JSON list of them")
+    p.add_argument("--require", choices=["sound"], default=None,
+                   help="exit 1 unless every episode is certified by the sound argument (not conditional)")
     p.set_defaults(func=_cmd_verify)
     p = sub.add_parser("bench", help="time the filter and the monitor against baselines")
     p.add_argument("--repeats", type=int, default=10, help="scenes per size (default 10)")

@@ -63,8 +63,10 @@ def test_run_default_world_writes_a_log_that_verifies(tmp_path, capsys):
     for name in ("steps.jsonl", "summary.json", "trajectory.png"):
         assert (tmp_path / name).stat().st_size > 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert summary["status"] == "reached" and summary["all_steps_certified"]
+    assert summary["status"] == "reached" and summary["executed_steps"] == summary["steps"]
+    assert summary["assumptions"]["start_region"]["radius_m"] > 0
     assert main(["verify", str(tmp_path / "steps.jsonl")]) == 0
+    assert "CERTIFIED (sound mode" in capsys.readouterr().out
 
 
 def test_run_rejects_a_bad_mode_and_a_bad_scenario(tmp_path, capsys):

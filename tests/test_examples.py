@@ -25,3 +25,12 @@ def test_fov_width_example_runs_a_full_circle_episode():
     one = runpy.run_path(str(EXAMPLES / "fov_width.py"), run_name="not_main")["one"]
     row = one("convex", 0, 180.0)
     assert row["status"] == "reached" and row["half_angle_deg"] == 180.0
+
+
+def test_a_foreign_planner_certifies_its_episode_and_the_log_verifies(tmp_path):
+    from rawsafe.cli import main
+
+    log = tmp_path / "log.jsonl"
+    run = runpy.run_path(str(EXAMPLES / "foreign_planner_certified.py"), run_name="not_main")["main"]
+    assert run(str(log)) == "certified"
+    assert main(["verify", str(log), "--require", "sound"]) == 0

@@ -1,8 +1,10 @@
-"""File formats: scenario and suite files (world, start, goal, parameters) and robot-frame scene files.
+"""File formats: scenario and suite files (world, start, goal, parameters), robot-frame scene files, and the
+episode log writer.
 
 Loaders return data and name the file, the field and the value in every error; they import no planner.
 """
 
+from .episode_log import EpisodeLog
 from .scenario import (
     Scenario,
     Suite,
@@ -18,6 +20,6 @@ from .scenario import (
 )
 from .scene_file import default_scene_path, load_scene, scene_from_dict
 
-__all__ = ["Scenario", "Suite", "default_scenario_path", "default_scene_path", "is_suite_file", "load_scenario",
-           "load_scene", "load_suite", "scenario_footprint", "scenario_fov", "scenario_from_dict", "scene_from_dict",
-           "suite_from_dict", "write_suite"]
+__all__ = ["EpisodeLog", "Scenario", "Suite", "default_scenario_path", "default_scene_path", "is_suite_file",
+           "load_scenario", "load_scene", "load_suite", "scenario_footprint", "scenario_fov", "scenario_from_dict",
+           "scene_from_dict", "suite_from_dict", "write_suite"]

@@ -27,7 +27,7 @@ from ..core.certificate import certificate
 from ..core.checks import Verdict, check_step, check_transition
 from ..core.ellipse import Ellipse
 from ..core.footprint import Pose
-from ..core.known_free import KnownFree
+from ..core.known_free import KnownFree, SensorAssumption
 from ..core.motion import ArcMotion, LineMotion, Motion, motion_to_dict
 from ..core.motion_check import safe_duration
 from ..errors import InfeasibleScene, InvalidArgument, SolverFailed
@@ -36,6 +36,7 @@ from ..filter.certify import scale_until_accepted
 from ..filter.grid import FieldOfView
 from ..filter.result import FilterResult
 from ..filter.scene import LocalScene
+from ..io.episode_log import EpisodeLog
 from ..modes import Mode
 from ..world import World, motion_collides, obstacle_distance, validate_start_goal
 from .config import PlannerConfig, PolicyKind
@@ -46,22 +47,19 @@ from .records import EpisodeResult, EpisodeStatus, StepRecord, Stopwatch
 from .reeds_shepp import shortest_path
 from .sensing import RangeSensor
 
-#: Rounds of adding frontier cells the ellipse met as obstacle points before sound mode stops.
-SOUND_ROUNDS = 4
 #: Delta-T ends this far (m of path) short of a waypoint that is not the goal (paper Lemma 3).
 SHORT_OF_WAYPOINT_M = 0.05
 #: Scale factors tried on the world-frame ellipse when float rounding of the frame change fails a check.
 WORLD_FRAME_SCALES = (1.0, 1.0 + 1e-7, 1.0 + 1e-4)
-#: Sound mode: frontier cells are SDP obstacle points within the FOV radius plus this (m).
-FRONTIER_REACH_M = 3.0
-#: Sound mode: the known-free map spans the start +- min(steps * dt_max + FOV radius + this, KNOWN_FREE_MAX_M).
+#: Sound mode: the known-free map spans the start +- min(steps * dt_max + FOV radius + this, KNOWN_FREE_MAX_M) and
+#: the goal +- (FOV radius + this).
 KNOWN_FREE_PAD_M = 2.0
 KNOWN_FREE_MAX_M = 150.0
+#: step-record fields the episode log keeps as ``info`` (recorded, not verified)
+_LOGGED_INFO = ("step", "n_points", "waypoint", "dt", "ellipse", "solve", "timings_ms", "note", "known_free")
 #: memory policy: the navigation map blocks cells whose centre lies within the body's circumradius plus this (m)
 #: of a sensed obstacle point (routes the whole body clear; the monitor decides what it may actually do)
 BLOCK_MARGIN_M = 0.1
-#: Corners and centre of a unit cell: where a met frontier cell becomes obstacle points.
-_CELL_POINTS = np.array([[0, 0], [1, 0], [0, 1], [1, 1], [0.5, 0.5]])
 
 
 @dataclass(frozen=True)
@@ -100,6 +98,8 @@ class Cycle:
     motions: tuple[Motion, ...]
     ellipse: Ellipse | None
     stop: str
+    #: the scan's range per ray (m, inf: nothing within range), for the episode log
+    ranges: np.ndarray
 
 
 class _Stop(Exception):
@@ -130,7 +130,7 @@ class Planner:
         self.nav: NavigationMap | None = None
         self.driven: list[list[Motion]] = []     # the certified motions of each cycle, for backing out
         if cfg.mode == Mode.SOUND or cfg.policy == PolicyKind.MEMORY:
-            self.known = _known_free_map(world, start, cfg)
+            self.known = _known_free_map(world, start, self.goal, cfg, self.sensor.ray_angles)
         self.plan: list[Motion] = []              # the rest of a manoeuvre under way
         if cfg.policy == PolicyKind.MEMORY:
             self.nav = NavigationMap(self.known, start.position, self.goal,
@@ -170,7 +170,7 @@ class Planner:
                              solve=None if filtered is None else filtered.result.report.to_dict(), safe=False,
                              certificates=tuple(filtered.certificates()) if filtered else (),
                              note=stop.note or note)
-            return Cycle(rec, (), None, stop.reason)
+            return Cycle(rec, (), None, stop.reason, scan.ranges)
         certs = filtered.certificates() if filtered is not None else []
         if verdict is not None:
             certs.append(certificate(verdict))
@@ -181,7 +181,7 @@ class Planner:
                          known_free=None if kf is None else kf.to_dict(),
                          motions=tuple(motion_to_dict(m) for m in executed))
         self.driven.append(list(executed))
-        return Cycle(rec, tuple(executed), None if filtered is None else filtered.ellipse, "")
+        return Cycle(rec, tuple(executed), None if filtered is None else filtered.ellipse, "", scan.ranges)
 
     # ------------------------------------------------------------------ the stages
     def sense(self, pose: Pose) -> Scan:
@@ -189,13 +189,8 @@ class Planner:
         map."""
         ranges = self.sensor.ranges(self.world, pose)
         if self.known is not None:
-            angles, radius = self.sensor.ray_angles, self.config.fov.radius
-            self.known.add_scan(pose.position, pose.theta, angles, ranges, radius)
-            if self.config.fov.full_circle:
-                # a scan only vouches for cells between its rays: again with the seam in front of the robot
-                behind = np.argsort(angles % (2 * math.pi))
-                self.known.add_scan(pose.position, pose.theta + math.pi, angles[behind] % (2 * math.pi) - math.pi,
-                                    ranges[behind], radius)
+            self.known.add_scan(pose.position, pose.theta, self.sensor.ray_angles, ranges, self.config.fov.radius,
+                                self.config.fov.full_circle)
         scan = Scan(ranges, self.sensor.points(pose, ranges))
         if self.nav is not None:
             self.nav.add_hits(pose.to_world(scan.points))
@@ -368,18 +363,27 @@ class Planner:
 
 
 def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig | None = None,
-                policy: LinearPolicy | None = None, on_step: Callable[[StepRecord], None] | None = None
-                ) -> EpisodeResult:
-    """Run one RAW (or AWGS) episode from ``start`` to ``goal`` (world frame, metres)."""
+                policy: LinearPolicy | None = None, on_step: Callable[[StepRecord], None] | None = None,
+                log: Callable[[dict], None] | None = None) -> EpisodeResult:
+    """Run one RAW (or AWGS) episode from ``start`` to ``goal`` (world frame, metres).  ``on_step`` receives
+    each cycle's record, ``log`` each record of the episode log (rawsafe.core.episode) as it is sealed."""
     planner = Planner(world, start, goal, config, policy)
     cfg = planner.config
     pose, traj, steps, length = start, [start], [], 0.0
     previous: Ellipse | None = None
-
     assumptions = cfg.assumptions(start)
+    chain = EpisodeLog(log) if log is not None else None
+    if chain:
+        chain.header(mode=cfg.mode.value, policy=cfg.policy.value, footprint=cfg.footprint, start=start,
+                     goal=planner.goal, known=planner.known, start_region=(start.position, cfg.start_region_radius),
+                     ray_angles=planner.sensor.ray_angles, max_range=cfg.fov.radius, full_circle=cfg.fov.full_circle)
 
     def end(status: EpisodeStatus, reason: str, hit: Pose | None = None) -> EpisodeResult:
-        return EpisodeResult(status, reason, tuple(steps), tuple(traj), length, hit, assumptions, planner.known)
+        result = EpisodeResult(status, reason, tuple(steps), tuple(traj), length, hit, assumptions, planner.known)
+        if chain:
+            chain.final(pose, str(status), reason, {"path_length_m": length, "collision_pose": None if hit is None
+                                                    else list(hit.as_tuple())})
+        return result
 
     for k in range(cfg.max_steps):
         if math.hypot(*(planner.goal - pose.position)) <= cfg.goal_tolerance:
@@ -390,15 +394,20 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
         steps.append(cyc.record)
         if on_step:
             on_step(cyc.record)
+        if chain:
+            rec = cyc.record
+            chain.step(Pose(*rec.pose), cyc.motions, ranges=cyc.ranges if cfg.mode == Mode.SOUND else None,
+                       certificates=rec.certificates if cfg.mode == Mode.PAPER else (),
+                       info={k: getattr(rec, k) for k in _LOGGED_INFO})
         if cyc.stop:
             return end(EpisodeStatus.STOPPED_SAFE, cyc.stop)
         hit = motion_collides(world, cfg.footprint, list(cyc.motions))
         length += sum(m.length for m in cyc.motions)
+        last = cyc.motions[-1].end
+        pose = Pose(last.x, last.y, math.remainder(last.theta, 2 * math.pi))
         if hit is not None:
             traj.append(hit)
             return end(EpisodeStatus.COLLIDED, "ground truth: the body touched an obstacle", hit)
-        last = cyc.motions[-1].end
-        pose = Pose(last.x, last.y, math.remainder(last.theta, 2 * math.pi))
         traj.append(pose)
         previous = cyc.ellipse
         w = cfg.oscillation_window
@@ -407,7 +416,8 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
     return end(EpisodeStatus.STEP_LIMIT, f"{cfg.max_steps} steps")
 
 
-def _known_free_map(world: World, start: Pose, cfg: PlannerConfig) -> KnownFree:
+def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerConfig,
+                    ray_angles: np.ndarray) -> KnownFree:
     """The known-free map, with the "feasible start" disc marked free: radius ``initial_free_radius``, or by
     default the body's circumradius plus ``start_free_margin`` (room to turn on the spot).  The planner
     assumes it; the simulation refuses a world in which it does not hold (the guarantee would not apply)."""
@@ -417,15 +427,22 @@ def _known_free_map(world: World, start: Pose, cfg: PlannerConfig) -> KnownFree:
         raise InvalidArgument("start_free_margin" if cfg.initial_free_radius is None else "initial_free_radius",
                               f"the assumed free start disc (radius {radius:.3f} m) is not free here: the nearest "
                               f"obstacle is {clear:.3f} m from the start; state a smaller start region")
-    if cfg.mode == Mode.SOUND:
-        ray_gap = 2 * cfg.fov.radius * math.sin(cfg.sensor_resolution / 2)
-        if ray_gap > cfg.sensor_assumption.min_width:
-            raise InvalidArgument("sensor_resolution", f"{math.degrees(cfg.sensor_resolution):g} deg leaves "
+    assumption = cfg.sensor_assumption
+    gaps = np.diff(np.append(ray_angles, ray_angles[0] + 2 * math.pi) if cfg.fov.full_circle else ray_angles)
+    ray_gap = 2 * cfg.fov.radius * math.sin(float(gaps.max()) / 2)
+    if ray_gap > assumption.min_width:
+        if cfg.mode == Mode.SOUND:
+            raise InvalidArgument("sensor_resolution", f"{math.degrees(float(gaps.max())):g} deg leaves "
                                   f"{ray_gap * 100:.1f} cm between rays at the FOV radius, wider than the sensor "
-                                  f"assumption's {cfg.sensor_assumption.min_width * 100:g} cm (sound mode)")
+                                  f"assumption's {assumption.min_width * 100:g} cm (sound mode)")
+        # the memory policy's map only guides a planner without the sound argument: obstacles are taken to be
+        # as wide as the ray gap
+        assumption = SensorAssumption(assumption.min_corner_angle, ray_gap * (1 + 1e-9))
     reach = min(cfg.max_steps * cfg.dt_max + cfg.fov.radius + KNOWN_FREE_PAD_M, KNOWN_FREE_MAX_M)
-    known = KnownFree((start.x - reach, start.y - reach, start.x + reach, start.y + reach),
-                      cfg.known_free_cell, cfg.sensor_assumption)
+    around_goal = cfg.fov.radius + KNOWN_FREE_PAD_M        # the goal's surroundings, however few the steps
+    known = KnownFree((min(start.x - reach, goal[0] - around_goal), min(start.y - reach, goal[1] - around_goal),
+                       max(start.x + reach, goal[0] + around_goal), max(start.y + reach, goal[1] + around_goal)),
+                      cfg.known_free_cell, assumption)
     known.add_disc(start.position, radius)
     return known
 

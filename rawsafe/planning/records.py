@@ -97,4 +97,4 @@ class EpisodeResult:
                 else list(self.collision_pose.as_tuple()),
                 "step_ms_mean": float(np.mean(times)) if times else 0.0,
                 "step_ms_sd": float(np.std(times)) if times else 0.0,
-                "all_steps_certified": all(s.safe for s in self.steps), "assumptions": self.assumptions}
+                "executed_steps": sum(bool(s.motions) for s in self.steps), "assumptions": self.assumptions}

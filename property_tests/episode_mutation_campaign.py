@@ -1,0 +1,76 @@
+"""The episode-log mutation campaign: real logs, mutated at random places, counted per kind.
+
+    python3 property_tests/episode_mutation_campaign.py --per-kind 700 --seed 0 --out docs/campaigns
+
+For every kind of ``episode_mutations.KINDS`` (raw: the chain as written) and ``HARMFUL`` (resealed:
+every hash recomputed), ``--per-kind`` mutated logs drawn from the logs of prop_episode_mutations.py;
+a mutation that does not apply to a log, or changes nothing, is drawn again.  Prints and writes
+(``OUT/episode-mutation-campaign.json``) how many were rejected (exit 1), malformed (exit 2) or
+accepted; exit 1 when any was accepted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import episode_mutations as em  # noqa: E402
+from prop_episode_mutations import logs  # noqa: E402
+
+
+def main(argv: list[str] | None = None) -> int:
+    from tqdm import tqdm
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--per-kind", type=int, default=700)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", default="rawsafe-out")
+    args = ap.parse_args(argv)
+    rng = np.random.default_rng(args.seed)
+    names = ["sound-a", "paper-a", "sound-stops"]
+    plan = [(k, False) for k in em.KINDS] + [(k, True) for k in em.HARMFUL]
+    tally: dict[str, Counter] = {}
+    t0 = time.time()
+    with tqdm(total=len(plan) * args.per_kind, unit="log", desc="mutations") as bar:
+        for kind, sealed in plan:
+            label = f"{kind} (resealed)" if sealed else kind
+            count = tally.setdefault(label, Counter())
+            tries = 0
+            while sum(count.values()) < args.per_kind and tries < 50 * args.per_kind:
+                tries += 1
+                name = names[rng.integers(len(names))]
+                log = logs()[name]
+                other = logs()["sound-b" if name.startswith("sound") else "paper-b"]
+                mutated = em.mutate(log, other, kind, int(rng.integers(10**6)),
+                                    float(rng.choice([1e-15, 1e-9, 1e-6, 1e-3, 1.0, -1e-6])))
+                if mutated is None or em.is_noop(mutated, log):
+                    continue
+                count[em.outcome(em.reseal(mutated) if sealed else mutated)] += 1
+                bar.update()
+    total = Counter()
+    for c in tally.values():
+        total.update(c)
+    summary = {"command": " ".join(["python3 property_tests/episode_mutation_campaign.py", *(argv or sys.argv[1:])]),
+               "seconds": round(time.time() - t0, 1), "total": dict(total),
+               "per_kind": {k: dict(v) for k, v in tally.items()}}
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "episode-mutation-campaign.json").write_text(json.dumps(summary, indent=1) + "\n")
+    print("| mutation | logs | rejected (exit 1) | malformed (exit 2) | accepted |\n|---|---:|---:|---:|---:|")
+    for k, c in tally.items():
+        print(f"| {k} | {sum(c.values())} | {c['rejected']} | {c['malformed']} | {c['accepted'] + c['crashed']} |")
+    print(f"{sum(total.values())} mutated logs in {summary['seconds']:.0f} s; accepted {total['accepted']}, "
+          f"crashed {total['crashed']}")
+    return 1 if total["accepted"] or total["crashed"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

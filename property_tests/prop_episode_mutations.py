@@ -1,0 +1,68 @@
+"""Real episode logs, mutated: none may verify.  Raw mutations (the chain left as written) of every kind,
+and resealed ones (every hash recomputed) of the kinds that change what the log claims -- the checks
+themselves must catch those (episode_mutations.py).  ``python3 property_tests/episode_mutation_campaign.py``
+runs the same at scale and counts per kind."""
+
+from __future__ import annotations
+
+import functools
+
+from hypothesis import assume, given
+from hypothesis import strategies as st
+
+try:
+    from . import episode_mutations as em
+except ImportError:
+    import episode_mutations as em
+
+
+@functools.cache
+def logs() -> dict[str, list[dict]]:
+    """Short real logs: sound and paper mode on the default world (two starts each, for splicing), and a
+    sound episode that stops (its last step not executed)."""
+    from rawsafe import Pose
+    from rawsafe.io import default_scenario_path, load_scenario
+    from rawsafe.planning import PlannerConfig, run_episode
+    from rawsafe.world import Polygon, World
+
+    sc = load_scenario(default_scenario_path())
+    out = {}
+    for mode, policy in (("sound", "memory"), ("paper", "paper")):
+        for tag, start in (("a", sc.start), ("b", Pose(sc.start.x + 1.0, sc.start.y + 2.0, 0.3))):
+            recs: list[dict] = []
+            cfg = PlannerConfig.from_scenario(sc, mode, policy)
+            run_episode(sc.world, start, sc.goal, type(cfg)(**{**cfg.__dict__, "max_steps": 5}), log=recs.append)
+            out[f"{mode}-{tag}"] = recs
+    h, t = 1.3, 0.2           # a closed 2.6 m box: the paper's agent finds no certified motion after two
+    walls = ([[5 - h - t, 5 - h - t], [5 + h + t, 5 - h - t], [5 + h + t, 5 - h], [5 - h - t, 5 - h]],
+             [[5 - h - t, 5 + h], [5 + h + t, 5 + h], [5 + h + t, 5 + h + t], [5 - h - t, 5 + h + t]],
+             [[5 - h - t, 5 - h], [5 - h, 5 - h], [5 - h, 5 + h], [5 - h - t, 5 + h]],
+             [[5 + h, 5 - h], [5 + h + t, 5 - h], [5 + h + t, 5 + h], [5 + h, 5 + h]])
+    recs = []
+    run_episode(World((0, 0, 10, 10), tuple(Polygon(v) for v in walls)), Pose(5, 5, 0.3), [9, 9],
+                PlannerConfig(max_steps=12, policy="paper", initial_free_radius=h - 0.05), log=recs.append)
+    out["sound-stops"] = recs
+    return out
+
+
+def test_the_unmutated_logs_verify():
+    assert {k: em.outcome(v) for k, v in logs().items()} == {k: "accepted" for k in logs()}
+    assert not logs()["sound-stops"][-2]["executed"]        # a rejected last step is not a violation
+
+
+@given(st.sampled_from(["sound-a", "paper-a", "sound-stops"]), st.sampled_from(em.KINDS), st.integers(0, 10**6),
+       st.sampled_from([1e-15, 1e-9, 1e-3, 1.0, -1e-6]))
+def test_no_raw_mutation_verifies(name, kind, pick, how):
+    log = logs()[name]
+    mutated = em.mutate(log, logs()["sound-b" if name.startswith("sound") else "paper-b"], kind, pick, how)
+    assume(mutated is not None and not em.is_noop(mutated, log))
+    assert em.outcome(mutated) in ("rejected", "malformed"), (kind, pick, how)
+
+
+@given(st.sampled_from(["sound-a", "paper-a", "sound-stops"]), st.sampled_from(em.HARMFUL), st.integers(0, 10**6),
+       st.sampled_from([1e-15, 1e-9, 1e-3, 1.0, -1e-6]))
+def test_no_resealed_harmful_mutation_verifies(name, kind, pick, how):
+    log = logs()[name]
+    mutated = em.mutate(log, logs()["sound-b" if name.startswith("sound") else "paper-b"], kind, pick, how)
+    assume(mutated is not None and not em.is_noop(mutated, log))
+    assert em.outcome(em.reseal(mutated)) in ("rejected", "malformed"), (kind, pick, how)
