@@ -89,7 +89,10 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     if count == 0:
         print(f"{args.file}: no certificate found", file=sys.stderr)
         return EXIT_MALFORMED
-    print(f"rawsafe verify: {count} certificate(s), " + ("all valid" if worst == EXIT_OK else "VIOLATION found"))
+    print(f"rawsafe verify: {count} certificate(s), " + ("all valid (the paper's per-step conditions: they "
+                                                         "certify safety only if every obstacle inside each "
+                                                         "ellipse was sensed)" if worst == EXIT_OK
+                                                         else "VIOLATION found"))
     return worst
 
 
