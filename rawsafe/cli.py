@@ -214,10 +214,20 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _proofs_package():
+    """The sympy proofs: installed as rawsafe.proofs; in a source tree, the top-level proofs/ folder."""
+    try:
+        from . import proofs
+    except ModuleNotFoundError as missing:
+        if missing.name != "rawsafe.proofs":
+            raise
+        import proofs  # rawsafe imported from a clone (python3 -m rawsafe at its root)
+    return proofs
+
+
 def _cmd_prove(args: argparse.Namespace) -> int:
     require("proofs")
-    from . import proofs
-
+    proofs = _proofs_package()
     outcomes = proofs.run_all()
     print(proofs.format_table(outcomes))
     return EXIT_OK if all(o.ok for o in outcomes) else EXIT_VIOLATION

@@ -1,10 +1,14 @@
-"""pytest collects every claim, and for each a mutation that must make check() fail."""
+"""pytest collects every claim, and for each a mutation that must make check() fail.
+
+The tests run in a clone, so they import its top-level proofs/ folder (installed as rawsafe.proofs)."""
 
 import functools
 import math
 
 import pytest
-from rawsafe.proofs import (
+
+import proofs
+from proofs import (
     ProofFailed,
     arc_cover,
     congruence,
@@ -20,8 +24,6 @@ from rawsafe.proofs import (
     vertex_sufficiency,
 )
 
-from rawsafe import proofs
-
 
 @pytest.mark.parametrize("claim", proofs.CLAIMS, ids=lambda c: c.name)
 def test_claim_holds(claim):
@@ -30,7 +32,8 @@ def test_claim_holds(claim):
 
 def _flipped_row_ops():
     import sympy as sp
-    from rawsafe.proofs.row_operations import u2, u3, u4, u11, u22
+
+    from proofs.row_operations import u2, u3, u4, u11, u22
 
     S = u22 - u2**2 / u11
     w = u4 - u2 * u3 / u11
