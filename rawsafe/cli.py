@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from pathlib import Path
@@ -217,12 +218,11 @@ def _cmd_train(args: argparse.Namespace) -> int:
 def _proofs_package():
     """The sympy proofs: installed as rawsafe.proofs; in a source tree, the top-level proofs/ folder."""
     try:
-        from . import proofs
+        return importlib.import_module("rawsafe.proofs")
     except ModuleNotFoundError as missing:
         if missing.name != "rawsafe.proofs":
             raise
-        import proofs  # rawsafe imported from a clone (python3 -m rawsafe at its root)
-    return proofs
+        return importlib.import_module("proofs")  # rawsafe imported from a clone (python3 -m rawsafe at its root)
 
 
 def _cmd_prove(args: argparse.Namespace) -> int:
