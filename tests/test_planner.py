@@ -141,8 +141,8 @@ def test_stage_timings_do_not_nest(policy):
 
     sc = load_scenario(default_scenario_path())
     planner = Planner(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "paper", policy))
-    rec = planner.cycle(0, sc.start, None).record       # a nested stage raises
-    assert {"sensing", "sdp", "policy", "path"} <= set(rec.timings_ms)
+    cyc = planner.cycle(0, sc.start, None)      # a nested stage would raise, and the guard would stop the cycle
+    assert cyc.stop == "" and {"sensing", "sdp", "policy", "path"} <= set(cyc.record.timings_ms)
     watch = Stopwatch()
     with pytest.raises(RuntimeError, match="inside"), watch.stage("policy"), watch.stage("features"):
         pass

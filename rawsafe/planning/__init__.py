@@ -8,7 +8,7 @@ from .planner import Cycle, Planner, run_episode
 from .policy import LinearPolicy, shipped_policy
 from .records import EpisodeResult, EpisodeStatus, StepRecord
 from .reeds_shepp import shortest_path
-from .sensing import RangeSensor
+from .sensing import NoReturn, RangeScan, RangeSensor, check_scan
 
-__all__ = ["Cycle", "EpisodeResult", "EpisodeStatus", "LinearPolicy", "Planner", "PlannerConfig", "RangeSensor",
-           "StepRecord", "run_episode", "shipped_policy", "shortest_path"]
+__all__ = ["Cycle", "EpisodeResult", "EpisodeStatus", "LinearPolicy", "NoReturn", "Planner", "PlannerConfig",
+           "RangeScan", "RangeSensor", "StepRecord", "check_scan", "run_episode", "shipped_policy", "shortest_path"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 
@@ -14,6 +15,7 @@ from ..filter.grid import FieldOfView
 from ..io.scenario import Scenario, scenario_footprint, scenario_fov
 from ..modes import Mode
 from .policy import GOAL_REACHED_M
+from .sensing import Sensor
 
 
 class PolicyKind(StrEnum):
@@ -34,6 +36,12 @@ class PlannerConfig:
     cost-to-go over the accumulated map, ``candidates`` waypoints tried in order, backing out along the
     driven path when none gives a certified motion; "paper": the paper's greedy linear-Q agent, one
     waypoint per cycle).  Sound mode assumes the disc of ``start_region_radius`` about the start is free.
+
+    Pluggable stages (untrusted, so each runs behind the planner's guard: an exception, a scan that breaks
+    the contract of :mod:`rawsafe.planning.sensing`, a NaN answer stops the robot with the stage named):
+    ``sensor(pose, cycle) -> RangeScan`` (default: the simulated ray caster on the episode's world) and
+    ``safety_filter(scene, backend=, warm_start=) -> FilterResult`` (default :func:`rawsafe.filter.safety_filter`);
+    the paper's agent is passed to :func:`~rawsafe.planning.run_episode` as ``policy``.
     """
 
     mode: Mode = Mode.SOUND
@@ -62,6 +70,13 @@ class PlannerConfig:
     #: a waypoint whose certified motion is shorter than this (m) is passed over (no creeping): one
     #: known-free cell; a shorter motion rarely changes what the robot sees or can certify next cycle
     min_step: float = 0.1
+    #: the sensor (None: the simulated one, rawsafe.planning.sensing.RangeSensor, on the episode's world)
+    sensor: Sensor | None = None
+    #: the SDP safety filter (None: rawsafe.filter.safety_filter)
+    safety_filter: Callable | None = None
+    #: wall-clock seconds a cycle's filter may take; a later answer is not used (paper mode: stop; sound mode:
+    #: no ellipse to rank by).  None: no deadline, so that an episode does not depend on the machine's load
+    solver_deadline: float | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", Mode.parse(self.mode))
@@ -83,6 +98,12 @@ class PlannerConfig:
                                   f"got {self.policy!r}") from None
         if not isinstance(self.candidates, int) or self.candidates < 1:
             raise InvalidArgument("candidates", f"must be a positive integer, got {self.candidates!r}")
+        for name in ("sensor", "safety_filter"):
+            if getattr(self, name) is not None and not callable(getattr(self, name)):
+                raise InvalidArgument(name, f"must be callable or None, got {getattr(self, name)!r}")
+        d = self.solver_deadline
+        if d is not None and (isinstance(d, bool) or not isinstance(d, (int, float)) or not d > 0):
+            raise InvalidArgument("solver_deadline", f"must be None or a number of seconds > 0, got {d!r}")
 
     @property
     def start_region_radius(self) -> float:

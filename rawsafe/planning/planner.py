@@ -18,11 +18,13 @@ min(1 s, path - that) with no ellipse.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..core import exact
 from ..core.certificate import certificate
 from ..core.checks import Verdict, check_step, check_transition
 from ..core.ellipse import Ellipse
@@ -45,7 +47,7 @@ from .navigation import MemoryPolicy, NavigationMap
 from .policy import LinearPolicy, features, shipped_policy
 from .records import EpisodeResult, EpisodeStatus, StepRecord, Stopwatch
 from .reeds_shepp import shortest_path
-from .sensing import RangeSensor
+from .sensing import NoReturn, RangeSensor, Sensor, check_scan
 
 #: Delta-T ends this far (m of path) short of a waypoint that is not the goal (paper Lemma 3).
 SHORT_OF_WAYPOINT_M = 0.05
@@ -73,13 +75,15 @@ class Scan:
 @dataclass(frozen=True)
 class Filtered:
     """The filter stage: the robot-frame result, the world-frame ellipse Psi_t, the monitor's step and
-    transition verdicts on it, and the known-free check's note (sound mode)."""
+    transition verdicts on it, the known-free check's note (sound mode), and the feasible mask over the grid
+    (f(gamma_j) < 0 decided exactly on the result's ellipse: the filter's own mask is not trusted)."""
 
     result: FilterResult
     ellipse: Ellipse
     step: Verdict
     transition: Verdict | None
     note: str
+    feasible: np.ndarray
 
     @property
     def safe(self) -> bool:
@@ -125,6 +129,9 @@ class Planner:
         self.goal = np.array(goal, dtype=float).reshape(2)
         validate_start_goal(world, start, self.goal, cfg.footprint)
         self.sensor = RangeSensor(cfg.fov, cfg.sensor_resolution)
+        self.read: Sensor = cfg.sensor or (lambda pose, k: self.sensor.read(world, pose, k))
+        self.last_stamp: float | None = None
+        self.solve = cfg.safety_filter or safety_filter
         self.grid = cfg.fov.grid()
         self.known: KnownFree | None = None
         self.nav: NavigationMap | None = None
@@ -140,21 +147,26 @@ class Planner:
 
     # ------------------------------------------------------------------ one cycle
     def cycle(self, k: int, pose: Pose, previous: Ellipse | None) -> Cycle:
-        """One planning cycle from ``pose``; ``previous`` is Psi_{t-1} (world frame) or None."""
+        """One planning cycle from ``pose``; ``previous`` is Psi_{t-1} (world frame) or None.
+
+        Every stage runs behind one guard: a stage's stop, and any exception an untrusted stage (or the
+        monitor, on what it was given) raises, ends the cycle without a motion, the stage and cause named."""
         cfg, watch = self.config, Stopwatch()
-        with watch.stage("sensing"):
-            scan = self.sense(pose)
-        goal_local = pose.to_local(self.goal)[0]
-        goal_in_fov = _in_fov(goal_local, cfg.fov)
-        candidates = np.vstack([self.grid, goal_local[None]]) if goal_in_fov else self.grid
-        base = {"step": k, "pose": pose.as_tuple(), "n_points": len(scan.points), "timings_ms": watch.ms}
+        base = {"step": k, "pose": pose.as_tuple(), "n_points": 0, "timings_ms": watch.ms}
         filtered, note = None, ""
+        ranges = np.zeros(len(self.sensor.ray_angles))      # a refused scan shows nothing
         try:
+            with watch.stage("sensing"):
+                scan = self.sense(pose, k)
+            ranges, base["n_points"] = scan.ranges, len(scan.points)
+            goal_local = pose.to_local(self.goal)[0]
+            goal_in_fov = _in_fov(goal_local, cfg.fov)
+            candidates = np.vstack([self.grid, goal_local[None]]) if goal_in_fov else self.grid
             feasible = np.ones(len(candidates), dtype=bool)
             if cfg.mode != Mode.AWGS:
                 filtered = self.filter(pose, scan, goal_local, previous, watch)
                 if filtered is not None:
-                    feasible = filtered.result.feasible
+                    feasible = filtered.feasible
                     if goal_in_fov:
                         feasible = np.append(feasible, filtered.result.ellipse(goal_local) < 0)
                     note = filtered.note
@@ -163,14 +175,16 @@ class Planner:
                                                                        filtered, watch)
             if not _chained(pose, executed):
                 raise _Stop("the motion to drive does not start where the robot is (planner error)")
-        except _Stop as stop:
+        except Exception as exc:  # fail safe on anything a stage raises
+            stop = exc if isinstance(exc, _Stop) else \
+                _Stop(f"{watch.failed or 'planning'} stage failed: {type(exc).__name__}: {exc}")
             filtered = stop.filtered or filtered
             rec = StepRecord(**base, waypoint=None, dt=0.0,
                              ellipse=None if filtered is None else filtered.ellipse.to_dict(),
                              solve=None if filtered is None else filtered.result.report.to_dict(), safe=False,
                              certificates=tuple(filtered.certificates()) if filtered else (),
                              note=stop.note or note)
-            return Cycle(rec, (), None, stop.reason, scan.ranges)
+            return Cycle(rec, (), None, stop.reason, ranges)
         certs = filtered.certificates() if filtered is not None else []
         if verdict is not None:
             certs.append(certificate(verdict))
@@ -181,17 +195,28 @@ class Planner:
                          known_free=None if kf is None else kf.to_dict(),
                          motions=tuple(motion_to_dict(m) for m in executed))
         self.driven.append(list(executed))
-        return Cycle(rec, tuple(executed), None if filtered is None else filtered.ellipse, "", scan.ranges)
+        return Cycle(rec, tuple(executed), None if filtered is None else filtered.ellipse, "", ranges)
 
     # ------------------------------------------------------------------ the stages
-    def sense(self, pose: Pose) -> Scan:
-        """Ray-cast the FOV from ``pose``; add the scan to the known-free map and its hits to the navigation
-        map."""
-        ranges = self.sensor.ranges(self.world, pose)
+    def sense(self, pose: Pose, k: int = 0) -> Scan:
+        """Read the sensor at ``pose`` (cycle ``k``), refuse a scan that breaks the contract
+        (:func:`~rawsafe.planning.sensing.check_scan`: stale, other rays, wrong shape, NaN or negative
+        ranges), add it to the known-free map (no return read as the scan states) and its hits to the
+        navigation map."""
+        raw = self.read(pose, k)
+        try:
+            ranges = check_scan(raw, self.sensor.ray_angles, self.last_stamp)
+        except InvalidArgument as exc:
+            raise _Stop(f"scan refused: {exc}") from None
+        self.last_stamp = raw.stamp
+        hits = np.asarray(raw.ranges, dtype=float).ravel()
+        if self.config.mode == Mode.PAPER and raw.no_return == NoReturn.UNKNOWN and np.isinf(hits).any():
+            raise _Stop(f"scan refused: {int(np.isinf(hits).sum())} rays without a return of unknown meaning (the "
+                        "paper's argument needs every obstacle in the FOV sensed)")
         if self.known is not None:
             self.known.add_scan(pose.position, pose.theta, self.sensor.ray_angles, ranges, self.config.fov.radius,
                                 self.config.fov.full_circle)
-        scan = Scan(ranges, self.sensor.points(pose, ranges))
+        scan = Scan(ranges, self.sensor.points(pose, hits))
         if self.nav is not None:
             self.nav.add_hits(pose.to_world(scan.points))
             self.nav.visit(pose.position)
@@ -206,19 +231,26 @@ class Planner:
         cfg = self.config
         with watch.stage("sdp"):
             warm = in_frame(previous, pose) if cfg.warm_start and previous is not None else None
+            t0 = time.perf_counter()
             try:
-                res = safety_filter(LocalScene(cfg.footprint, scan.points, self.grid, goal_local),
-                                    backend=cfg.backend, warm_start=warm)
+                res = self.solve(LocalScene(cfg.footprint, scan.points, self.grid, goal_local),
+                                 backend=cfg.backend, warm_start=warm)
+                late = cfg.solver_deadline is not None and time.perf_counter() - t0 > cfg.solver_deadline
+                if late:
+                    raise SolverFailed(f"no answer within the solver deadline of {cfg.solver_deadline:g} s")
             except (InfeasibleScene, SolverFailed) as exc:
                 if cfg.mode == Mode.SOUND:
                     return None
                 raise _Stop(f"{type(exc).__name__}: {exc}") from None
+            if not isinstance(res, FilterResult) or not isinstance(res.ellipse, Ellipse):
+                raise _Stop(f"the safety filter returned a {type(res).__name__}, not a FilterResult with an Ellipse")
         with watch.stage("monitor"):
             ellipse, step_v = _world_frame(res.ellipse, pose, cfg, pose.to_world(scan.points))
             transition = None
             if previous is not None and cfg.mode == Mode.PAPER:
                 transition = check_transition(previous, ellipse, cfg.footprint, pose)
-        filtered = Filtered(res, ellipse, step_v, transition, "")
+        feasible = exact.quadric_sign(res.ellipse.P, res.ellipse.q, res.ellipse.r, self.grid, 0.0)[1] < 0
+        filtered = Filtered(res, ellipse, step_v, transition, "", feasible)
         if not filtered.safe:
             if cfg.mode == Mode.SOUND:
                 return None
@@ -239,6 +271,9 @@ class Planner:
                 j = self.policy.choose(phi, feasible)
             if j is None:
                 raise _Stop("no feasible waypoint")
+            if isinstance(j, bool) or not isinstance(j, (int, np.integer)) or not 0 <= j < len(candidates) \
+                    or not feasible[j]:
+                raise _Stop(f"the policy chose {j!r}, not one of the {int(feasible.sum())} feasible waypoints")
             return np.array([j])
         with watch.stage("policy"):
             order = self.memory.rank(self.nav, pose.to_world(candidates), pose.position, pose.theta, feasible).order

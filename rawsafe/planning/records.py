@@ -25,11 +25,13 @@ class EpisodeStatus(StrEnum):
 
 class Stopwatch:
     """Milliseconds per named stage of one planning cycle (``with watch.stage("sdp"): ...``).  Stages do
-    not nest (a stage inside another would be counted twice in the cycle's total)."""
+    not nest (a stage inside another would be counted twice in the cycle's total).  ``failed`` names the
+    stage an exception left, if any."""
 
     def __init__(self) -> None:
         self.ms: dict[str, float] = {}
         self._open: str | None = None
+        self.failed: str | None = None
 
     @contextmanager
     def stage(self, name: str) -> Iterator[None]:
@@ -38,6 +40,9 @@ class Stopwatch:
         self._open, t0 = name, time.perf_counter()
         try:
             yield
+        except BaseException:
+            self.failed = name
+            raise
         finally:
             self._open = None
             self.ms[name] = self.ms.get(name, 0.0) + (time.perf_counter() - t0) * 1e3

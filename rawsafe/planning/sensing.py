@@ -1,24 +1,92 @@
-"""The limited-FOV range sensor (paper §III-B): ray casting with occlusion, in the robot frame.
+"""The limited-FOV range sensor (paper §III-B): ray casting with occlusion, in the robot frame, and the
+contract every sensor's scans meet before the planner uses them.
 
 Decision: the sensor sits at the robot's reference point (the body centre) and
 looks along the heading.  Each ray returns its first hit within the FOV radius,
 so a point behind a nearer obstacle is never seen.
+
+**The scan contract** (:class:`RangeScan`, checked by :func:`check_scan`): a scan carries a stamp that
+increases from scan to scan (a repeated or older stamp is a stale scan), its own ray angles (they must be
+the ones the planner was configured with), one range per ray (m, >= 0, not NaN; ``inf``: no return) and
+what no return means: :attr:`NoReturn.FREE` (nothing within range, the simulated sensor's meaning) or
+:attr:`NoReturn.UNKNOWN` (the ray says nothing; the default, the cautious reading).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import StrEnum
 
 import numpy as np
 
 from ..core.footprint import Pose
 from ..core.validate import as_scalar
+from ..errors import InvalidArgument
 from ..filter.grid import FieldOfView
 from ..world.model import World
 
 #: A ray and a wall this close to parallel (|cross product| of unit ray and edge) do not meet.
 _PARALLEL = 1e-15
+
+
+class NoReturn(StrEnum):
+    """What a ray without a return (range ``inf``) says: ``free`` -- nothing within the sensor's range (the
+    ray shows its whole length free) -- or ``unknown`` -- nothing (the ray is ignored; the cautious reading)."""
+
+    FREE = "free"
+    UNKNOWN = "unknown"
+
+
+@dataclass(frozen=True)
+class RangeScan:
+    """One scan as a sensor delivers it: ``stamp`` (increasing from scan to scan), ``angles`` (rad, robot
+    frame, increasing), ``ranges`` (m per ray, ``inf`` for no return) and what no return means."""
+
+    stamp: float
+    angles: np.ndarray
+    ranges: np.ndarray
+    no_return: NoReturn = NoReturn.UNKNOWN
+    #: (unchecked) anything the sensor wants recorded
+    info: dict = field(default_factory=dict)
+
+
+#: A pluggable sensor: called with the pose the planner believes it is at (world frame) and the cycle index.
+Sensor = Callable[[Pose, int], RangeScan]
+
+
+def check_scan(scan: object, angles: np.ndarray, last_stamp: float | None) -> np.ndarray:
+    """The ranges (m) of a scan that meets the contract, as the known-free map reads them: ``inf`` where no
+    return means free, 0 where it means unknown (a ray of length 0 shows nothing).  Raises InvalidArgument
+    naming what is wrong: not a RangeScan, a stamp not after ``last_stamp`` (stale), other ray angles than
+    ``angles``, a wrong number of ranges, NaN, negative or -inf ranges."""
+    if not isinstance(scan, RangeScan):
+        raise InvalidArgument("scan", f"must be a RangeScan, got {type(scan).__name__}")
+    stamp = scan.stamp
+    if isinstance(stamp, bool) or not isinstance(stamp, (int, float)) or not math.isfinite(stamp):
+        raise InvalidArgument("scan.stamp", f"must be a finite number, got {stamp!r}")
+    if last_stamp is not None and not stamp > last_stamp:
+        raise InvalidArgument("scan.stamp", f"{stamp!r} is not after the last scan's {last_stamp!r} (a stale scan)")
+    try:
+        got = np.asarray(scan.angles, dtype=float).ravel()
+        ranges = np.asarray(scan.ranges, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InvalidArgument("scan", "angles and ranges must be arrays of numbers") from None
+    if got.shape != angles.shape or not np.array_equal(got, angles):
+        raise InvalidArgument("scan.angles", f"must be the configured {len(angles)} ray angles, got {len(got)} "
+                                             "other ones")
+    if ranges.shape != angles.shape:
+        raise InvalidArgument("scan.ranges", f"must hold one range per ray ({len(angles)}), got {ranges.size}")
+    if np.isnan(ranges).any() or (ranges < 0).any():
+        bad = int(np.flatnonzero(np.isnan(ranges) | (ranges < 0))[0])
+        raise InvalidArgument(f"scan.ranges[{bad}]", f"must be >= 0 m or inf (no return), got {ranges[bad]!r}")
+    try:
+        meaning = NoReturn(scan.no_return)
+    except ValueError:
+        raise InvalidArgument("scan.no_return", f"must be one of {[m.value for m in NoReturn]}, "
+                                                f"got {scan.no_return!r}") from None
+    return ranges if meaning == NoReturn.FREE else np.where(np.isinf(ranges), 0.0, ranges)
 
 
 @dataclass(frozen=True)
@@ -37,6 +105,10 @@ class RangeSensor:
         full = self.fov.full_circle
         n = max(2, int(round(2 * self.fov.half_angle / self.resolution)) + (0 if full else 1))
         return np.linspace(-self.fov.half_angle, self.fov.half_angle, n, endpoint=not full)
+
+    def read(self, world: World, pose: Pose, stamp: float) -> RangeScan:
+        """The scan from ``pose`` in ``world``: the simulation knows a miss means nothing within range."""
+        return RangeScan(stamp, self.ray_angles, self.ranges(world, pose), NoReturn.FREE)
 
     def scan(self, world: World, pose: Pose) -> np.ndarray:
         """Visible obstacle points O_t, shape (m, 2), in the robot frame (metres)."""
