@@ -1,4 +1,4 @@
-"""The three named property levels of ``rawsafe.properties`` on hypothesis worlds (``rawsafe.strategies``).
+"""The named property levels of ``rawsafe.properties`` on hypothesis worlds (``rawsafe.strategies``).
 
 CI runs the ``ci`` profile (few, derandomised examples); ``rawsafe fuzz`` runs the same checks as large
 campaigns.  The paper-faithful mode is only held to the filter and step levels: at the episode level it
@@ -6,7 +6,9 @@ collides (property_tests/counterexamples), the sound mode must not.
 """
 
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from rawsafe.testing.faults import fault_schedules, faults_property
 from rawsafe.testing.properties import episode_property, filter_property, step_property
 from rawsafe.testing.strategies import local_scenes, scenarios
 
@@ -33,4 +35,12 @@ def test_step_level_paper(sc):
 @given(scenarios(mode="sound", max_steps=10))
 def test_episode_level_sound(sc):
     violations, summary = episode_property(sc)
+    assert violations == [], summary
+
+
+@settings(max_examples=6)
+@given(scenarios(mode="sound", max_steps=8), fault_schedules(7), st.sampled_from(["sound", "paper"]),
+       st.sampled_from(["memory", "paper"]))
+def test_faults_level(sc, schedule, mode, policy):
+    violations, summary = faults_property(sc, schedule, mode, policy)
     assert violations == [], summary

@@ -201,8 +201,11 @@ def _cmd_fuzz(args: argparse.Namespace) -> int:
     summary = run_campaign(c, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet)
     print(summary.table())
     for name in summary.counterexamples:
-        replay = "filter" if c.level == "filter" else "run"
-        print(f"  rawsafe {replay} {Path(c.out) / 'counterexamples' / name}")
+        path = Path(c.out) / "counterexamples" / name
+        if c.level == "faults":
+            print(f"  python3 -c \"from rawsafe.testing.faults import replay; print(replay('{path}'))\"")
+        else:
+            print(f"  rawsafe {'filter' if c.level == 'filter' else 'run'} {path}")
     return EXIT_VIOLATION if summary.failing_chunks else EXIT_OK
 
 
@@ -278,7 +281,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("fuzz", help="hypothesis campaign of a named property; saves replayable counterexamples")
-    p.add_argument("--property", choices=["filter", "step", "episode"], default="episode")
+    p.add_argument("--property", choices=["filter", "step", "episode", "faults"], default="episode",
+                   help="faults: random fault schedules of the sensor, filter and policy (default: episode)")
     p.add_argument("--mode", choices=MODE_CHOICES, default=Mode.SOUND.value,
                    help="planner mode (paper or raw = the paper-faithful RAW; default sound)")
     p.add_argument("--examples", type=int, default=100, help="examples in total (default 100)")

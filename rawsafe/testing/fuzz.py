@@ -104,6 +104,15 @@ def _strategy(c: Campaign):
     if c.level == "step":
         return scenarios(mode=mode, max_steps=2, random_footprint=True, random_sensor=True,
                          start_clearance=1.5 if mode == Mode.SOUND else 0.8).map(lambda s: s.to_dict())
+    if c.level == "faults":
+        from hypothesis import strategies as st
+
+        from .faults import fault_schedules
+
+        return st.fixed_dictionaries({
+            "scenario": scenarios(mode=mode, max_steps=c.max_steps).map(lambda s: s.to_dict()),
+            "policy": st.sampled_from(["memory", "paper"]),
+            "faults": fault_schedules(c.max_steps - 1).map(lambda d: sorted([k, v] for k, v in d.items()))})
     return scenarios(mode=mode, max_steps=c.max_steps).map(lambda s: s.to_dict())
 
 
@@ -115,6 +124,12 @@ def _evaluate(c: Campaign, doc: dict) -> tuple[list[str], str | None]:
         return filter_property(scene_from_dict(doc)[0]), None
     from ..io.scenario import scenario_from_dict
 
+    if c.level == "faults":
+        from .faults import faults_property
+
+        violations, summary = faults_property(scenario_from_dict(doc["scenario"]), dict(doc["faults"]), c.mode,
+                                              doc["policy"])
+        return violations, summary["status"]
     sc = scenario_from_dict(doc)
     if c.level == "step":
         return step_property(sc), None
@@ -166,7 +181,9 @@ def run_chunk(c: Campaign, index: int, n: int) -> dict:
         if violations:
             stats["first_failure"] = stats["first_failure"] or time.time()  # wall clock, before shrinking
             doc = dict(doc)
-            if c.level != "filter":
+            if c.level == "faults":
+                doc["description"] = f"faults counterexample ({c.mode} mode): {violations[0]}"
+            elif c.level != "filter":
                 doc["name"] = f"{c.level}-level counterexample ({c.mode} mode): {violations[0]}"
             else:
                 doc["description"] = f"filter-level counterexample: {violations[0]}"

@@ -38,7 +38,8 @@ from ..planning import Planner, PlannerConfig, run_episode
 from ..planning.records import EpisodeStatus
 from ..world import motion_collides
 
-PROPERTIES = ("filter", "step", "episode")
+#: the properties rawsafe fuzz runs (``faults``: rawsafe.testing.faults)
+PROPERTIES = ("filter", "step", "episode", "faults")
 #: The end states a safe episode may have (collided is a violation).
 EPISODE_STATUSES = tuple(s for s in EpisodeStatus if s != EpisodeStatus.COLLIDED)
 MOTION_SAMPLE_M = 0.01
