@@ -302,16 +302,6 @@ def run_sweep_case(case) -> Counter:
     return tally
 
 
-def _truncated(motions, length: float):
-    out, left = [], length
-    for m in motions:
-        if left <= 0:
-            break
-        out.append(m.truncated(left))
-        left -= out[-1].length
-    return out
-
-
 def _safe_duration_case(tally: Counter, e: Ellipse, fp: Footprint, m) -> None:
     """T is never above the first crossing (the certified prefix is safe by the oracle) and, when it stops
     before t_max, the motion ACCURACY (relative) longer is unsafe by the oracle."""
@@ -325,8 +315,8 @@ def _safe_duration_case(tally: Counter, e: Ellipse, fp: Footprint, m) -> None:
         tally["safe_duration above the first crossing"] += 1
     longer = T * (1 + ACCURACY) + 1e-12
     if T < t_max and longer < t_max:
-        beyond = _truncated([m], longer)
-        if beyond and all(oracle.motion_truth(e, fp, k) is True for k in beyond):
+        beyond = [m.truncated(longer)]
+        if all(oracle.motion_truth(e, fp, k) is True for k in beyond):
             tally["safe_duration short of the first crossing"] += 1
 
 

@@ -47,7 +47,7 @@ from . import exact, sweep
 from .checks import Check
 from .ellipse import Ellipse
 from .footprint import Footprint
-from .motion import Motion
+from .motion import Motion, prefix
 
 #: Cells are marked known only this far (m) inside a free disc or sector: far above the rounding of the
 #: float corner positions and distances (coordinates <= 1e4 m: ~1e-11 m), so the exact cell is inside.
@@ -322,16 +322,16 @@ class KnownFree:
         cells, to ``resolution`` metres (exact decisions; prefixes of a clear motion are clear), the
         truncated motions and their ``motion_in_known_free`` check."""
         total = min(t_max, sum(m.length for m in motions))
-        kept = _prefix(motions, total)
+        kept = prefix(motions, total)
         check = self.motion_clear(footprint, kept)
         if check.passed:
             return total, kept, check
-        lo, hi, best = 0.0, total, (0.0, _prefix(motions, 0.0), self.motion_clear(footprint, _prefix(motions, 0.0)))
+        lo, hi, best = 0.0, total, (0.0, prefix(motions, 0.0), self.motion_clear(footprint, prefix(motions, 0.0)))
         if not best[2].passed:
             return 0.0, best[1], best[2]
         while hi - lo > resolution:
             mid = 0.5 * (lo + hi)
-            trial = _prefix(motions, mid)
+            trial = prefix(motions, mid)
             c = self.motion_clear(footprint, trial)
             if c.passed:
                 lo, best = mid, (mid, trial, c)
@@ -340,15 +340,6 @@ class KnownFree:
         return best
 
 
-def _prefix(motions: Sequence[Motion], length: float) -> list[Motion]:
-    """The first ``length`` metres of ``motions`` (at least the first segment, possibly of length 0)."""
-    out, left = [], length
-    for m in motions:
-        out.append(m.truncated(max(left, 0.0)))
-        left -= out[-1].length
-        if left <= 0:
-            break
-    return out
 
 
 def _separation(points: np.ndarray, lower_left: np.ndarray, h: float) -> float:

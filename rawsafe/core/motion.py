@@ -10,6 +10,7 @@ signed angle gear * steer * L / rho.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -118,6 +119,19 @@ class ArcMotion:
 
 
 Motion = LineMotion | ArcMotion
+
+
+def prefix(motions: Sequence[Motion], length: float) -> list[Motion]:
+    """The first ``length`` metres (= seconds at 1 m/s) of a chain of motions: at least the first motion
+    (possibly cut to length 0), ending with the one in which ``length`` runs out."""
+    out: list[Motion] = []
+    left = length
+    for m in motions:
+        out.append(m.truncated(max(left, 0.0)))
+        left -= out[-1].length
+        if left <= 0:
+            break
+    return out
 
 
 def motion_from_dict(d: dict) -> Motion:

@@ -30,7 +30,7 @@ from ..core.checks import Verdict, check_step, check_transition
 from ..core.ellipse import Ellipse
 from ..core.footprint import Pose
 from ..core.known_free import KnownFree, SensorAssumption
-from ..core.motion import ArcMotion, LineMotion, Motion, motion_to_dict
+from ..core.motion import ArcMotion, LineMotion, Motion, motion_to_dict, prefix
 from ..core.motion_check import safe_duration
 from ..errors import InfeasibleScene, InvalidArgument, SolverFailed
 from ..filter.api import safety_filter
@@ -392,7 +392,7 @@ class Planner:
             dt, kept, check = self.known.clear_duration(cfg.footprint, motions, budget)
             return dt, [m for m in kept if m.length > 0] if dt > 0 else [], None, check
         if cfg.mode == Mode.AWGS:
-            return budget, _truncate(motions, budget), None, None
+            return budget, prefix(motions, budget), None, None
         dt, verdict = safe_duration(filtered.ellipse, cfg.footprint, motions, t_max=budget)
         return dt, list(verdict.inputs["motions"]) if verdict.safe else [], verdict, None
 
@@ -543,13 +543,3 @@ def in_frame(world: Ellipse, pose: Pose) -> Ellipse:
 def _in_fov(p: np.ndarray, fov: FieldOfView) -> bool:
     r = math.hypot(*p)
     return 0 < r <= fov.radius and abs(math.atan2(p[1], p[0])) <= fov.half_angle
-
-
-def _truncate(motions: list[Motion], duration: float) -> list[Motion]:
-    out, left = [], duration
-    for m in motions:
-        if left <= 0:
-            break
-        out.append(m.truncated(left))
-        left -= out[-1].length
-    return out
