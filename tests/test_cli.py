@@ -2,6 +2,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from rawsafe.cli import main
 
 
@@ -90,3 +92,32 @@ def test_a_missing_extra_is_named(monkeypatch, capsys):
     assert main(["prove"]) == 2
     err = capsys.readouterr().err
     assert "rawsafe[proofs]" in err and "sympy" in err
+
+
+def _default_doc():
+    from rawsafe.io import default_scenario_path
+
+    return json.loads(default_scenario_path().read_text())
+
+
+@pytest.mark.parametrize("name, edit, field", [
+    ("string.json", lambda d: d["params"].update(fov_radius="5"), "params.fov_radius"),
+    ("boolean.json", lambda d: d.update(goal=[True, 10]), "goal[0]"),
+    ("nan.json", lambda d: d.update(start=[2, float("nan"), 0]), "start[1]"),
+    ("integer.json", lambda d: d["params"].update(max_steps=12.5), "params.max_steps"),
+    ("unknown.json", lambda d: d.update(prams={}), "prams"),
+    ("unknown-param.json", lambda d: d["params"].update(fov_raduis=4), "fov_raduis"),
+    ("scenario.yaml", lambda d: None, "must end in .json or .toml"),
+    ("binary.json", None, "is not UTF-8 text"),
+])
+def test_bad_scenario_files_exit_2_naming_the_file_and_field(tmp_path, capsys, name, edit, field):
+    path = tmp_path / name
+    if edit is None:
+        path.write_bytes(b"\xff\xfe\x00\x01binary")
+    else:
+        doc = _default_doc()
+        edit(doc)
+        path.write_text(json.dumps(doc))
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert name in err and field in err and "Traceback" not in err

@@ -36,6 +36,18 @@ from ..world import World, validate_start_goal, world_from_dict, world_to_dict
 _PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
            "sensor_resolution_deg", "mode", "backend", "initial_free_radius", "start_free_margin", "footprint",
            "policy", "candidates"}
+_INTEGER_PARAMS = {"max_steps", "candidates"}
+#: top-level keys of a scenario file (name, description and found_by are free text)
+_KEYS = {"name", "description", "found_by", "world", "start", "goal", "params"}
+#: file name endings load_scenario reads
+SUFFIXES = (".json", ".toml")
+
+
+def _number(value: object, field: str) -> float:
+    """A finite number written as one (a string or a boolean is refused)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InvalidArgument(field, f"must be a finite number, got {value!r}")
+    return float(value)
 
 
 @dataclass(frozen=True)
@@ -59,6 +71,9 @@ def scenario_from_dict(doc: object) -> Scenario:
     """Build and validate a scenario (start collision-free, goal in free space) from a parsed document."""
     if not isinstance(doc, dict):
         raise InvalidArgument("scenario", f"must be an object, got {type(doc).__name__}")
+    unknown = sorted(set(doc) - _KEYS)
+    if unknown:
+        raise InvalidArgument(unknown[0], f"is not a scenario key; known: {sorted(_KEYS)}")
     for key in ("world", "start", "goal"):
         if key not in doc:
             raise InvalidArgument(key, "is missing")
@@ -66,10 +81,12 @@ def scenario_from_dict(doc: object) -> Scenario:
     start = doc["start"]
     if not (isinstance(start, list) and len(start) == 3):
         raise InvalidArgument("start", f"must be [x, y, heading_deg], got {start!r}")
-    pose = Pose(start[0], start[1], math.radians(float(start[2])) if isinstance(start[2], (int, float)) else start[2])
+    x, y, heading = (_number(v, f"start[{i}]") for i, v in enumerate(start))
+    pose = Pose(x, y, math.radians(heading))
     goal = doc["goal"]
-    if not (isinstance(goal, list) and len(goal) == 2 and all(isinstance(v, (int, float)) for v in goal)):
+    if not (isinstance(goal, list) and len(goal) == 2):
         raise InvalidArgument("goal", f"must be [x, y], got {goal!r}")
+    goal = [_number(v, f"goal[{i}]") for i, v in enumerate(goal)]
     params = doc.get("params", {})
     if not isinstance(params, dict) or set(params) - _PARAMS:
         bad = sorted(set(params) - _PARAMS) if isinstance(params, dict) else params
@@ -93,6 +110,13 @@ def scenario_footprint(params: dict) -> Footprint:
 
 def _check_params(params: dict) -> None:
     """Types of the parameter overrides (ranges are checked where the planner configuration is built)."""
+    for key in sorted(_PARAMS & set(params) - {"mode", "backend", "policy", "footprint"}):
+        value = params[key]
+        if key in _INTEGER_PARAMS:
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise InvalidArgument(f"params.{key}", f"must be an integer, got {value!r}")
+        elif not (key == "initial_free_radius" and value is None):
+            _number(value, f"params.{key}")
     scenario_fov(params)
     scenario_footprint(params)
     if "mode" in params:
@@ -114,12 +138,16 @@ def load_scenario(path: str | Path) -> Scenario:
     [26.0, 10.0]
     """
     p = Path(path)
+    if p.suffix.lower() not in SUFFIXES:
+        raise InvalidArgument(str(p), f"is not a scenario file: the name must end in {' or '.join(SUFFIXES)}")
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise InvalidArgument(str(p), f"cannot be read ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise InvalidArgument(str(p), "is not UTF-8 text (a binary file?)") from None
     try:
-        doc = tomllib.loads(text) if p.suffix == ".toml" else json.loads(text)
+        doc = tomllib.loads(text) if p.suffix.lower() == ".toml" else json.loads(text)
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
         raise InvalidArgument(str(p), f"is not valid {p.suffix.lstrip('.') or 'JSON'}: {exc}") from None
     try:
