@@ -74,3 +74,10 @@ def test_indefinite_or_asymmetric_P_never_reaches_a_verdict():
     for P in ([[1.0, 3.0], [3.0, 1.0]], [[2.0, 0.1], [0.0, 2.0]]):
         with pytest.raises(InvalidArgument, match="P"):
             Ellipse(P, [0.0, 0.0], -9.0)
+
+
+def test_a_scan_that_repeats_points_is_a_scene_with_each_point_once():
+    scene = LocalScene.build([[3.0, 1.0], [2.0, 0.0], [3.0, 1.0], [2.0, 0.0], [4.0, 4.0]], [5.0, 0.0])
+    assert scene.obstacles.tolist() == [[3.0, 1.0], [2.0, 0.0], [4.0, 4.0]]
+    with pytest.raises(InvalidArgument, match="same point"):
+        LocalScene(scene.footprint, [], [[1.0, 1.0], [1.0, 1.0]], [5.0, 0.0])

@@ -20,7 +20,8 @@ def quadric_rows(points: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class LocalScene:
-    """One planning cycle's input in the robot frame: body, obstacle points O_t, grid gamma, goal z_g (metres)."""
+    """One planning cycle's input in the robot frame: body, obstacle points O_t, grid gamma, goal z_g (metres).
+    A point a scan repeats is kept once (first occurrence, order kept); grid points must be distinct."""
 
     footprint: Footprint
     obstacles: np.ndarray
@@ -30,7 +31,11 @@ class LocalScene:
     def __post_init__(self) -> None:
         if not isinstance(self.footprint, Footprint):
             raise InvalidArgument("footprint", f"must be a Footprint, got {type(self.footprint).__name__}")
-        object.__setattr__(self, "obstacles", as_points(self.obstacles, "obstacles"))
+        points = as_points(self.obstacles, "obstacles", unique=False)
+        if len(points) > 1:
+            points = points[np.sort(np.unique(points, axis=0, return_index=True)[1])]
+            points.setflags(write=False)
+        object.__setattr__(self, "obstacles", points)
         object.__setattr__(self, "grid", as_points(self.grid, "grid", allow_empty=False))
         object.__setattr__(self, "goal", as_vector(self.goal, "goal", 2))
 
