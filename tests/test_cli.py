@@ -121,3 +121,15 @@ def test_bad_scenario_files_exit_2_naming_the_file_and_field(tmp_path, capsys, n
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert name in err and field in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("name, content, message", [
+    ("binary.json", b"\xff\xfe\x00binary", "is not UTF-8 text"),
+    ("scene.yaml", b"{}", "must end in .json"),
+])
+def test_bad_scene_files_exit_2_naming_the_file(tmp_path, capsys, name, content, message):
+    path = tmp_path / name
+    path.write_bytes(content)
+    assert main(["filter", str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert name in err and message in err and "Traceback" not in err

@@ -31,10 +31,14 @@ def default_scene_path() -> Path:
 def load_scene(path: str | Path) -> tuple[LocalScene, FieldOfView]:
     """Read a scene file; errors name the file, the field and the value."""
     p = Path(path)
+    if p.suffix.lower() != ".json":
+        raise InvalidArgument(str(p), "is not a scene file: the name must end in .json")
     try:
-        doc = json.loads(p.read_text())
+        doc = json.loads(p.read_text(encoding="utf-8"))
     except OSError as exc:
         raise InvalidArgument(str(p), f"cannot be read ({exc.strerror})") from None
+    except UnicodeDecodeError:
+        raise InvalidArgument(str(p), "is not UTF-8 text (a binary file?)") from None
     except json.JSONDecodeError as exc:
         raise InvalidArgument(str(p), f"is not JSON: {exc.msg} at line {exc.lineno}") from None
     try:
