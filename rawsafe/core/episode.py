@@ -12,7 +12,8 @@ without ``hash`` (:func:`canonical`).
   ``known_free_grid`` {``extent`` [x0, y0, x1, y1], ``cell``}.
 * **step**: ``pose`` [x, y, theta] (where the cycle starts), ``executed`` (whether a motion was driven),
   ``motions`` (the executed motions, empty when not executed), ``ranges`` (sound mode: the scan from
-  ``pose``, one range per ray, null for nothing within ``max_range``), ``certificates`` (paper mode:
+  ``pose`` as the known-free map read it, one range per ray, null for nothing within ``max_range``; 0
+  for a ray that showed nothing, all 0 for a scan the planner refused), ``certificates`` (paper mode:
   the step, transition and motion certificates of rawsafe.core.certificate) and ``info`` (anything:
   recorded, never verified).
 * **final**: ``pose`` (after the last executed motion), ``status``, ``reason`` and ``info`` (recorded).
