@@ -119,6 +119,14 @@ def _arc_quartic(c, centre, w, sense):
     return sp.Poly(sp.expand(p11 * x * x + 2 * p12 * x * y + p22 * y * y + (q1 * x + q2 * y) * k + r * k * k), u)
 
 
+def _exact_endpoint(x) -> sp.Rational:
+    """The exact binary value of an interval endpoint (sign, mantissa, exponent), not a decimal rounding of
+    it: rounded to 15 digits the lower end of tan could lie beyond the driven arc's end."""
+    sign, man, exp, _ = x._mpi_[0]
+    value = sp.Integer(man) * sp.Integer(2) ** exp
+    return -value if sign else value
+
+
 def arc_inside(c, vertices, centre, sense, angle: Fraction) -> bool | None:
     """f <= 0 at every vertex rotated about ``centre`` by sense * psi, psi in [0, angle] (exact rational)."""
     mpmath.iv.dps = _DIGITS
@@ -142,8 +150,8 @@ def arc_inside(c, vertices, centre, sense, angle: Fraction) -> bool | None:
                 left, quarters = left - quarter, quarters + 1
                 continue
             t = mpmath.iv.tan(left / 2) if left.b > 0 else mpmath.iv.mpf(0)
-            lo = sp.Rational(str(mpmath.mpf(t.a))) if t.a > 0 else sp.Integer(0)
-            hi = sp.Rational(str(mpmath.mpf(t.b))) if t.b > 0 else sp.Integer(0)
+            lo = _exact_endpoint(t.a) if t.a > 0 else sp.Integer(0)
+            hi = _exact_endpoint(t.b) if t.b > 0 else sp.Integer(0)
             quartic = _arc_quartic(c, centre, w, sense)
             if not _nonpositive_on(quartic, lo):
                 return False

@@ -454,3 +454,18 @@ def test_continuity_is_decided_and_re_decided(case):
 @given(sweep_cases())
 def test_no_passed_swept_region_reaches_into_an_unknown_cell(case):
     _no_violation(run_sweep_case(case))
+
+
+def test_the_oracle_decides_the_driven_arc_up_to_its_exact_end():
+    """Found by the campaign: a vertex reaches f = 0 exactly at the arc's end.  With tan's interval endpoint
+    rounded to 15 digits the oracle checked 2e-16 beyond the end and called the monitor's (right) verdict a
+    false safe; the endpoint is now taken exactly.  A longer arc must still be found unsafe."""
+    h = float.fromhex
+    e = Ellipse(P=[[1.0, h("0x0.0000000000001p-1022")], [h("0x0.0000000000001p-1022"), 1.0]],
+                q=[h("-0x1.ce538cb15d8d4p+0"), h("-0x1.97eba4fbe5d0cp+1")], r=h("-0x1.42f7c6aacca00p+3"))
+    fp = Footprint([[0.6, 0.0], [-0.3, 0.5], [-0.3, -0.5]])
+    m = ArcMotion(Pose(h("-0x1.9f66c3a44edd4p-1"), h("-0x1.fe50e1f7bd10dp-577"), 0.0), h("0x1.72ad5cc2347f9p+2"),
+                  1, 1, h("0x1.3f554fe849ea6p+2"))
+    assert check_motion(e, fp, [m]).safe and oracle.motion_truth(e, fp, m) is True
+    longer = ArcMotion(m.start, m.length * (1 + 1e-9), 1, 1, m.turning_radius)
+    assert not check_motion(e, fp, [longer]).safe and oracle.motion_truth(e, fp, longer) is False
