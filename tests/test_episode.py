@@ -5,8 +5,9 @@ import json
 
 import pytest
 
+from property_tests.episode_mutations import reseal as _reseal
 from rawsafe.cli import main
-from rawsafe.core.episode import record_hash, verify_episode
+from rawsafe.core.episode import verify_episode
 from rawsafe.errors import InvalidArgument
 from rawsafe.io import default_scenario_path, load_scenario
 from rawsafe.planning import PlannerConfig, run_episode
@@ -28,15 +29,6 @@ def sound():
 @pytest.fixture(scope="module")
 def paper():
     return _log("paper", "paper")
-
-
-def _reseal(records):
-    prev = None
-    for k, r in enumerate(records):
-        r["index"], r["prev"] = k, prev
-        r["hash"] = record_hash(r)
-        prev = r["hash"]
-    return records
 
 
 def test_each_mode_gets_its_verdict(sound, paper):
