@@ -3,6 +3,7 @@ mode no exception escapes run_episode, the robot never moves on the faulty outpu
 the sound mode does not collide), and the stop reason names the fault."""
 
 import dataclasses
+import json
 import time
 
 import numpy as np
@@ -90,3 +91,13 @@ def test_no_return_of_unknown_meaning_shows_nothing_free():
     assert sound.known_free.known.sum() < honest.known_free.known.sum()
     paper = run_episode(SC.world, SC.start, SC.goal, dataclasses.replace(unqualified, mode="paper", policy="paper"))
     assert paper.status == EpisodeStatus.STOPPED_SAFE and "without a return of unknown meaning" in paper.reason
+
+
+def test_a_faults_file_replays(tmp_path):
+    from rawsafe.testing.faults import replay
+
+    path = tmp_path / "faults.json"
+    path.write_text(json.dumps({"scenario": SC.to_dict(), "policy": "paper", "mode": "paper",
+                                "faults": [[FAULT_AT, "filter: garbage"]]}))
+    violations, summary = replay(str(path))
+    assert violations == [] and summary["status"] == "stopped-safe" and "not a FilterResult" in summary["reason"]

@@ -154,8 +154,7 @@ def replay(path: str, mode: str | None = None) -> tuple[list[str], dict]:
     from ..io.scenario import scenario_from_dict
 
     doc = json.loads(open(path).read())
-    found = doc.get("description", "")
-    mode = mode or ("paper" if "(paper mode)" in found else "awgs" if "(awgs mode)" in found else "sound")
+    mode = mode or doc.get("mode", "sound")
     return faults_property(scenario_from_dict(doc["scenario"]), {int(k): v for k, v in doc["faults"]}, mode,
                            doc["policy"])
 

@@ -183,6 +183,7 @@ def run_chunk(c: Campaign, index: int, n: int) -> dict:
             doc = dict(doc)
             if c.level == "faults":
                 doc["description"] = f"faults counterexample ({c.mode} mode): {violations[0]}"
+                doc["mode"] = str(c.mode)
             elif c.level != "filter":
                 doc["name"] = f"{c.level}-level counterexample ({c.mode} mode): {violations[0]}"
             else:
