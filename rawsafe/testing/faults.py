@@ -16,6 +16,7 @@ import json
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -153,7 +154,7 @@ def replay(path: str, mode: str | None = None) -> tuple[list[str], dict]:
     """Re-run a faults counterexample file of ``rawsafe fuzz --property faults`` (its mode unless ``mode``)."""
     from ..io.scenario import scenario_from_dict
 
-    doc = json.loads(open(path).read())
+    doc = json.loads(Path(path).read_text())
     mode = mode or doc.get("mode", "sound")
     return faults_property(scenario_from_dict(doc["scenario"]), {int(k): v for k, v in doc["faults"]}, mode,
                            doc["policy"])
