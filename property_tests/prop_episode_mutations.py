@@ -50,19 +50,24 @@ def test_the_unmutated_logs_verify():
     assert not logs()["sound-stops"][-2]["executed"]        # a rejected last step is not a violation
 
 
-@given(st.sampled_from(["sound-a", "paper-a", "sound-stops"]), st.sampled_from(em.KINDS), st.integers(0, 10**6),
-       st.sampled_from([1e-15, 1e-9, 1e-3, 1.0, -1e-6]))
-def test_no_raw_mutation_verifies(name, kind, pick, how):
+def _cases(kinds):
+    return st.tuples(st.sampled_from(["sound-a", "paper-a", "sound-stops"]), st.sampled_from(kinds),
+                     st.integers(0, 10**6), st.sampled_from([1e-15, 1e-9, 1e-3, 1.0, -1e-6]))
+
+
+def _mutated(name, kind, pick, how):
+    """A real log mutated (with another log of its mode to splice from), never a no-op."""
     log = logs()[name]
     mutated = em.mutate(log, logs()["sound-b" if name.startswith("sound") else "paper-b"], kind, pick, how)
     assume(mutated is not None and not em.is_noop(mutated, log))
-    assert em.outcome(mutated) in ("rejected", "malformed"), (kind, pick, how)
+    return mutated
 
 
-@given(st.sampled_from(["sound-a", "paper-a", "sound-stops"]), st.sampled_from(em.HARMFUL), st.integers(0, 10**6),
-       st.sampled_from([1e-15, 1e-9, 1e-3, 1.0, -1e-6]))
-def test_no_resealed_harmful_mutation_verifies(name, kind, pick, how):
-    log = logs()[name]
-    mutated = em.mutate(log, logs()["sound-b" if name.startswith("sound") else "paper-b"], kind, pick, how)
-    assume(mutated is not None and not em.is_noop(mutated, log))
-    assert em.outcome(em.reseal(mutated)) in ("rejected", "malformed"), (kind, pick, how)
+@given(_cases(em.KINDS))
+def test_no_raw_mutation_verifies(case):
+    assert em.outcome(_mutated(*case)) in ("rejected", "malformed"), case
+
+
+@given(_cases(em.HARMFUL))
+def test_no_resealed_harmful_mutation_verifies(case):
+    assert em.outcome(em.reseal(_mutated(*case))) in ("rejected", "malformed"), case
