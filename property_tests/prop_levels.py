@@ -8,15 +8,22 @@ collides (property_tests/counterexamples), the sound mode must not.
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from rawsafe.io.scene_file import scene_from_dict
 from rawsafe.testing.faults import fault_schedules, faults_property
-from rawsafe.testing.properties import episode_property, filter_property, step_property
-from rawsafe.testing.strategies import local_scenes, scenarios
+from rawsafe.testing.properties import degenerate_property, episode_property, filter_property, step_property
+from rawsafe.testing.strategies import degenerate_documents, local_scenes, scenarios
 
 
 @settings(max_examples=15)
 @given(local_scenes())
 def test_filter_level(scene):
     assert filter_property(scene) == []
+
+
+@settings(max_examples=30)
+@given(degenerate_documents())
+def test_degenerate_level(doc):
+    assert degenerate_property(scene_from_dict(doc)[0]) == []
 
 
 @settings(max_examples=6)

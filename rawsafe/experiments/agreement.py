@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InfeasibleScene
+from ..errors import InfeasibleScene, SolverFailed
 from ..filter import LocalScene, safety_filter
 from .scenes import corpus, random_scene
 
@@ -31,6 +31,8 @@ class Agreement:
     safe: bool                    # both answers certified by the monitor
     seconds_reference: float
     seconds_structured: float
+    solver_failed: str = ""       # "" | "reference" | "structured" | "reference and structured": SolverFailed
+    program: str = ""             # what the structured answer solved (the paper's program or a rule)
 
 
 def degenerate_scenes(rng: np.random.Generator) -> list[LocalScene]:
@@ -80,29 +82,53 @@ def summary(results: Sequence[Agreement]) -> str:
     return "\n".join(lines)
 
 
+def degenerate_summary(results: Sequence[Agreement], families: Sequence[str]) -> str:
+    """A corpus whose scenes take ``families`` in turn (``rawsafe.testing.degenerate``), per family: scenes, solver
+    failures and fallbacks of either back-end, structured answers that are not certified-optimal for the paper's
+    program (inaccurate, or an unbounded-scene rule), and the structured back-end's time."""
+    lines = ["| family | scenes | SolverFailed (structured / reference) | structured fell back | inaccurate "
+             "| unbounded rules | structured ms median / max |", "|---|---:|---:|---:|---:|---:|---:|"]
+    for k, family in enumerate(families):
+        rows = list(results[k::len(families)])
+        t = np.array([r.seconds_structured for r in rows]) * 1e3
+        st = sum("structured" in r.solver_failed for r in rows)
+        ref = sum("reference" in r.solver_failed for r in rows)
+        lines.append(f"| {family} | {len(rows)} | {st} / {ref} | {sum(not r.structured_answered for r in rows)} | "
+                     f"{sum(r.first_status == 'inaccurate' for r in rows)} | "
+                     f"{sum(r.program.startswith('unbounded') for r in rows)} | {np.median(t):.1f} / {t.max():.0f} |")
+    return "\n".join(lines)
+
+
 def compare(scene: LocalScene) -> Agreement:
+    failed = []
     t0 = time.perf_counter()
     try:
         ref = safety_filter(scene, backend="reference")
     except InfeasibleScene:
         ref = None
+    except SolverFailed:
+        ref = None
+        failed.append("reference")
     t1 = time.perf_counter()
     try:
         st = safety_filter(scene, backend="structured")
     except InfeasibleScene:
         st = None
+    except SolverFailed:
+        st = None
+        failed.append("structured")
     t2 = time.perf_counter()
     n = len(scene.obstacles)
     if ref is None or st is None:
         which = "both" if ref is None and st is None else ("reference only" if ref is None else "structured only")
         return Agreement(n, which, False, 0.0, "", 0, st is None, "infeasible" if st is None else "", True,
-                         t1 - t0, t2 - t1)
+                         t1 - t0, t2 - t1, " and ".join(failed))
     rel = (st.objective - ref.objective) / max(1.0, abs(ref.objective))
     near_one = (np.abs(ref.lam - 1) <= 1e-6) | (np.abs(st.lam - 1) <= 1e-6)
     mismatch = int(((ref.feasible != st.feasible) & ~near_one).sum())
     return Agreement(n, "", ref.report.paper_optimum, rel, ref.report.attempts[-1].solver, mismatch,
                      st.report.attempts[-1].solver == "STRUCTURED", st.report.attempts[0].status,
-                     ref.verdict.safe and st.verdict.safe, t1 - t0, t2 - t1)
+                     ref.verdict.safe and st.verdict.safe, t1 - t0, t2 - t1, "", st.report.program)
 
 
 def compare_many(scenes: Sequence[LocalScene], workers: int = 1) -> list[Agreement]:

@@ -66,3 +66,4 @@ def corpus(seed: int, count: int, low: int = 20, high: int = 1000) -> list[Local
     """The seeded corpus: ``count`` scenes with point counts drawn uniformly from [low, high]."""
     rng = np.random.default_rng(seed)
     return [random_scene(rng, int(rng.integers(low, high + 1))) for _ in range(count)]
+

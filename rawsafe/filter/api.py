@@ -12,10 +12,10 @@ from ..core.validate import as_scalar
 from ..errors import InfeasibleScene, InvalidArgument
 from ..tolerances import R_LOWER_BOUND
 from .certify import certify, filter_result
-from .reference import DEFAULT_CHAIN, ChainLink, solve_reference
+from .reference import DEFAULT_CHAIN, RAY_PROGRAM, ChainLink, solve_reference
 from .result import FilterResult, SolveAttempt, SolveReport, SolveStatus
 from .scene import LocalScene
-from .structured import solve_min_trace, solve_structured
+from .structured import ANSWERED, solve_min_trace, solve_structured
 
 
 class Backend(StrEnum):
@@ -85,7 +85,7 @@ def _structured(scene: LocalScene, rb: float, warm_start: Ellipse | None, attemp
     fp = scene.footprint
     res = solve_structured(fp.vertices, scene.obstacles, scene.grid, scene.goal,
                            warm=None if warm_start is None else np.array(warm_start.coefficients))
-    found = certify(scene, res.theta) if res.status == SolveStatus.OPTIMAL else None
+    found = certify(scene, res.theta) if res.status in ANSWERED else None
     label = (f"gap bound {res.gap_bound:.2g}, {res.rounds} round(s), {res.n_constraints} obstacle rows, "
              f"{res.n_hinges} hinge rows" + (", warm start" if warm_start is not None else ""))
     attempts.append(SolveAttempt("STRUCTURED", label, res.status, res.iterations, res.seconds,
@@ -97,12 +97,19 @@ def _structured(scene: LocalScene, rb: float, warm_start: Ellipse | None, attemp
     ray = res.theta
     for program, soft in _UNBOUNDED_RULES:
         res = solve_min_trace(fp.vertices, scene.obstacles, scene.grid, scene.goal, ray, rb, soft_goal=soft)
-        found = certify(scene, res.theta) if res.status == SolveStatus.OPTIMAL else None
+        found = certify(scene, res.theta) if res.status in ANSWERED else None
         attempts.append(SolveAttempt("STRUCTURED", f"{program}; gap bound {res.gap_bound:.2g}", res.status,
                                      res.iterations, res.seconds, found is not None and found.accepted,
                                      found.reason if found else res.detail))
         if found is not None and found.accepted:
             return filter_result(scene, found, SolveReport(tuple(attempts), program, False, found.scale)), True
         if res.status != SolveStatus.R_BOUND_INFEASIBLE:  # the soft rule is for a goal too far for r >= -rb only
-            break
+            return None, True
+    # neither rule holds with r >= -rb (points within millimetres of the body need a steeper quadric):
+    # the paper's program decreases without bound along the ray, so the ray itself is the answer
+    found = certify(scene, ray)
+    attempts.append(SolveAttempt("STRUCTURED", RAY_PROGRAM, SolveStatus.UNBOUNDED, 0, 0.0, found.accepted,
+                                 found.reason))
+    if found.accepted:
+        return filter_result(scene, found, SolveReport(tuple(attempts), RAY_PROGRAM, False, found.scale)), True
     return None, True

@@ -71,6 +71,8 @@ DEFAULT_CHAIN: tuple[ChainLink, ...] = (
 )
 #: An "optimal" answer with a coefficient beyond this is a solver following the unbounded ray.
 RAY_COEFFICIENT = 1e6
+#: The answer where no unbounded-scene rule holds: a point of the ray along which the paper's objective falls.
+RAY_PROGRAM = "unbounded scene: the ray (no rule with r >= -rb)"
 #: Interior-point answers sit about 1e-5 (relative) inside an active bound; clearly off it means inactive.
 BOUND_ACTIVE_REL = 1e-3
 
@@ -138,6 +140,8 @@ def solve_reference(scene: LocalScene, rb: float, chain: Sequence[ChainLink], at
         return done(found_s, "unbounded scene: min trace P + nu", False)
     if found is not None:
         return done(found, f"paper, r>={-rb:g} (active)", False)
+    if free is not None:   # no rule holds with r >= -rb: the solver's point on the ray, certified
+        return done(free, RAY_PROGRAM, False)
     if status == status_free == SolveStatus.INFEASIBLE:
         raise InfeasibleScene("the SDP is infeasible (reported by the solver; no ellipse separates the body "
                               "from the obstacle points with margins -1 / +1)")
@@ -157,10 +161,11 @@ def _run_chain(cp, problem, theta, scene: LocalScene, chain: Sequence[ChainLink]
                label: str) -> tuple[SolveStatus, Scaled | None]:
     """Try each link until one returns an answer the monitor certifies.
 
-    Returns (status, the certified answer or None); status is OPTIMAL, INFEASIBLE (a solver said so
-    with confidence, or every solver that decided said so inaccurately), or ERROR.
+    Returns (status, the certified answer or None); status is OPTIMAL, INACCURATE (no link was optimal, one
+    said optimal_inaccurate and the monitor certified its answer), INFEASIBLE (a solver said so with
+    confidence, or every solver that decided said so inaccurately), or ERROR.
     """
-    said_infeasible = False
+    said_infeasible, inaccurate = False, None
     for link in chain:
         t0 = time.perf_counter()
         reason = ""
@@ -180,12 +185,18 @@ def _run_chain(cp, problem, theta, scene: LocalScene, chain: Sequence[ChainLink]
         if status == SolveStatus.INFEASIBLE:
             attempts.append(SolveAttempt(link.solver, settings, status, iters, seconds, False, reason))
             return status, None
-        if status != SolveStatus.OPTIMAL or theta.value is None:
+        answered = status == SolveStatus.OPTIMAL or reason == "cvxpy status optimal_inaccurate"
+        if not answered or theta.value is None:
             said_infeasible |= reason == "cvxpy status infeasible_inaccurate"
             attempts.append(SolveAttempt(link.solver, settings, status, iters, seconds, False, reason or "no value"))
             continue
         found = certify(scene, np.array(theta.value, dtype=float))
-        attempts.append(SolveAttempt(link.solver, settings, status, iters, seconds, found.accepted, found.reason))
-        if found.accepted:
+        attempts.append(SolveAttempt(link.solver, settings, status, iters, seconds, found.accepted,
+                                     f"{reason}; {found.reason}" if reason else found.reason))
+        if found.accepted and status == SolveStatus.OPTIMAL:
             return status, found
+        if found.accepted and inaccurate is None:   # kept in case no link does better
+            inaccurate = found
+    if inaccurate is not None:
+        return SolveStatus.INACCURATE, inaccurate
     return (SolveStatus.INFEASIBLE if said_infeasible else SolveStatus.ERROR), None

@@ -27,7 +27,18 @@ The guess is the optimum on every COARSE-th grid row (weighted), started from ``
 cycle's ellipse moved into this frame) when one is given.  Unbounded scenes (every grid point and
 the goal strictly at f < -1) are detected on the way; their rules of :mod:`rawsafe.sdp` (min trace P,
 or min trace P + nu for a goal too far for r >= -rb) are solved by the same method with a linear
-cost and no log det term (``solve_min_trace``).
+cost and no log det term (``solve_min_trace``), started where the scaled ray cannot reach r >= -rb by a
+phase one of LPs (HiGHS) with cutting planes for P >= I.
+
+Degenerate scenes (where the normal equations run out of digits, tests/test_degenerate.py):
+
+* an iterate that met the gap while the dual residual stalled below PD_INACCURATE_RESIDUAL is returned
+  as INACCURATE (a huge, thin optimal ellipse, e.g. one point near a grid point), still certified by the
+  monitor like every answer;
+* an iteration that fails is checked for a direction of unboundedness by an LP (``_recession_direction``):
+  a program without a minimiser whose iterates never showed the ray (a hinge row stays at f >= -1,
+  e.g. obstacle points on grid points) is reported UNBOUNDED, and its rules apply;
+* a Newton system singular to rounding is solved with NEWTON_REGULARISATION on its unit diagonal.
 """
 
 from __future__ import annotations
@@ -45,6 +56,8 @@ from .scene import quadric_rows
 
 PD_MAX_ITER = 60
 PD_RESIDUAL_TOL = 1e-9   # dual residual relative to its largest term
+PD_INACCURATE_RESIDUAL = 1e-6   # an iterate that met the gap with a residual below this is INACCURATE,
+PD_STALL = 5                    # taken once the residual has not improved for this many iterations
 WARM_STEP = 0.9         # a start moves this fraction of the feasible way towards a guess
 WARM_LEVEL = 3.0        # obstacle rows seeded from a guess: f_guess below this,
 WARM_ROWS = 128         # at most this many of the lowest
@@ -53,12 +66,19 @@ COARSE = 7              # the cold guess keeps every COARSE-th grid row
 COARSE_TOL = 1e-4       # its relative duality gap
 GAP_TOL = 5e-8          # relative duality gap of an "optimal" answer
 OBSTACLE_SECTORS = 64   # obstacle rows seeded first: the nearest point per angular sector
+NEWTON_REGULARISATION = 1e-13   # added to the unit diagonal of the scaled 6 x 6 system where it is singular
 STEP_FRACTION = 0.99    # of the largest step keeping every pair strictly positive
 LP_MIN_MARGIN = 1e-9    # a separating LP margin below this is no strictly feasible start
 START_ASPECTS = (1.0, 0.5, 2.0, 0.25, 4.0, 0.1, 10.0, 0.03, 30.0)   # axis ratios tried for a first ellipse
 LP_BOX = 1e3            # |theta_i| bound of the separating LP
-PHASE_ONE_TOLS = (1e-2, 1e-6)   # a loose solve stays central (P - I well away from 0), then the certified one
-R_BOUND_MARGIN = 1e-3   # phase one's max r must exceed -rb (1 - this) to use the hard rule
+PHASE_ONE_DIRECTIONS = 8       # its first cuts u^T P u >= 1, u every 180 / 8 degrees
+PHASE_ONE_MAX_CUTS = 60        # LPs at most
+RECESSION_TOL = 1e-6           # a direction of unboundedness may break a normalised row, or P >= 0, by this
+R_BOUND_MARGIN = 1e-3   # phase one needs r > -rb (1 - this) to use the hard rule
+
+
+#: Statuses whose theta is offered to the monitor: met the gap, and the dual residual (INACCURATE: to 1e-6).
+ANSWERED = (SolveStatus.OPTIMAL, SolveStatus.INACCURATE)
 
 
 @dataclass(frozen=True)
@@ -187,14 +207,15 @@ def _solve_reduced(corners: np.ndarray, prob: _Reduced, gap_tol: float, obstacle
         up = rate > 0
         t = min(1.0, _psd_step(th, d), float((room[up] / rate[up]).min()) if up.any() else 1.0)
         th = th + WARM_STEP * t * d
+    best: list = []     # [residual, theta, iteration, gap] of the best iterate that met the gap
     try:
         with np.errstate(divide="raise", invalid="raise", over="raise"):
-            return _mehrotra(prob, th, gap_tol)
+            return _mehrotra(prob, th, gap_tol, best)
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError, ValueError) as exc:
-        return None, 0, SolveStatus.BREAKDOWN, math.inf, str(exc)
+        return _best_or(best, (None, 0, SolveStatus.BREAKDOWN, math.inf, str(exc)))
 
 
-def _mehrotra(prob: _Reduced, th: np.ndarray, gap_tol: float):
+def _mehrotra(prob: _Reduced, th: np.ndarray, gap_tol: float, best: list):
     """The iterations.  Complementary pairs: slacks X = (s, sigma, lambda) of the hard rows
     (s = h - M theta), the hinge rows (sigma = lambda - c) and lambda >= 0, with multipliers
     Y = (z, u, w); and the cone pair S = P - I, Z.  Every per-row block of the Newton system is
@@ -240,8 +261,13 @@ def _mehrotra(prob: _Reduced, th: np.ndarray, gap_tol: float):
         if eta <= gap_tol * max(1.0, abs(prob.objective(x + _IDENTITY))):
             scale = 1.0 + max(np.abs(Mz).max(), np.abs(Gu).max(), np.abs(_pvec(Pi)).max(), np.abs(_pvec(Z)).max(),
                               np.abs(cost).max())
-            if max(np.abs(r_th).max(), np.abs(r_lam).max() if n else 0.0) <= PD_RESIDUAL_TOL * scale:
+            residual = max(np.abs(r_th).max(), np.abs(r_lam).max() if n else 0.0) / scale
+            if residual <= PD_RESIDUAL_TOL:
                 return x + _IDENTITY, it, SolveStatus.OPTIMAL, eta, ""
+            if not best or residual < best[0]:
+                best[:] = [residual, x + _IDENTITY, it, eta]
+            elif it - best[2] >= PD_STALL:
+                break
         R = Y / X                              # (z/s, a, b)
         D = R[m:m + n] + R[m + n:]
         W = R[:m + n].copy()
@@ -262,7 +288,16 @@ def _mehrotra(prob: _Reduced, th: np.ndarray, gap_tol: float):
         Y = Y + al * dY
         lam = lam + al * dX[m + n:]
         Z = _axpy2(al, dZ, Z)
-    return x + _IDENTITY, PD_MAX_ITER, SolveStatus.ITERATION_LIMIT, math.inf, ""
+    return _best_or(best, (x + _IDENTITY, it, SolveStatus.ITERATION_LIMIT, math.inf, ""))
+
+
+def _best_or(best: list, failed: tuple) -> tuple:
+    """The best iterate that met the gap with a dual residual below PD_INACCURATE_RESIDUAL, as INACCURATE
+    (the normal equations cannot reduce the residual further), else ``failed``."""
+    if best and best[0] <= PD_INACCURATE_RESIDUAL:
+        residual, th, _, eta = best
+        return th, failed[1], SolveStatus.INACCURATE, eta, f"dual residual {residual:.1e} (relative)"
+    return failed
 
 
 _IDENTITY = np.array([1.0, 0.0, 1.0, 0.0, 0.0, 0.0])   # theta of f = |x|^2, i.e. P = I
@@ -288,7 +323,10 @@ class _Newton:
         SiT = _sym_mul(self.Si, T)
         rhs = -self.r_th - self.MGt @ v
         rhs[:3] += _pvec(_sub2(SiT, self.Z))
-        dth = self.dsc * np.linalg.solve(self.Hs, self.dsc * rhs)
+        try:
+            dth = self.dsc * np.linalg.solve(self.Hs, self.dsc * rhs)
+        except np.linalg.LinAlgError:      # singular to rounding: the direction it cannot see stays put
+            dth = self.dsc * np.linalg.solve(self.Hs + NEWTON_REGULARISATION * np.eye(6), self.dsc * rhs)
         fd = self.MG @ dth
         Gd = fd[m:]
         dlam = (rho + self.a * Gd) / self.D
@@ -415,7 +453,13 @@ def _generate(corners, obstacles, A, B_all, G, active, guess, gap_tol, iters, t0
         prob = _reduced(A, B_all[active], G, hinge, outside)
         th, k, status, gap, detail = _solve_reduced(corners, prob, gap_tol, obstacles[active], guess)
         iters += k
-        if th is None or status not in (SolveStatus.OPTIMAL, SolveStatus.UNBOUNDED):
+        if status not in (SolveStatus.OPTIMAL, SolveStatus.UNBOUNDED) and _recession_direction(A, B_all, G) is not None:
+            # no minimiser although some hinge row stays at f >= -1 (so no iterate showed the ray):
+            # a feasible point is the start the unbounded-scene rules need
+            th = th if th is not None else _start(corners, obstacles)
+            if th is not None:
+                return result(th, SolveStatus.UNBOUNDED, detail="a direction of unboundedness (LP)")
+        if th is None or status not in (*ANSWERED, SolveStatus.UNBOUNDED):
             return result(np.full(6, np.nan) if th is None else th, status, detail=detail)
         c = G @ th + 1.0
         f_all = B_all @ th
@@ -430,7 +474,7 @@ def _generate(corners, obstacles, A, B_all, G, active, guess, gap_tol, iters, t0
             # the rows left out) give the same duality gap; an unbounded ray stays one
             if status == SolveStatus.UNBOUNDED:
                 return result(th, status)
-            return result(th, status, _Reduced(A, G, np.ones(len(G))).objective(th), gap)   # every row
+            return result(th, status, _Reduced(A, G, np.ones(len(G))).objective(th), gap, detail)   # every row
         hinge |= wrong | (np.abs(c) < HINGE_BAND)
         outside &= ~hinge
         if violated.any():
@@ -507,9 +551,8 @@ def solve_min_trace(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray
     ray = np.array(start, dtype=float)
     th, iters = _scaled_start(ray, hard, h_hard), 0
     why, detail = SolveStatus.NO_START, ""
-    if th is None:   # raise r above -rb: max r over the other rows, from the ray
-        th, iters, why, detail = _highest_r(corners, obstacles, ray, np.vstack([fixed[:-1], G_all[active]]),
-                                            r_lower_bound)
+    if th is None:   # raise r above -rb: max r over the other rows
+        th, iters, why, detail = _highest_r(np.vstack([fixed[:-1], G_all[active]]), r_lower_bound)
     if th is None or not _strictly_feasible(th, hard, h_hard):
         return StructuredResult(np.full(6, np.nan), math.nan, math.inf, iters, 1, len(obstacles), int(active.sum()),
                                 time.perf_counter() - t0, why, detail)
@@ -521,7 +564,7 @@ def solve_min_trace(corners: np.ndarray, obstacles: np.ndarray, grid: np.ndarray
                         _IDENTITY, False)                      # cost: trace P = <I, P>
         sol, k, status, gap, detail = _solve_reduced(corners, prob, gap_tol, obstacles, start=th)
         iters += k
-        ok = sol is not None and status == SolveStatus.OPTIMAL
+        ok = sol is not None and status in ANSWERED
         violated = ~active & (G_all @ sol > -1.0) if ok else np.zeros(len(G_all), dtype=bool)
         if not violated.any():
             return StructuredResult(sol if sol is not None else np.full(6, np.nan),
@@ -565,22 +608,73 @@ def _scaled_start(ray: np.ndarray, M: np.ndarray, h: np.ndarray) -> np.ndarray |
     return th if _strictly_feasible(th, M, h) else None
 
 
-def _highest_r(corners, obstacles, ray: np.ndarray, M: np.ndarray, rb: float):
-    """Phase one: maximise r subject to M theta <= -1 and P >= I (the same primal-dual method, from the
-    ray scaled to margins of about 2, ``_scaled_start``).  Returns (theta strictly feasible with
-    r > -rb (1 - R_BOUND_MARGIN), iterations, OPTIMAL, "") or (None, iterations, status, detail), the status
-    R_BOUND_INFEASIBLE when the maximum, certified to a relative gap of 1e-6, is below that.  r <= f(0) <= -1
-    since the body holds the origin: the maximum exists."""
-    th = _scaled_start(ray, M, np.full(len(M), -1.0))
-    if th is None:
-        return None, 0, SolveStatus.NO_START, "the ray is not strictly feasible"
-    prob = _Reduced(M, np.zeros((0, 6)), np.zeros(0), None, -np.eye(6)[5], False)
-    iters = 0
-    for tol in PHASE_ONE_TOLS:
-        sol, k, status, _, detail = _solve_reduced(corners, prob, tol, obstacles, start=th)
-        iters += k
-        if sol is None or status != SolveStatus.OPTIMAL:
-            return None, iters, status, f"phase one: {detail or status}"
-        if sol[5] > -rb * (1 - R_BOUND_MARGIN):
-            return sol, iters, SolveStatus.OPTIMAL, ""
-    return None, iters, SolveStatus.R_BOUND_INFEASIBLE, "phase one: max r below -rb"
+def _cut_rows(U: np.ndarray) -> np.ndarray:
+    """Rows -u^T P u in theta, one per unit direction u (a row of U): cut <= -1 is u^T P u >= 1."""
+    return np.hstack([-np.stack([U[:, 0] ** 2, 2 * U[:, 0] * U[:, 1], U[:, 1] ** 2], axis=1), np.zeros((len(U), 3))])
+
+
+def _first_cuts() -> list[np.ndarray]:
+    return [np.array([math.cos(a), math.sin(a)]) for a in np.linspace(0.0, math.pi, PHASE_ONE_DIRECTIONS,
+                                                                      endpoint=False)]
+
+
+def _recession_direction(A: np.ndarray, B: np.ndarray, G: np.ndarray) -> np.ndarray | None:
+    """A direction d of unboundedness of the paper's program, or None: A d <= 0 (corners), B d >= 0
+    (obstacles), G d <= 0 (every grid row, the goal last), d_P >= 0 with trace d_P = 1.  Along
+    theta + t d every constraint keeps holding, lambda stays put and -log det(P + t d_P) -> -inf, so the
+    program has no minimiser.  An LP (HiGHS) with Kelley's cuts u^T d_P u >= 0 for P >= 0, rows normalised;
+    d is returned once d_P's smallest eigenvalue is >= -RECESSION_TOL."""
+    from scipy.optimize import linprog
+
+    every = np.vstack([A, -B, G])
+    every = every / np.linalg.norm(every, axis=1)[:, None]
+    # f_d is convex (d_P >= 0): it is <= 0 on the grid iff on the grid's hull vertices (all rows checked below)
+    hull = _hull_vertices(G[:-1, 3:5])
+    rows = np.vstack([every[:len(A) + len(B)], every[len(A) + len(B) + hull], every[-1:]])
+    cuts = _first_cuts()
+    for _ in range(PHASE_ONE_MAX_CUTS):
+        A_ub = np.vstack([rows, _cut_rows(np.array(cuts))])
+        res = linprog(np.zeros(6), A_ub=A_ub, b_ub=np.zeros(len(A_ub)), A_eq=np.array([[1.0, 0, 1.0, 0, 0, 0]]),
+                      b_eq=[1.0], bounds=[(-LP_BOX, LP_BOX)] * 6, method="highs")
+        if res.status != 0:
+            return None
+        d = res.x
+        eig, vec = np.linalg.eigh(np.array([[d[0], d[1]], [d[1], d[2]]]))
+        if eig[0] >= -RECESSION_TOL:
+            return d if float((every @ d).max()) <= RECESSION_TOL else None
+        cuts.append(vec[:, 0])
+    return None
+
+
+def _highest_r(M: np.ndarray, rb: float):
+    """Phase one: a central strictly feasible theta of M theta <= -1, P >= I, r >= -rb (1 - R_BOUND_MARGIN),
+    or the proof that there is none, by Kelley's cutting planes on P >= I (LPs, HiGHS).
+
+    The LP maximises a margin t <= 1 by which every row (normalised), r's bound and the cuts
+    u^T P u >= 1 hold; P >= I iff every such cut holds, so each LP relaxes the program and t <= 0 proves
+    it has no strictly feasible point.  The LP starts with PHASE_ONE_DIRECTIONS cuts and adds the
+    eigenvector of P's smallest eigenvalue until that eigenvalue is >= 1 + t / 2.
+
+    Returns (theta, LPs solved, OPTIMAL, "") or (None, LPs solved, status, detail), the status
+    R_BOUND_INFEASIBLE when no margin t > LP_MIN_MARGIN exists."""
+    from scipy.optimize import linprog
+
+    norms = np.linalg.norm(M, axis=1)
+    rows = np.vstack([M / norms[:, None], -np.eye(6)[5:6]])
+    h = np.r_[-1.0 / norms, rb * (1 - R_BOUND_MARGIN)]
+    cuts = _first_cuts()
+    for k in range(1, PHASE_ONE_MAX_CUTS + 1):
+        U = np.array(cuts)
+        A = np.vstack([rows, _cut_rows(U)])
+        res = linprog(-np.eye(7)[6], A_ub=np.hstack([A, np.ones((len(A), 1))]), b_ub=np.r_[h, -np.ones(len(U))],
+                      bounds=[(None, None)] * 6 + [(None, 1.0)], method="highs")
+        if res.status != 0:
+            return None, k, SolveStatus.ERROR, f"phase one: {res.message}"
+        th, t = res.x[:6], res.x[6]
+        if t <= LP_MIN_MARGIN:                         # a relaxation: no strictly feasible point
+            return None, k, SolveStatus.R_BOUND_INFEASIBLE, "phase one: no r above -rb"
+        eig, vec = np.linalg.eigh(np.array([[th[0], th[1]], [th[1], th[2]]]))
+        if eig[0] >= 1.0 + 0.5 * t:
+            return th, k, SolveStatus.OPTIMAL, ""
+        cuts.append(vec[:, 0])
+    return None, PHASE_ONE_MAX_CUTS, SolveStatus.ITERATION_LIMIT, "phase one: cut limit"

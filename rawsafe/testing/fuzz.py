@@ -30,7 +30,7 @@ from pathlib import Path
 from ..errors import InvalidArgument
 from ..modes import Mode
 from ..parallel import run_tasks
-from .properties import PROPERTIES, episode_property, filter_property, step_property
+from .properties import PROPERTIES, degenerate_property, episode_property, filter_property, step_property
 
 #: Episode campaigns: steps per episode (the sound mode's 2000-episode campaign uses this).
 EPISODE_STEPS = 30
@@ -77,7 +77,7 @@ class CampaignSummary:
 
     def table(self) -> str:
         c = self.campaign
-        rows = [("property", c.level), ("mode", "-" if c.level == "filter" else c.mode),
+        rows = [("property", c.level), ("mode", "-" if c.level in ("filter", "degenerate") else c.mode),
                 ("examples run", str(self.examples)),
                 ("evaluations incl. shrinking", str(self.evaluations)),
                 ("chunks with a failure", str(self.failing_chunks)),
@@ -96,11 +96,13 @@ class CampaignSummary:
 
 
 def _strategy(c: Campaign):
-    from .strategies import scenarios, scene_documents
+    from .strategies import degenerate_documents, scenarios, scene_documents
 
     mode = c.mode
     if c.level == "filter":
         return scene_documents()
+    if c.level == "degenerate":
+        return degenerate_documents()
     if c.level == "step":
         return scenarios(mode=mode, max_steps=2, random_footprint=True, random_sensor=True,
                          start_clearance=1.5 if mode == Mode.SOUND else 0.8).map(lambda s: s.to_dict())
@@ -118,10 +120,11 @@ def _strategy(c: Campaign):
 
 def _evaluate(c: Campaign, doc: dict) -> tuple[list[str], str | None]:
     """(violations, episode status) of one example document."""
-    if c.level == "filter":
+    if c.level in ("filter", "degenerate"):
         from ..io.scene_file import scene_from_dict
 
-        return filter_property(scene_from_dict(doc)[0]), None
+        check = filter_property if c.level == "filter" else degenerate_property
+        return check(scene_from_dict(doc)[0]), None
     from ..io.scenario import scenario_from_dict
 
     if c.level == "faults":
@@ -184,10 +187,10 @@ def run_chunk(c: Campaign, index: int, n: int) -> dict:
             if c.level == "faults":
                 doc["description"] = f"faults counterexample ({c.mode} mode): {violations[0]}"
                 doc["mode"] = str(c.mode)
-            elif c.level != "filter":
+            elif c.level not in ("filter", "degenerate"):
                 doc["name"] = f"{c.level}-level counterexample ({c.mode} mode): {violations[0]}"
             else:
-                doc["description"] = f"filter-level counterexample: {violations[0]}"
+                doc["description"] = f"{c.level}-level counterexample: {violations[0]}"
             _atomic_write(latest, json.dumps(doc, indent=1))
             raise _Violated("; ".join(violations))
 

@@ -1,4 +1,4 @@
-"""The three named safety properties (filter, step, episode), as checks that return their violations.
+"""The named safety properties (filter, degenerate, step, episode), as checks that return their violations.
 
 Each check re-derives what it asserts from the raw numbers, in rational arithmetic, rather than
 trusting the monitor's verdict alone, so a monitor bug shows up as a violation:
@@ -6,6 +6,10 @@ trusting the monitor's verdict alone, so a monitor bug shows up as a violation:
 * ``filter``  -- on a local scene, the SDP's ellipse has every body corner at f <= -1, every
   obstacle point at f >= 1 and P - I >= 0 (all decided exactly), the monitor accepts it, and
   the feasible mask equals f(gamma_j) < 0 decided exactly (on 64 sampled grid points).
+* ``degenerate`` -- the filter property on a degenerate scene (``rawsafe.experiments.scenes``: 1-3
+  points, collinear points, points at the grid's edge or far outside it, hugging one side, repeated),
+  where a certified ellipse obviously exists, and the structured back-end answered it itself (no
+  fallback, no ``SolverFailed``).
 * ``step``    -- from a random pose, one planning cycle's executed motion touches no obstacle (ground
   truth) and every certificate re-verifies; in paper mode it keeps every body corner at f_t <= 0
   (sampled every 1 cm, each sample decided exactly) and the next body C_{t+1} lies in Gamma_t^{t+1}
@@ -30,7 +34,7 @@ from ..core import exact
 from ..core.certificate import verify_certificate
 from ..core.ellipse import Ellipse
 from ..core.motion import motion_from_dict
-from ..errors import InfeasibleScene
+from ..errors import InfeasibleScene, SolverFailed
 from ..filter import LocalScene, safety_filter
 from ..io.scenario import Scenario
 from ..modes import Mode
@@ -39,7 +43,7 @@ from ..planning.records import EpisodeStatus
 from ..world import motion_collides
 
 #: the properties rawsafe fuzz runs (``faults``: rawsafe.testing.faults)
-PROPERTIES = ("filter", "step", "episode", "faults")
+PROPERTIES = ("filter", "degenerate", "step", "episode", "faults")
 #: The end states a safe episode may have (collided is a violation).
 EPISODE_STATUSES = tuple(s for s in EpisodeStatus if s != EpisodeStatus.COLLIDED)
 MOTION_SAMPLE_M = 0.01
@@ -69,6 +73,23 @@ def filter_property(scene: LocalScene, backend: str = "structured") -> list[str]
         res = safety_filter(scene, backend=backend)
     except InfeasibleScene:
         return []
+    return _filter_violations(scene, res)
+
+
+def degenerate_property(scene: LocalScene) -> list[str]:
+    """The degenerate-scene property: a certified ellipse from the structured back-end itself."""
+    try:
+        res = safety_filter(scene, backend="structured")
+    except (InfeasibleScene, SolverFailed) as exc:
+        return [f"{type(exc).__name__} on a scene with an obvious certified ellipse: {exc}"]
+    out = _filter_violations(scene, res)
+    if res.report.attempts[-1].solver != "STRUCTURED":
+        out.append("the structured back-end fell back to the reference: "
+                   + "; ".join(f"{a.settings}: {a.status} {a.reason}" for a in res.report.attempts[:-1]))
+    return out
+
+
+def _filter_violations(scene: LocalScene, res) -> list[str]:
     e, out = res.ellipse, []
     if not res.verdict.safe:
         out.append(f"the monitor rejected the returned ellipse: {res.verdict}")

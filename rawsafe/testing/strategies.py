@@ -276,6 +276,18 @@ def scene_documents(draw, max_points: int = 300) -> dict:
     return {"footprint": fp.vertices.tolist(), "obstacles": pts.tolist(), "goal": goal, "fov": fov}
 
 
+@st.composite
+def degenerate_documents(draw) -> dict:
+    """A scene file of one degenerate family (``rawsafe.experiments.scenes.degenerate_scene``: 1-3 points,
+    near a grid point, collinear, at the grid's edge, far outside, hugging one side, repeated points)."""
+    from .degenerate import DEGENERATE_FAMILIES, degenerate_scene
+
+    family = draw(st.sampled_from(DEGENERATE_FAMILIES))
+    scene = degenerate_scene(np.random.default_rng(draw(st.integers(0, 2**32 - 1))), family)
+    return {"footprint": scene.footprint.vertices.tolist(), "obstacles": scene.obstacles.tolist(),
+            "goal": scene.goal.tolist(), "description": f"degenerate scene: {family}"}
+
+
 def local_scenes(max_points: int = 300) -> st.SearchStrategy[LocalScene]:
     """The :class:`~rawsafe.sdp.LocalScene` of :func:`scene_documents`."""
     return scene_documents(max_points).map(lambda doc: scene_from_dict(doc)[0])
