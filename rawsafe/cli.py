@@ -6,6 +6,7 @@ import argparse
 import importlib
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -144,6 +145,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         sc = load_scenario(path)
     try:
         cfg = PlannerConfig.from_scenario(sc, args.mode, args.policy)
+        if args.ignore_sensor_assumption:
+            cfg = replace(cfg, check_sensor_assumption=False)
     except InvalidArgument as exc:
         raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     out = Path(args.out)
@@ -155,7 +158,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
             log.write(json.dumps(record) + "\n")
             log.flush()
 
-        result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=lambda _: bar.update(), log=write)
+        try:
+            result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=lambda _: bar.update(), log=write)
+        except InvalidArgument as exc:   # the world or the start breaks what the mode assumes
+            raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy), **result.summary()}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     png = plot_episode(sc.world, result, out / "trajectory.png", goal=sc.goal, fov=cfg.fov,
@@ -205,7 +211,7 @@ def _cmd_fuzz(args: argparse.Namespace) -> int:
         if c.level == "faults":
             print(f"  python3 -c \"from rawsafe.testing.faults import replay; print(replay('{path}'))\"")
         else:
-            print(f"  rawsafe {'filter' if c.level == 'filter' else 'run'} {path}")
+            print(f"  rawsafe {'filter' if c.level in ('filter', 'degenerate') else 'run'} {path}")
     return EXIT_VIOLATION if summary.failing_chunks else EXIT_OK
 
 
@@ -268,6 +274,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="rawsafe-out", help="output folder (default: rawsafe-out)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--pair", type=int, default=None, help="start-goal pair of a suite file (default 0)")
+    p.add_argument("--ignore-sensor-assumption", action="store_true",
+                   help="sound mode: drive in a world whose obstacles break the sensor assumption S (no guarantee)")
     p.set_defaults(func=_cmd_run)
     p = sub.add_parser("reproduce", help="the paper's experiments (4 worlds, RRT, optimum bounds, AWGS); resumable")
     p.add_argument("suite", nargs="?", default="all", choices=["convex", "arbitrary", "corridors", "circles", "all"])
@@ -281,8 +289,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("fuzz", help="hypothesis campaign of a named property; saves replayable counterexamples")
-    p.add_argument("--property", choices=["filter", "step", "episode", "faults"], default="episode",
-                   help="faults: random fault schedules of the sensor, filter and policy (default: episode)")
+    p.add_argument("--property", choices=["filter", "degenerate", "step", "episode", "faults"], default="episode",
+                   help="degenerate: scenes with an obvious ellipse the structured solver must answer; faults: random "
+                        "fault schedules of the sensor, filter and policy (default: episode)")
     p.add_argument("--mode", choices=MODE_CHOICES, default=Mode.SOUND.value,
                    help="planner mode (paper or raw = the paper-faithful RAW; default sound)")
     p.add_argument("--examples", type=int, default=100, help="examples in total (default 100)")

@@ -1,4 +1,5 @@
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -67,8 +68,22 @@ def test_world_frame_rounding_does_not_stop_the_robot():
     from rawsafe.io import load_scenario
 
     sc = load_scenario(Path(__file__).parent / "data" / "world_frame_rounding.json")
-    res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc))
+    cfg = replace(PlannerConfig.from_scenario(sc), paper_min_step=0.0)    # creep on, as the campaign did
+    res = run_episode(sc.world, sc.start, sc.goal, cfg)
     assert res.status == "step-limit" and all(s.safe for s in res.steps)
+
+
+def test_the_paper_agent_stops_instead_of_creeping():
+    """The same scenario halves Delta-T each cycle near an obstacle (10, 5, 2.6, 1.3 mm, ...): with the default
+    paper_min_step = 1 mm it stops, safe, naming the rule, having driven no step shorter than 1 mm."""
+    sc = load_scenario(Path(__file__).parent / "data" / "world_frame_rounding.json")
+    cfg = PlannerConfig.from_scenario(sc)
+    res = run_episode(sc.world, sc.start, sc.goal, cfg)
+    assert res.status == "stopped-safe" and "paper_min_step" in res.reason, res.reason
+    driven = [s.dt for s in res.steps if s.dt > 0]
+    assert driven and min(driven) >= cfg.paper_min_step and all(s.safe for s in res.steps if s.dt > 0)
+    with pytest.raises(InvalidArgument, match="paper_min_step"):
+        PlannerConfig(paper_min_step=-1.0)
 
 
 def test_warm_start_drives_the_same_episode():

@@ -35,7 +35,7 @@ from ..world import World, validate_start_goal, world_from_dict, world_to_dict
 
 _PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
            "sensor_resolution_deg", "mode", "backend", "initial_free_radius", "start_free_margin", "footprint",
-           "policy", "candidates"}
+           "policy", "candidates", "min_step", "paper_min_step"}
 _INTEGER_PARAMS = {"max_steps", "candidates"}
 #: top-level keys of a scenario file (name, description and found_by are free text)
 _KEYS = {"name", "description", "found_by", "world", "start", "goal", "params"}

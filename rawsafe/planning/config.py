@@ -64,12 +64,20 @@ class PlannerConfig:
     initial_free_radius: float | None = None
     known_free_cell: float = 0.1
     sensor_assumption: SensorAssumption = SensorAssumption()
+    #: sound mode: refuse a world whose obstacles do not meet ``sensor_assumption``
+    #: (rawsafe.world.assumption); False drives anyway, and the log says the guarantee was not shown
+    check_sensor_assumption: bool = True
     policy: PolicyKind = PolicyKind.MEMORY
     #: memory policy: waypoints tried per cycle, best first, before backing out
     candidates: int = 8
     #: a waypoint whose certified motion is shorter than this (m) is passed over (no creeping): one
     #: known-free cell; a shorter motion rarely changes what the robot sees or can certify next cycle
     min_step: float = 0.1
+    #: the paper's agent drives its one waypoint's certified prefix, however short, unless shorter than
+    #: this (m): then it stops.  1 mm is below what a wheel encoder or a localiser resolves, so a shorter
+    #: motion is not one a robot can execute, and Delta-T shrinking towards 0 near an obstacle (the paper
+    #: mode's ellipse tightening each cycle) would otherwise creep for ever in ever smaller steps
+    paper_min_step: float = 1e-3
     #: the sensor (None: the simulated one, rawsafe.planning.sensing.RangeSensor, on the episode's world)
     sensor: Sensor | None = None
     #: the SDP safety filter (None: rawsafe.filter.safety_filter)
@@ -96,6 +104,10 @@ class PlannerConfig:
         except ValueError:
             raise InvalidArgument("policy", f"must be one of {[k.value for k in PolicyKind]}, "
                                   f"got {self.policy!r}") from None
+        for name in ("min_step", "paper_min_step"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v <= self.dt_max:
+                raise InvalidArgument(name, f"must be a number of metres in [0, dt_max], got {v!r}")
         if not isinstance(self.candidates, int) or self.candidates < 1:
             raise InvalidArgument("candidates", f"must be a positive integer, got {self.candidates!r}")
         for name in ("sensor", "safety_filter"):
@@ -130,6 +142,7 @@ class PlannerConfig:
                 "start_region": {"centre_m": [start.x, start.y], "radius_m": self.start_region_radius,
                                  "stated_by": "initial_free_radius" if self.initial_free_radius is not None
                                  else "footprint circumradius + start_free_margin"},
+                "world_meets_sensor_assumption": "checked" if self.check_sensor_assumption else "not checked",
                 "sensor": {"min_corner_angle_deg": math.degrees(a.min_corner_angle), "min_width_m": a.min_width,
                            "ray_gap_at_fov_radius_m": 2 * self.fov.radius * math.sin(self.sensor_resolution / 2)}}
 

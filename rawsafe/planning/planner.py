@@ -41,6 +41,7 @@ from ..filter.scene import LocalScene
 from ..io.episode_log import EpisodeLog
 from ..modes import Mode
 from ..world import World, motion_collides, obstacle_distance, validate_start_goal
+from ..world.assumption import sensor_assumption_violations
 from .config import PlannerConfig, PolicyKind
 from .maneuver import PROGRESS_M, ManeuverSearch
 from .navigation import MemoryPolicy, NavigationMap
@@ -305,9 +306,12 @@ class Planner:
                 continue
             with watch.stage("delta_t"):
                 dt, executed, verdict, kf = self.certify(motions, budget, filtered)
-            if self.nav is None:            # the paper's agent: its one waypoint, however short the motion
-                if dt > 0:
+            if self.nav is None:            # the paper's agent: its one waypoint, down to paper_min_step
+                if dt >= cfg.paper_min_step:
                     return waypoint, dt, executed, verdict, kf
+                if dt > 0:
+                    raise _Stop(f"Delta-T = {dt:.2g} s is below paper_min_step = {cfg.paper_min_step:g} m "
+                                "(creeping toward an obstacle)")
                 continue
             if not (dt > 0 and dt >= min(cfg.min_step, budget)):
                 continue
@@ -473,6 +477,13 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
         # the memory policy's map only guides a planner without the sound argument: obstacles are taken to be
         # as wide as the ray gap
         assumption = SensorAssumption(assumption.min_corner_angle, ray_gap * (1 + 1e-9))
+    if cfg.mode == Mode.SOUND and cfg.check_sensor_assumption:
+        bad = sensor_assumption_violations(world, assumption)
+        if bad:
+            raise InvalidArgument(f"world.obstacles[{bad[0].index}]",
+                                  f"{bad[0].reason}: the sound mode's sensor assumption S does not hold "
+                                  f"({len(bad)} obstacle(s) break it); check_sensor_assumption=False "
+                                  "(rawsafe run --ignore-sensor-assumption) drives without its guarantee")
     reach = min(cfg.max_steps * cfg.dt_max + cfg.fov.radius + KNOWN_FREE_PAD_M, KNOWN_FREE_MAX_M)
     around_goal = cfg.fov.radius + KNOWN_FREE_PAD_M        # the goal's surroundings, however few the steps
     known = KnownFree((min(start.x - reach, goal[0] - around_goal), min(start.y - reach, goal[1] - around_goal),

@@ -3,9 +3,11 @@
 Returns data; imports no planner and no solver.
 """
 
+from .assumption import AssumptionViolation, sensor_assumption_violations
 from .clearance import ClearanceMap, obstacle_distance
 from .ground_truth import GROUND_TRUTH_STEP_M, motion_collides, validate_start_goal
 from .model import Circle, Obstacle, Polygon, World, world_from_dict, world_to_dict
 
-__all__ = ["Circle", "ClearanceMap", "GROUND_TRUTH_STEP_M", "Obstacle", "Polygon", "World", "motion_collides",
-           "obstacle_distance", "validate_start_goal", "world_from_dict", "world_to_dict"]
+__all__ = ["AssumptionViolation", "Circle", "ClearanceMap", "GROUND_TRUTH_STEP_M", "Obstacle", "Polygon", "World",
+           "motion_collides", "obstacle_distance", "sensor_assumption_violations", "validate_start_goal",
+           "world_from_dict", "world_to_dict"]
