@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -305,8 +306,9 @@ def report(out: str | Path) -> Path:
 
 def _short(reason: str, width: int = 90) -> str:
     """A stop reason's first clause ("SolverFailed: no back-end returned a certified ellipse"), at most
-    ``width`` characters: the back-end attempts that follow are in the CSV."""
-    head = ": ".join(reason.split(": ")[:2])
+    ``width`` characters, its measured Delta-T left out so that one rule's stops count together: the
+    back-end attempts that follow, and the numbers, are in the CSV."""
+    head = re.sub(r"^Delta-T = \S+ s is below", "Delta-T is below", ": ".join(reason.split(": ")[:2]))
     return head if len(head) <= width else head[:width - 1] + "…"
 
 
