@@ -143,6 +143,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         sc = load_suite(path).scenario(0 if args.pair is None else args.pair)
     else:
         sc = load_scenario(path)
+    weights = None
+    if args.weights:   # the paper's agent with trained weights
+        from .planning.policy import LinearPolicy
+
+        weights = LinearPolicy.from_file(args.weights)
+        if args.policy not in (None, PolicyKind.PAPER.value):
+            raise InvalidArgument("--weights", "are the paper agent's: use them with --policy paper (or alone)")
+        args.policy = PolicyKind.PAPER.value
     try:
         cfg = PlannerConfig.from_scenario(sc, args.mode, args.policy)
         if args.ignore_sensor_assumption:
@@ -159,10 +167,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
             log.flush()
 
         try:
-            result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=lambda _: bar.update(), log=write)
+            result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=lambda _: bar.update(), log=write,
+                                 policy=weights)
         except InvalidArgument as exc:   # the world or the start breaks what the mode assumes
             raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
-    summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy), **result.summary()}
+    summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy),
+               **({"weights": str(args.weights)} if args.weights else {}), **result.summary()}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     png = plot_episode(sc.world, result, out / "trajectory.png", goal=sc.goal, fov=cfg.fov,
                        title=f"{cfg.mode.upper()} {sc.name}: {result.status}, {result.path_length:.1f} m")
@@ -274,6 +284,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="rawsafe-out", help="output folder (default: rawsafe-out)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--pair", type=int, default=None, help="start-goal pair of a suite file (default 0)")
+    p.add_argument("--weights", default=None, help="the paper agent's weights (a rawsafe train output); implies "
+                                                    "--policy paper")
     p.add_argument("--ignore-sensor-assumption", action="store_true",
                    help="sound mode: drive in a world whose obstacles break the sensor assumption S (no guarantee)")
     p.set_defaults(func=_cmd_run)

@@ -34,3 +34,10 @@ def test_a_foreign_planner_certifies_its_episode_and_the_log_verifies(tmp_path):
     run = runpy.run_path(str(EXAMPLES / "foreign_planner_certified.py"), run_name="not_main")["main"]
     assert run(str(log)) == "certified"
     assert main(["verify", str(log), "--require", "sound"]) == 0
+
+
+def test_point_cloud_to_certified_motion_example():
+    """The README's ten lines: a certified ellipse from a cloud, a certified prefix of an arc at 0.5 m/s."""
+    ns = runpy.run_path(str(EXAMPLES / "point_cloud_to_certified_motion.py"), run_name="not_main")
+    assert ns["result"].verdict.safe and ns["verdict"].safe and 0 < ns["T"] <= 4.0
+    assert ns["cert"]["kind"] == "motion"

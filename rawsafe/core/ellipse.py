@@ -13,6 +13,16 @@ from . import exact
 from .validate import as_coefficients
 
 
+#: from_axes scales P up by this factor until P >= I holds exactly despite the rotation's rounding
+FROM_AXES_NUDGE = 1e-12
+
+
+def _at_least_identity(P: np.ndarray) -> bool:
+    """P - I >= 0, decided as the monitor's ``ellipse_well_formed`` decides it."""
+    p11, p12, p22 = (float(v) for v in (P[0, 0], P[0, 1], P[1, 1]))
+    return p11 - 1.0 >= 0 and p22 - 1.0 >= 0 and exact.det2_sign(p11, p12, p22, 1.0)[0] >= 0
+
+
 @dataclass(frozen=True)
 class Ellipse:
     """Quadric f(x) = x^T P x + q^T x + r with P symmetric positive definite.
@@ -49,6 +59,49 @@ class Ellipse:
         object.__setattr__(self, "P", P)
         object.__setattr__(self, "q", q)
         object.__setattr__(self, "r", r)
+
+    @classmethod
+    def from_axes(cls, centre: object, semi_axes: object, angle: float = 0.0, *,
+                  depth: float | None = None) -> Ellipse:
+        """The ellipse {f <= 0} with ``centre`` (m), ``semi_axes`` (a, b) (m) and the first axis at ``angle``
+        (rad, from +x): f(x) = (x - c)^T P (x - c) - depth with P = depth U diag(1 / a^2, 1 / b^2) U^T.
+
+        ``depth`` = -f(c) fixes the scale of f, which the paper's margins are measured in (body at
+        f <= -1, obstacles at f >= 1; the level set f = -1 has semi-axes a sqrt(1 - 1 / depth), ...).
+        The monitor needs P >= I (``ellipse_well_formed``), i.e. depth >= max(a, b)^2; the default is that
+        smallest depth (P's smaller eigenvalue 1: the widest level-set gap).
+
+        Raises
+        ------
+        InvalidArgument
+            A semi-axis not positive and finite, or ``depth`` below max(a, b)^2 (the message gives the
+            depth that makes P >= I hold).
+
+        Examples
+        --------
+        >>> e = Ellipse.from_axes([1.0, 0.0], [3.0, 2.0])
+        >>> e.semi_axes().round(6).tolist(), e.eigenvalues.round(6).tolist()
+        ([3.0, 2.0], [1.0, 2.25])
+        """
+        c = np.asarray(centre, dtype=float).reshape(-1)
+        ab = np.asarray(semi_axes, dtype=float).reshape(-1)
+        if c.shape != (2,) or not np.all(np.isfinite(c)):
+            raise InvalidArgument("centre", f"must be 2 finite numbers (m), got {centre!r}")
+        if ab.shape != (2,) or not np.all(np.isfinite(ab)) or not (ab > 0).all():
+            raise InvalidArgument("semi_axes", f"must be 2 positive finite numbers (m), got {semi_axes!r}")
+        if not math.isfinite(angle):
+            raise InvalidArgument("angle", f"must be a finite number (rad), got {angle!r}")
+        smallest = float(ab.max() ** 2)
+        d = smallest if depth is None else float(depth)
+        if not d >= smallest or not math.isfinite(d):
+            raise InvalidArgument("depth", f"P >= I needs depth = -f(centre) >= max(semi_axes)^2 = {smallest:.6g}; "
+                                           f"got {depth!r} (scale it up to {smallest:.6g} or more)")
+        u = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+        P = d * u @ np.diag(1.0 / ab ** 2) @ u.T
+        P = 0.5 * (P + P.T)
+        while not _at_least_identity(P):   # rounding of the rotation (an eigenvalue exactly 1 at the default)
+            P = P * (1.0 + FROM_AXES_NUDGE)
+        return cls(P, -2.0 * P @ c, float(c @ P @ c - d))
 
     # ---------------------------------------------------------------- evaluation
     def __call__(self, points: np.ndarray) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
 from fractions import Fraction
@@ -108,6 +109,38 @@ class Footprint:
         b = as_scalar(rear_overhang, "rear_overhang", low=0.0, high=L)
         return cls(np.array([[L - b, W], [-b, W], [-b, -W], [L - b, -W]]))
 
+    @classmethod
+    def circle(cls, radius: float, sides: int = 16) -> Footprint:
+        """A regular ``sides``-gon that contains the disc of ``radius`` (m) about the reference point (its
+        inradius is ``radius``, its vertices at radius / cos(pi / sides)): certifying the polygon certifies the
+        disc.  Nav2's ``robot_radius``."""
+        r = as_scalar(radius, "radius", low=0.0, low_open=True, high=MAX_COORDINATE_M)
+        if isinstance(sides, bool) or not isinstance(sides, int) or sides < 3:
+            raise InvalidArgument("sides", f"must be an integer >= 3, got {sides!r}")
+        a = (np.arange(sides) + 0.5) * 2 * math.pi / sides
+        return cls(r / math.cos(math.pi / sides) * (1 + 1e-12) * np.stack([np.cos(a), np.sin(a)], axis=1))
+
+    @classmethod
+    def from_nav2(cls, footprint: str | None = None, robot_radius: float | None = None, sides: int = 16
+                  ) -> Footprint:
+        """The body from a Nav2 costmap's parameters: ``footprint`` as Nav2 writes it, the string
+        "[[x1, y1], [x2, y2], ...]" (m, either orientation), or else ``robot_radius`` (m, see ``circle``).
+
+        Examples
+        --------
+        >>> Footprint.from_nav2("[[0.5, 0.3], [0.5, -0.3], [-0.5, -0.3], [-0.5, 0.3]]").vertices.tolist()
+        [[-0.5, 0.3], [-0.5, -0.3], [0.5, -0.3], [0.5, 0.3]]
+        """
+        if footprint is not None and str(footprint).strip() not in ("", "[]"):
+            try:
+                points = json.loads(str(footprint))
+            except ValueError:
+                raise InvalidArgument("footprint", f"must be Nav2's '[[x, y], ...]' string, got {footprint!r}") from None
+            return cls(np.asarray(points, dtype=float) if _is_point_list(points) else points)
+        if robot_radius is None:
+            raise InvalidArgument("robot_radius", "give a Nav2 footprint string or a robot_radius (m)")
+        return cls.circle(robot_radius, sides)
+
     @property
     def circumradius(self) -> float:
         """Largest distance in metres from the reference point to a vertex (rho_max of Lemma 2)."""
@@ -145,6 +178,11 @@ class Footprint:
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Boolean mask: which body-frame points lie in the closed polygon (float test, for diagnostics)."""
         return convex_contains(self.vertices, points)
+
+def _is_point_list(v: object) -> bool:
+    return isinstance(v, list) and all(isinstance(p, list) and len(p) == 2 and
+                                       all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in p) for p in v)
+
 
 def _cross(a: tuple, b: tuple, c: tuple) -> Fraction:
     return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])

@@ -31,7 +31,22 @@ def _sign(value: int, field: str) -> int:
 
 @dataclass(frozen=True)
 class LineMotion:
-    """Drive straight from ``start`` for ``length`` metres; gear +1 forward, -1 reverse."""
+    """Drive straight from ``start`` for ``length`` metres; gear +1 forward, -1 reverse.
+
+    Parameters
+    ----------
+    start : Pose
+        Where the motion begins (world frame: x, y in m, theta in rad).
+    length : float
+        Distance driven (m, >= 0); ``duration`` is the time at 1 m/s.
+    gear : int
+        +1 forward (along theta), -1 in reverse.
+
+    Examples
+    --------
+    >>> LineMotion(start=Pose(0.0, 0.0, 0.0), length=2.0, gear=-1).end.as_tuple()
+    (-2.0, 0.0, 0.0)
+    """
 
     start: Pose
     length: float
@@ -66,7 +81,27 @@ class LineMotion:
 
 @dataclass(frozen=True)
 class ArcMotion:
-    """Drive on a circle of radius ``turning_radius`` (m): steer +1 left, -1 right; gear as above."""
+    """Drive on a circle of radius ``turning_radius`` (m): steer +1 left, -1 right; gear as above.
+
+    Parameters
+    ----------
+    start : Pose
+        Where the motion begins (world frame).
+    length : float
+        Arc length driven (m, >= 0); the heading turns by length / turning_radius (rad).
+    gear : int
+        +1 forward, -1 in reverse.
+    steer : int
+        +1 turns left (counter-clockwise when driving forward), -1 right.
+    turning_radius : float
+        Radius of the circle the reference point follows (m).
+
+    Examples
+    --------
+    >>> m = ArcMotion(start=Pose(0.0, 0.0, 0.0), length=math.pi / 2, gear=1, steer=1, turning_radius=1.0)
+    >>> [round(v, 9) for v in m.end.as_tuple()]
+    [1.0, 1.0, 1.570796327]
+    """
 
     start: Pose
     length: float

@@ -36,7 +36,7 @@ from . import exact
 from .checks import Check, Verdict
 from .ellipse import Ellipse
 from .footprint import Footprint
-from .motion import ArcMotion, LineMotion, Motion
+from .motion import SPEED_M_PER_S, ArcMotion, LineMotion, Motion
 from .validate import as_scalar, require_type
 
 #: An arc of this angle (rad) or more is checked as the whole circle.
@@ -263,9 +263,10 @@ def _as_motions(motions: Sequence[Motion] | Motion) -> list[Motion]:
 
 
 def safe_duration(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Motion] | Motion, *,
-                  t_max: float = 1.0) -> tuple[float, Verdict]:
-    """Largest certified time T <= t_max (s, at 1 m/s) for which driving ``motions`` keeps the body in
-    f <= 0, with the verdict (check f on the truncated motions) that certifies it.
+                  t_max: float = 1.0, speed: float = SPEED_M_PER_S) -> tuple[float, Verdict]:
+    """Largest certified time T <= t_max (s, driving at ``speed`` m/s, default 1) for which driving ``motions``
+    keeps the body in f <= 0, with the verdict (check f on the truncated motions) that certifies it.
+    The certified length is T * speed (m): the verdict's motions.
 
     Delta-T tuning of Lemmas 1–2.  A float root proposes the first crossing of f = 0; the motion
     truncated just before it is decided exactly, and when that fails (f pokes above 0 between the
@@ -275,8 +276,15 @@ def safe_duration(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Moti
     """
     require_type(ellipse, Ellipse, "ellipse")
     require_type(footprint, Footprint, "footprint")
-    t_max = as_scalar(t_max, "t_max", low=0.0, high=MAX_COORDINATE_M)
-    motions = _as_motions(motions)
+    v = as_scalar(speed, "speed", low=0.0, low_open=True, high=MAX_COORDINATE_M)
+    t_max = as_scalar(t_max, "t_max", low=0.0, high=MAX_COORDINATE_M) * v / SPEED_M_PER_S   # seconds at 1 m/s
+    length, verdict = _safe_length(ellipse, footprint, _as_motions(motions), t_max)
+    return length * SPEED_M_PER_S / v, verdict
+
+
+def _safe_length(ellipse: Ellipse, footprint: Footprint, motions: list[Motion], t_max: float
+                 ) -> tuple[float, Verdict]:
+    """safe_duration at 1 m/s."""
     kept: list[tuple[Motion, Geometry]] = []
     elapsed = 0.0
     for m in motions:

@@ -17,11 +17,14 @@ Decisions the paper leaves open (README, "Paper ambiguities"):
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
+
+from ..errors import InvalidArgument
 
 FEATURES = ("potential", "progress", "alignment", "zeta", "bias")
 SIGMA_M = 0.5
@@ -92,10 +95,22 @@ class LinearPolicy:
 
     @classmethod
     def from_file(cls, path: str | Path) -> LinearPolicy:
-        doc = json.loads(Path(path).read_text())
-        if doc.get("features") != list(FEATURES):
-            raise ValueError(f"{path}: features {doc.get('features')} do not match {list(FEATURES)}")
-        return cls(np.array(doc["weights"], dtype=float), doc.get("provenance", {}))
+        """Weights written by ``rawsafe train`` (JSON: features, weights, provenance)."""
+        p = Path(path)
+        try:
+            doc = json.loads(p.read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise InvalidArgument(str(p), f"cannot be read ({exc.strerror})") from None
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            raise InvalidArgument(str(p), "is not a JSON weights file (rawsafe train writes one)") from None
+        if not isinstance(doc, dict) or doc.get("features") != list(FEATURES):
+            got = doc.get("features") if isinstance(doc, dict) else doc
+            raise InvalidArgument(f"{p}: features", f"must be {list(FEATURES)}, got {got!r}")
+        w = doc.get("weights")
+        if (not isinstance(w, list) or len(w) != len(FEATURES)
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in w)):
+            raise InvalidArgument(f"{p}: weights", f"must be {len(FEATURES)} finite numbers, got {w!r}")
+        return cls(np.array(w, dtype=float), doc.get("provenance", {}))
 
 
 def shipped_weights_path() -> Path:
