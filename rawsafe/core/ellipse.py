@@ -12,7 +12,6 @@ from ..errors import InvalidArgument
 from . import exact
 from .validate import as_coefficients
 
-
 #: from_axes scales P up by this factor until P >= I holds exactly despite the rotation's rounding
 FROM_AXES_NUDGE = 1e-12
 
