@@ -1,6 +1,8 @@
 import runpy
 from pathlib import Path
 
+import pytest
+
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
@@ -41,3 +43,9 @@ def test_point_cloud_to_certified_motion_example():
     ns = runpy.run_path(str(EXAMPLES / "point_cloud_to_certified_motion.py"), run_name="not_main")
     assert ns["result"].verdict.safe and ns["verdict"].safe and 0 < ns["T"] <= 4.0
     assert ns["cert"]["kind"] == "motion"
+
+
+def test_ompl_plans_and_rawsafe_certifies_example():
+    pytest.importorskip("ompl")
+    certified, length = runpy.run_path(str(EXAMPLES / "ompl_plans_rawsafe_certifies.py"), run_name="not_main")["main"]()
+    assert certified and length > 4.0
