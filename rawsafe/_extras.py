@@ -12,6 +12,7 @@ EXTRAS = {
     "campaigns": ("hypothesis", "the property campaigns (rawsafe.testing, rawsafe fuzz)"),
     "distributed": ("distributed", "campaigns on a Dask cluster (rawsafe fuzz --scheduler)"),
     "experiments": ("ompl", "the RRT baselines of the paper's experiments (rawsafe reproduce)"),
+    "ros": ("yaml", "ROS maps and bags (rawsafe.io.load_ros_map)"),
 }
 
 

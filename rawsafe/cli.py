@@ -139,7 +139,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from .viz import plot_episode
 
     path = Path(args.scenario) if args.scenario else default_scenario_path()
-    if args.pair is not None or is_suite_file(path):
+    if args.world:
+        sc, path = _world_scenario(args), Path(args.world)
+    elif args.pair is not None or is_suite_file(path):
         sc = load_suite(path).scenario(0 if args.pair is None else args.pair)
     else:
         sc = load_scenario(path)
@@ -182,6 +184,44 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"  timing   {summary['step_ms_mean']:.0f} +- {summary['step_ms_sd']:.0f} ms per step")
     print(f"  wrote    {log_path}, {out / 'summary.json'}, {png}")
     return EXIT_OK if result.status == "reached" else EXIT_VIOLATION
+
+
+def _world_scenario(args: argparse.Namespace):
+    """A scenario from --world FILE (Gazebo .sdf / .world, ROS map .yaml, rawsafe world .json), --start, --goal."""
+    from .io import load_ros_map, load_sdf_world, scenario_from_dict
+    from .world import world_to_dict
+
+    if args.scenario or args.start is None or args.goal is None:
+        raise InvalidArgument("--world", "takes --start X Y DEG and --goal X Y instead of a scenario file")
+    world_path = Path(args.world)
+    suffix = world_path.suffix.lower()
+    if suffix in (".sdf", ".world"):
+        world, skipped = load_sdf_world(world_path)
+    elif suffix in (".yaml", ".yml"):
+        world, skipped = load_ros_map(world_path, unknown=args.unknown)
+    elif suffix == ".json":
+        from .world import world_from_dict
+
+        world, skipped = world_from_dict(_read_json(world_path), str(world_path)), []
+    else:
+        raise InvalidArgument(str(world_path), "must be a Gazebo world (.sdf, .world), a ROS map (.yaml) or a "
+                                               "rawsafe world (.json)")
+    for item in skipped:
+        print(f"rawsafe run: {world_path}: skipped {item}", file=sys.stderr)
+    try:
+        return scenario_from_dict({"name": world_path.stem, "world": world_to_dict(world), "start": args.start,
+                                   "goal": args.goal})
+    except InvalidArgument as exc:
+        raise InvalidArgument(f"{world_path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
+
+
+def _read_json(path: Path) -> object:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InvalidArgument(str(path), f"cannot be read ({exc.strerror})") from None
+    except (UnicodeDecodeError, json.JSONDecodeError):
+        raise InvalidArgument(str(path), "is not JSON") from None
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
@@ -284,6 +324,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="rawsafe-out", help="output folder (default: rawsafe-out)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument("--pair", type=int, default=None, help="start-goal pair of a suite file (default 0)")
+    p.add_argument("--world", default=None, help="a world file instead of a scenario: Gazebo .sdf/.world, ROS map "
+                                                 ".yaml, rawsafe .json (with --start and --goal)")
+    p.add_argument("--start", type=float, nargs=3, metavar=("X", "Y", "DEG"), default=None)
+    p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), default=None)
+    p.add_argument("--unknown", choices=["occupied", "free"], default="occupied",
+                   help="ROS map cells of unknown occupancy (default: occupied)")
     p.add_argument("--weights", default=None, help="the paper agent's weights (a rawsafe train output); implies "
                                                     "--policy paper")
     p.add_argument("--ignore-sensor-assumption", action="store_true",

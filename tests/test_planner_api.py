@@ -23,8 +23,8 @@ def test_an_ellipse_from_its_axes_has_them_and_passes_the_monitor():
         checks = {k.name: k.passed for k in check_step(e, Footprint.square(0.1), Pose(c[0], c[1], 0), []).checks}
         assert checks["ellipse_well_formed"]                                # P >= I, decided exactly
     far = Ellipse.from_axes([0.0, 0.0], [4.0, 3.0], depth=64.0)
-    assert np.allclose(far.semi_axes(), [4.0, 3.0]) and np.allclose(far.semi_axes(BODY_LEVEL),
-                                                                  [4.0 * math.sqrt(1 - 1 / 64), 3.0 * math.sqrt(1 - 1 / 64)])
+    shrink = math.sqrt(1 - 1 / 64)
+    assert np.allclose(far.semi_axes(), [4.0, 3.0]) and np.allclose(far.semi_axes(BODY_LEVEL), [4 * shrink, 3 * shrink])
     body = Footprint.square(1.0)
     assert check_step(Ellipse.from_axes([0.0, 0.0], [4.0, 3.0]), body, Pose(0, 0, 0), [[5.0, 0.0]]).safe
 

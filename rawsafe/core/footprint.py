@@ -135,7 +135,8 @@ class Footprint:
             try:
                 points = json.loads(str(footprint))
             except ValueError:
-                raise InvalidArgument("footprint", f"must be Nav2's '[[x, y], ...]' string, got {footprint!r}") from None
+                raise InvalidArgument("footprint", f"must be Nav2's '[[x, y], ...]' string, got "
+                                                   f"{footprint!r}") from None
             return cls(np.asarray(points, dtype=float) if _is_point_list(points) else points)
         if robot_radius is None:
             raise InvalidArgument("robot_radius", "give a Nav2 footprint string or a robot_radius (m)")
@@ -180,8 +181,10 @@ class Footprint:
         return convex_contains(self.vertices, points)
 
 def _is_point_list(v: object) -> bool:
-    return isinstance(v, list) and all(isinstance(p, list) and len(p) == 2 and
-                                       all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in p) for p in v)
+    def number(x: object) -> bool:
+        return isinstance(x, (int, float)) and not isinstance(x, bool)
+
+    return isinstance(v, list) and all(isinstance(p, list) and len(p) == 2 and all(map(number, p)) for p in v)
 
 
 def _cross(a: tuple, b: tuple, c: tuple) -> Fraction:

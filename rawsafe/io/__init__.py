@@ -1,5 +1,5 @@
-"""File formats: scenario and suite files (world, start, goal, parameters), robot-frame scene files, and the
-episode log writer.
+"""File formats: scenario and suite files (world, start, goal, parameters), robot-frame scene files, Gazebo
+SDF worlds and ROS occupancy maps, and the episode log writer.
 
 Loaders return data and name the file, the field and the value in every error; they import no planner.
 """
@@ -19,7 +19,8 @@ from .scenario import (
     write_suite,
 )
 from .scene_file import default_scene_path, load_scene, scene_from_dict
+from .world_files import load_ros_map, load_sdf_world
 
 __all__ = ["EpisodeLog", "Scenario", "Suite", "default_scenario_path", "default_scene_path", "is_suite_file",
-           "load_scenario", "load_scene", "load_suite", "scenario_footprint", "scenario_fov", "scenario_from_dict",
-           "scene_from_dict", "suite_from_dict", "write_suite"]
+           "load_ros_map", "load_scenario", "load_scene", "load_sdf_world", "load_suite", "scenario_footprint",
+           "scenario_fov", "scenario_from_dict", "scene_from_dict", "suite_from_dict", "write_suite"]

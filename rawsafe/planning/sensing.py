@@ -52,6 +52,49 @@ class RangeScan:
     info: dict = field(default_factory=dict)
 
 
+#: A LaserScan's ray angles may differ from the configured ones by rounding only (rad)
+ANGLE_MATCH_RAD = 1e-9
+
+
+def scan_from_laserscan(msg: object, rays: np.ndarray, no_return: NoReturn | str = NoReturn.UNKNOWN) -> RangeScan:
+    """A :class:`RangeScan` from a ``sensor_msgs/LaserScan`` (a ROS message, a ``rosbags`` one, or anything with
+    its fields: header.stamp.sec / nanosec, angle_min, angle_increment, range_min, range_max, ranges), read
+    as REP 117 defines its values:
+
+    * a range in [range_min, range_max] (m) is a return;
+    * ``+inf`` or a finite range above range_max is no return, meaning ``no_return`` (REP 117's +inf is
+      "nothing within range_max", i.e. :attr:`NoReturn.FREE`; the default stays the cautious UNKNOWN);
+    * ``NaN`` (an erroneous reading) is no return, and a scan with one is never read as FREE (its no_return
+      becomes UNKNOWN: a ray that measured nothing shows nothing free);
+    * ``-inf`` or a range below range_min (an object closer than the sensor can measure) is a return at
+      0 m: a point at the sensor, inside the body, so the planner stops.
+
+    The rays must be the configured ones (``rays``, e.g. ``RangeSensor.ray_angles``), to ANGLE_MATCH_RAD; the
+    scan carries the configured angles.  Raises InvalidArgument naming the field otherwise.
+    """
+    try:
+        stamp = float(msg.header.stamp.sec) + 1e-9 * float(msg.header.stamp.nanosec)
+        a0, da = float(msg.angle_min), float(msg.angle_increment)
+        lo, hi = float(msg.range_min), float(msg.range_max)
+        raw = np.asarray(msg.ranges, dtype=float).ravel()
+    except (AttributeError, TypeError, ValueError) as exc:
+        raise InvalidArgument("laserscan", f"needs the fields of sensor_msgs/LaserScan ({exc})") from None
+    rays = np.asarray(rays, dtype=float).ravel()
+    angles = a0 + da * np.arange(len(raw))
+    if len(raw) != len(rays) or np.abs(angles - rays).max(initial=0.0) > ANGLE_MATCH_RAD:
+        raise InvalidArgument("laserscan.angle_min", f"rays {a0:.6g} + k {da:.6g} rad (k < {len(raw)}) are not the "
+                                                     f"configured {len(rays)} rays from {rays[0]:.6g} rad every "
+                                                     f"{(rays[1] - rays[0]) if len(rays) > 1 else 0:.6g} rad")
+    meaning = NoReturn(no_return)
+    nan = np.isnan(raw)
+    ranges = np.where(nan | (raw > hi), np.inf, raw)
+    ranges = np.where(~nan & (raw < lo), 0.0, ranges)
+    if nan.any():
+        meaning = NoReturn.UNKNOWN
+    return RangeScan(stamp, rays, ranges, meaning, {"source": "sensor_msgs/LaserScan", "nan_rays": int(nan.sum()),
+                                                     "too_close_rays": int((~nan & (raw < lo)).sum())})
+
+
 #: A pluggable sensor: called with the pose the planner believes it is at (world frame) and the cycle index.
 Sensor = Callable[[Pose, int], RangeScan]
 

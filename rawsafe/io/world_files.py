@@ -1,0 +1,210 @@
+"""Worlds from the files robots already have: Gazebo SDF worlds and ROS ``map_server`` occupancy maps.
+
+Both return ``(World, skipped)``: the 2-D world (obstacles in metres, world frame) and a list of what
+was not imported, each with the reason -- nothing is dropped silently.
+
+* **SDF** (``.sdf`` / ``.world``, parsed with the standard library's XML parser): every ``<collision>``
+  of every static ``<model>`` whose geometry is a ``<box>`` (a rotated rectangle), a ``<cylinder>`` or a
+  ``<sphere>`` (a disc), at the composed pose model ∘ link ∘ collision (x y z roll pitch yaw).  Skipped
+  and reported: non-static models, ``<include>`` (not resolved), planes, meshes, other geometry,
+  collisions tilted out of the plane (roll or pitch not 0), poses relative to a named frame.
+* **ROS map** (``map.yaml`` + its image, read with PyYAML and Pillow): occupancy p = (255 - v) / 255
+  (v / 255 with ``negate: 1``); a cell is occupied when p > occupied_thresh, free when p < free_thresh,
+  unknown otherwise.  Occupied cells -- and unknown ones unless ``unknown="free"`` -- become rectangles (runs
+  of cells along each image row, merged with the same run of the rows below), placed by ``resolution`` and
+  ``origin`` (x, y, yaw).
+
+The world's bounds (its outer walls) are the map's extent, or for SDF the obstacles' extent grown by
+``margin`` unless given.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InvalidArgument
+from ..world.model import Circle, Obstacle, Polygon, World
+
+#: SDF roll / pitch below this (rad) count as 0 (an upright model)
+TILT_TOLERANCE_RAD = 1e-9
+
+
+def load_sdf_world(path: str | Path, *, bounds: tuple[float, float, float, float] | None = None,
+                   margin: float = 5.0) -> tuple[World, list[str]]:
+    """The static boxes, cylinders and spheres of a Gazebo SDF world, projected on the ground plane (module
+    docstring); returns the world and what was skipped, with why."""
+    p = Path(path)
+    try:
+        root = ET.parse(p).getroot()
+    except OSError as exc:
+        raise InvalidArgument(str(p), f"cannot be read ({exc.strerror})") from None
+    except ET.ParseError as exc:
+        raise InvalidArgument(str(p), f"is not SDF (XML) ({exc})") from None
+    world = root.find("world") if root.tag == "sdf" else root if root.tag == "world" else None
+    if world is None:
+        raise InvalidArgument(str(p), "has no <world> element")
+    obstacles: list[Obstacle] = []
+    skipped: list[str] = []
+    for inc in world.iter("include"):
+        skipped.append(f"include {inc.findtext('uri', '?')}: not resolved (an included model is not imported)")
+    for model in world.iter("model"):
+        name = model.get("name", "?")
+        if (model.findtext("static", "false").strip().lower() not in ("true", "1")):
+            skipped.append(f"model {name}: not static (it may move)")
+            continue
+        model_pose = _pose(model, p, f"model {name}")
+        for link in model.findall("link"):
+            link_pose = _compose(model_pose, _pose(link, p, f"model {name} link {link.get('name', '?')}"))
+            for col in link.findall("collision"):
+                where = f"model {name} link {link.get('name', '?')} collision {col.get('name', '?')}"
+                pose = _compose(link_pose, _pose(col, p, where))
+                obstacle, why = _geometry(col.find("geometry"), pose, p, where)
+                if obstacle is None:
+                    skipped.append(f"{where}: {why}")
+                else:
+                    obstacles.append(obstacle)
+    return World(_bounds(obstacles, bounds, margin, p), tuple(obstacles)), skipped
+
+
+def load_ros_map(path: str | Path, *, unknown: str = "occupied") -> tuple[World, list[str]]:
+    """A ROS ``map_server`` map (the YAML file; its ``image`` relative to it) as a world (module docstring);
+    ``unknown`` cells are ``"occupied"`` (the cautious default) or ``"free"``."""
+    from ._ros import read_map_image, read_yaml
+
+    p = Path(path)
+    if unknown not in ("occupied", "free"):
+        raise InvalidArgument("unknown", f"must be 'occupied' or 'free', got {unknown!r}")
+    meta = read_yaml(p)
+    for key in ("image", "resolution", "origin"):
+        if key not in meta:
+            raise InvalidArgument(f"{p}: {key}", "is missing")
+    res = _positive(meta["resolution"], f"{p}: resolution")
+    origin = meta["origin"]
+    if not (isinstance(origin, list) and len(origin) == 3 and all(_is_number(v) for v in origin)):
+        raise InvalidArgument(f"{p}: origin", f"must be [x, y, yaw], got {origin!r}")
+    occ_t = _fraction(meta.get("occupied_thresh", 0.65), f"{p}: occupied_thresh")
+    free_t = _fraction(meta.get("free_thresh", 0.196), f"{p}: free_thresh")
+    if not free_t < occ_t:
+        raise InvalidArgument(f"{p}: free_thresh", f"must be below occupied_thresh ({occ_t}), got {free_t}")
+    pixels = read_map_image(p.parent / str(meta["image"]), f"{p}: image")
+    v = pixels.astype(float) / 255.0
+    occupancy = v if int(meta.get("negate", 0)) else 1.0 - v
+    occupied = occupancy > occ_t
+    unknown_cells = ~occupied & ~(occupancy < free_t)
+    blocked = occupied | unknown_cells if unknown == "occupied" else occupied
+    rows, cols = blocked.shape
+    x0, y0, yaw = (float(o) for o in origin)
+    rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+    obstacles: list[Obstacle] = []
+    for top, bottom, j, k in _rectangles(blocked):       # image rows top..bottom, columns j..k-1
+        y_lo, y_hi = (rows - bottom) * res, (rows - top) * res      # image row 0 is the map's top edge
+        box = np.array([[j * res, y_lo], [k * res, y_lo], [k * res, y_hi], [j * res, y_hi]])
+        obstacles.append(Polygon(box @ rot.T + [x0, y0]))
+    corners = np.array([[0, 0], [cols * res, 0], [cols * res, rows * res], [0, rows * res]]) @ rot.T + [x0, y0]
+    skipped = [] if unknown == "occupied" or not unknown_cells.any() else \
+        [f"{int(unknown_cells.sum())} unknown cells taken as free (unknown='free')"]
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    return World((float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])), tuple(obstacles)), skipped
+
+
+def _rectangles(blocked: np.ndarray) -> list[tuple[int, int, int, int]]:
+    """Blocked cells as rectangles (top row, bottom row + 1, first column, last column + 1): the runs of each
+    row, merged with the same run of the rows below."""
+    out, open_runs = [], {}
+    for r in range(blocked.shape[0] + 1):
+        line = blocked[r] if r < blocked.shape[0] else np.zeros(blocked.shape[1], bool)
+        edges = np.flatnonzero(np.diff(np.r_[0, line.astype(np.int8), 0]))
+        runs = set(zip(edges[0::2].tolist(), edges[1::2].tolist(), strict=True))
+        for run in list(open_runs):
+            if run not in runs:
+                out.append((open_runs.pop(run), r, *run))
+        for run in runs:
+            open_runs.setdefault(run, r)
+    return out
+
+
+def _pose(element: ET.Element, path: Path, where: str) -> np.ndarray:
+    """(x, y, z, roll, pitch, yaw) of an element's <pose> (zeros when absent)."""
+    pose = element.find("pose")
+    if pose is None:
+        return np.zeros(6)
+    if pose.get("relative_to") not in (None, ""):
+        raise InvalidArgument(f"{path}: {where}", f"pose relative_to={pose.get('relative_to')!r} is not supported")
+    try:
+        values = [float(v) for v in (pose.text or "").split()]
+    except ValueError:
+        raise InvalidArgument(f"{path}: {where} pose", f"must be 6 numbers, got {pose.text!r}") from None
+    if len(values) != 6 or not all(math.isfinite(v) for v in values):
+        raise InvalidArgument(f"{path}: {where} pose", f"must be 6 finite numbers, got {pose.text!r}")
+    return np.array(values)
+
+
+def _compose(parent: np.ndarray, child: np.ndarray) -> np.ndarray:
+    """parent ∘ child for upright poses (the tilt is carried so that a tilted result is reported)."""
+    c, s = math.cos(parent[5]), math.sin(parent[5])
+    x = parent[0] + c * child[0] - s * child[1]
+    y = parent[1] + s * child[0] + c * child[1]
+    return np.array([x, y, parent[2] + child[2], parent[3] + child[3], parent[4] + child[4], parent[5] + child[5]])
+
+
+def _geometry(geometry: ET.Element | None, pose: np.ndarray, path: Path, where: str):
+    if geometry is None or not len(geometry):
+        return None, "no geometry"
+    shape = geometry[0]
+    if shape.tag in ("plane", "mesh", "heightmap", "polyline", "capsule", "ellipsoid", "image"):
+        return None, f"{shape.tag} geometry is not imported"
+    if shape.tag not in ("box", "cylinder", "sphere"):
+        return None, f"unknown geometry <{shape.tag}>"
+    if abs(pose[3]) > TILT_TOLERANCE_RAD or abs(pose[4]) > TILT_TOLERANCE_RAD:
+        return None, f"{shape.tag} tilted out of the ground plane (roll {pose[3]:g}, pitch {pose[4]:g})"
+    if shape.tag == "box":
+        size = (shape.findtext("size") or "").split()
+        try:
+            sx, sy = (_positive(float(v), f"{path}: {where} box size") for v in size[:2])
+        except ValueError:
+            raise InvalidArgument(f"{path}: {where} box size", f"must be 3 numbers, got {size!r}") from None
+        c, s = math.cos(pose[5]), math.sin(pose[5])
+        half = np.array([[sx, sy], [-sx, sy], [-sx, -sy], [sx, -sy]]) / 2
+        return Polygon(half @ np.array([[c, -s], [s, c]]).T + pose[:2]), ""
+    radius = _positive(_number_text(shape, "radius", path, where), f"{path}: {where} {shape.tag} radius")
+    return Circle(pose[:2], radius), ""
+
+
+def _number_text(shape: ET.Element, tag: str, path: Path, where: str) -> float:
+    try:
+        return float(shape.findtext(tag) or "")
+    except ValueError:
+        raise InvalidArgument(f"{path}: {where} {shape.tag} {tag}", f"must be a number, got "
+                                                                  f"{shape.findtext(tag)!r}") from None
+
+
+def _bounds(obstacles: list[Obstacle], bounds, margin: float, path: Path) -> tuple[float, float, float, float]:
+    if bounds is not None:
+        return tuple(float(b) for b in bounds)
+    pts = [o.vertices for o in obstacles if isinstance(o, Polygon)]
+    pts += [np.array([o.centre - o.radius, o.centre + o.radius]) for o in obstacles if isinstance(o, Circle)]
+    if not pts:
+        raise InvalidArgument(str(path), "has no obstacle to import; give the bounds")
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0) - margin, allp.max(axis=0) + margin
+    return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+
+def _is_number(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _positive(v: object, field: str) -> float:
+    if not _is_number(v) or not v > 0:
+        raise InvalidArgument(field, f"must be a positive number, got {v!r}")
+    return float(v)
+
+
+def _fraction(v: object, field: str) -> float:
+    if not _is_number(v) or not 0 <= v <= 1:
+        raise InvalidArgument(field, f"must be a number in [0, 1], got {v!r}")
+    return float(v)

@@ -1,0 +1,143 @@
+"""Gazebo SDF worlds, ROS occupancy maps and LaserScan messages, read into rawsafe and driven in."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rawsafe import InvalidArgument, NoReturn, Pose, scan_from_laserscan
+from rawsafe.cli import main
+from rawsafe.io import load_ros_map, load_sdf_world
+from rawsafe.planning import PlannerConfig, RangeSensor, run_episode
+from rawsafe.world import Circle, Polygon
+
+WORLDS = Path(__file__).resolve().parent.parent / "examples" / "worlds"
+
+
+def test_a_gazebo_world_gives_its_static_boxes_and_cylinders_and_says_what_it_skipped():
+    world, skipped = load_sdf_world(WORLDS / "warehouse.world")
+    polygons = [o for o in world.obstacles if isinstance(o, Polygon)]
+    circles = [o for o in world.obstacles if isinstance(o, Circle)]
+    assert len(polygons) == 3 and len(circles) == 1
+    shelf_a = min(polygons, key=lambda p: p.vertices[:, 1].min())          # model (8, 0) + collision (0, -3)
+    assert np.allclose(shelf_a.vertices.min(axis=0), [7.5, -5.0])
+    assert np.allclose(shelf_a.vertices.max(axis=0), [8.5, -1.0])
+    crate = max(polygons, key=lambda p: p.vertices[:, 0].max())            # 1.2 x 0.8 at (14, -1), yaw 0.6
+    edge = crate.vertices[1] - crate.vertices[0]
+    assert np.allclose(crate.vertices.mean(axis=0), [14.0, -1.0])
+    assert math.isclose(math.atan2(edge[1], edge[0]) % math.pi, (0.6 + math.pi) % math.pi, abs_tol=1e-9)
+    assert np.allclose(circles[0].centre, [4.0, 2.0]) and circles[0].radius == 0.4
+    assert any("forklift: not static" in s for s in skipped) and any("mesh geometry" in s for s in skipped)
+    assert sum("include" in s for s in skipped) == 2
+
+
+def test_sdf_errors_name_the_file_and_the_element(tmp_path):
+    bad = tmp_path / "bad.world"
+    bad.write_text("<sdf><world><model")
+    with pytest.raises(InvalidArgument, match="is not SDF"):
+        load_sdf_world(bad)
+    tilted = tmp_path / "tilted.world"
+    tilted.write_text("<sdf><world><model name='m'><static>true</static><link name='l'><collision name='c'>"
+                      "<pose>0 0 0 0.3 0 0</pose><geometry><box><size>1 1 1</size></box></geometry></collision>"
+                      "</link></model><model name='n'><static>1</static><pose>1 2 x 0 0 0</pose></model></world></sdf>")
+    with pytest.raises(InvalidArgument, match=r"model n pose.*6 numbers"):
+        load_sdf_world(tilted)
+    tilted.write_text(tilted.read_text().replace("<pose>1 2 x 0 0 0</pose>", "<pose>1 2 0 0 0 0</pose>"))
+    with pytest.raises(InvalidArgument, match="no obstacle to import"):
+        load_sdf_world(tilted)
+    world, skipped = load_sdf_world(tilted, bounds=(-5, -5, 5, 5))
+    assert world.obstacles == () and "tilted out of the ground plane" in skipped[0]
+
+
+def test_a_ros_map_becomes_rectangles_of_its_occupied_cells():
+    world, skipped = load_ros_map(WORLDS / "warehouse_map.yaml")
+    assert world.bounds == (-2.0, -1.0, 18.0, 11.0) and skipped == []
+    boxes = sorted((tuple(o.vertices.min(axis=0).round(9)), tuple(o.vertices.max(axis=0).round(9)))
+                   for o in world.obstacles)
+    assert boxes == [((0.0, 0.0), (2.0, 2.0)),            # the unknown patch, occupied by default
+                     ((7.5, -1.0), (8.0, 4.0)), ((7.5, 6.0), (8.0, 11.0)),     # the wall, its 2 m door between
+                     ((12.0, 7.5), (13.5, 9.0))]
+    free, skipped = load_ros_map(WORLDS / "warehouse_map.yaml", unknown="free")
+    assert len(free.obstacles) == 3 and "400 unknown cells taken as free" in skipped[0]
+
+
+def test_a_rotated_negated_map_and_bad_map_files(tmp_path):
+    from PIL import Image
+
+    img = np.zeros((4, 6), np.uint8)
+    img[0, 0] = 255                                        # negate: 1 -> white is occupied
+    Image.fromarray(img).save(tmp_path / "m.png")
+    (tmp_path / "m.yaml").write_text("image: m.png\nresolution: 0.5\norigin: [1.0, 2.0, 1.5707963267948966]\n"
+                                     "negate: 1\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    world, _ = load_ros_map(tmp_path / "m.yaml")
+    (box,) = world.obstacles
+    # the cell at image row 0 (the top, y in [1.5, 2] m), column 0, rotated a quarter turn about the origin
+    assert np.allclose(box.vertices.min(axis=0), [-1.0, 2.0]) and np.allclose(box.vertices.max(axis=0), [-0.5, 2.5])
+    for text, field in (("image: m.png\nresolution: 0\norigin: [0, 0, 0]\n", "resolution"),
+                        ("image: m.png\nresolution: 0.1\norigin: [0, 0]\n", "origin"),
+                        ("resolution: 0.1\norigin: [0, 0, 0]\n", "image"),
+                        ("image: none.pgm\nresolution: 0.1\norigin: [0, 0, 0]\n", "image"),
+                        ("image: m.png\nresolution: 0.1\norigin: [0, 0, 0]\nfree_thresh: 0.9\n", "free_thresh")):
+        (tmp_path / "b.yaml").write_text(text)
+        with pytest.raises(InvalidArgument, match=field):
+            load_ros_map(tmp_path / "b.yaml")
+
+
+def test_run_drives_in_a_gazebo_world_and_a_ros_map(tmp_path, capsys):
+    assert main(["run", "--world", str(WORLDS / "warehouse.world"), "--start", "0", "0", "0", "--goal", "16", "2",
+                 "--quiet", "--out", str(tmp_path / "sdf")]) == 0
+    assert "skipped model forklift: not static" in capsys.readouterr().err
+    assert main(["run", "--world", str(WORLDS / "warehouse_map.yaml"), "--start", "3", "5", "0", "--goal", "14", "5",
+                 "--quiet", "--out", str(tmp_path / "map")]) == 0          # through the door
+    assert main(["run", "--world", str(WORLDS / "warehouse_map.yaml"), "--quiet"]) == 2
+
+
+def _laserscan(ranges, angle_min, angle_increment, stamp=1.5, range_min=0.1, range_max=5.0):
+    from rosbags.typesys import Stores, get_typestore
+
+    types = get_typestore(Stores.ROS2_HUMBLE).types
+    sec = int(stamp)
+    header = types["std_msgs/msg/Header"](stamp=types["builtin_interfaces/msg/Time"](
+        sec=sec, nanosec=int(round((stamp - sec) * 1e9))), frame_id="laser")
+    return types["sensor_msgs/msg/LaserScan"](
+        header=header, angle_min=angle_min, angle_max=angle_min + angle_increment * (len(ranges) - 1),
+        angle_increment=angle_increment, time_increment=0.0, scan_time=0.1, range_min=range_min,
+        range_max=range_max, ranges=np.asarray(ranges, dtype=np.float32), intensities=np.zeros(0, np.float32))
+
+
+def test_laserscan_values_are_read_as_rep_117_defines_them():
+    pytest.importorskip("rosbags")
+    rays = np.linspace(-0.5, 0.5, 5)
+    msg = _laserscan([1.0, np.inf, 7.0, -np.inf, 0.05], -0.5, 0.25)
+    scan = scan_from_laserscan(msg, rays, NoReturn.FREE)
+    assert scan.stamp == 1.5 and np.array_equal(scan.angles, rays) and scan.no_return == NoReturn.FREE
+    assert scan.ranges.tolist() == [1.0, math.inf, math.inf, 0.0, 0.0]   # above range_max: none; too close: 0 m
+    with_nan = scan_from_laserscan(_laserscan([1.0, np.nan, 2.0, 2.0, 2.0], -0.5, 0.25), rays, NoReturn.FREE)
+    assert with_nan.no_return == NoReturn.UNKNOWN and with_nan.info["nan_rays"] == 1   # a NaN ray is never free
+    with pytest.raises(InvalidArgument, match="laserscan.angle_min"):
+        scan_from_laserscan(_laserscan([1.0] * 5, -0.5, 0.26), rays)
+    with pytest.raises(InvalidArgument, match="laserscan"):
+        scan_from_laserscan(object(), rays)
+
+
+def test_the_planner_drives_on_laserscan_messages():
+    """A sensor that packs the simulated ranges into real sensor_msgs/LaserScan messages (rosbags types, float32
+    ranges, inf beyond range_max): the planner reaches the default world's goal on them in sound mode."""
+    pytest.importorskip("rosbags")
+    from rawsafe.io import default_scenario_path, load_scenario
+
+    sc = load_scenario(default_scenario_path())
+    base = PlannerConfig.from_scenario(sc)
+    sim = RangeSensor(base.fov, base.sensor_resolution)
+    rays = sim.ray_angles
+
+    def lidar(pose: Pose, k: int):
+        r = sim.ranges(sc.world, pose)
+        msg = _laserscan(r, float(rays[0]), float(rays[1] - rays[0]), stamp=0.1 * (k + 1), range_max=base.fov.radius)
+        return scan_from_laserscan(msg, rays, NoReturn.FREE)
+
+    from dataclasses import replace
+
+    res = run_episode(sc.world, sc.start, sc.goal, replace(base, sensor=lidar))
+    assert res.status == "reached" and res.collision_pose is None
