@@ -224,6 +224,28 @@ def _read_json(path: Path) -> object:
         raise InvalidArgument(str(path), "is not JSON") from None
 
 
+def _cmd_audit(args: argparse.Namespace) -> int:
+    from .audit import audit_bag
+    from .core.footprint import Footprint
+
+    body = Footprint.from_nav2(args.footprint, args.robot_radius)
+    report = audit_bag(args.bag, body, scan_topic=args.scan_topic, odom_topic=args.odom_topic,
+                       no_return=args.no_return, start_free_radius=args.start_free_radius)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "audit.json").write_text(json.dumps({**report.summary(), "steps": [vars(s) for s in report.steps]},
+                                               indent=1))
+    summary = report.summary()
+    print(f"rawsafe audit: {args.bag}: {summary['certified_steps']}/{summary['steps']} odometry steps certified "
+          f"by {summary['scans_used']} scans")
+    for s in [s for s in report.steps if not s.certified][:5]:
+        print(f"  uncertified {s.t0:.3f}-{s.t1:.3f} s from ({s.start[0]:.2f}, {s.start[1]:.2f}): {s.reason}")
+    for item in report.skipped[:5]:
+        print(f"  skipped {item}")
+    print(f"  wrote    {out / 'audit.json'}")
+    return EXIT_OK if report.certified else EXIT_VIOLATION
+
+
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     import time
 
@@ -365,6 +387,18 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="policy_weights.json")
     p.set_defaults(func=_cmd_train)
+    p = sub.add_parser("audit", help="check a recorded ROS 2 bag: did each odometry step stay in space its scans "
+                                     "showed free?")
+    p.add_argument("bag", help="a ROS 2 bag folder (sensor_msgs/LaserScan and nav_msgs/Odometry)")
+    p.add_argument("--footprint", default=None, help="Nav2 footprint string '[[x, y], ...]' (m)")
+    p.add_argument("--robot-radius", type=float, default=None, help="or a radius (m)")
+    p.add_argument("--scan-topic", default="/scan")
+    p.add_argument("--odom-topic", default="/odom")
+    p.add_argument("--no-return", choices=["free", "unknown"], default="unknown",
+                   help="what +inf means (REP 117: free; default unknown, the cautious reading)")
+    p.add_argument("--start-free-radius", type=float, default=None, help="free disc about the first pose (m)")
+    p.add_argument("--out", default="rawsafe-audit")
+    p.set_defaults(func=_cmd_audit)
     p = sub.add_parser("prove", help="run the sympy proofs of the safety argument and print the table")
     p.set_defaults(func=_cmd_prove)
     args = parser.parse_args(argv)

@@ -1,0 +1,179 @@
+"""The monitor as an after-the-fact auditor of a recorded ROS 2 bag (``rawsafe audit BAG``; the ``ros`` extra).
+
+From the bag's ``sensor_msgs/LaserScan`` and ``nav_msgs/Odometry`` messages (read with rosbags), per
+odometry step: did the recorded motion stay in space the recorded scans had shown free?
+
+* **Known free**: the sound mode's map (:class:`~rawsafe.core.known_free.KnownFree`, sensor assumption S):
+  a disc about the first pose (the "feasible start", ``start_free_radius``), then every scan, added at the
+  last odometry pose at or before its stamp (the laser taken to sit at the robot's reference point, looking
+  along its heading), no return read as ``no_return`` (REP 117's +inf is "nothing within range_max":
+  ``free``; the default ``unknown`` reads it as nothing).
+* **Steps**: between consecutive odometry poses the robot is taken to have driven at constant curvature
+  (what odometry integration assumes): the line or arc from the first pose that ends at the second
+  (within ARC_TOLERANCE_M and ARC_TOLERANCE_RAD).  The step is certified when its swept body lies in the
+  cells known free from the scans stamped before it started (``motion_in_known_free``, exact).  A step that
+  is no such arc (lateral slip, a jump), turns tighter than MIN_TURNING_RADIUS_M (on the spot) or leaves the
+  known cells is reported uncertified, with the reason.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ._extras import require
+from .core.footprint import Footprint, Pose
+from .core.known_free import KnownFree, SensorAssumption
+from .core.motion import ArcMotion, LineMotion, Motion
+from .errors import InvalidArgument
+from .planning.sensing import NoReturn, scan_from_laserscan
+from .tolerances import MIN_TURNING_RADIUS_M
+
+#: a reconstructed constant-curvature step must end this close to the next odometry pose (m, rad)
+ARC_TOLERANCE_M = 1e-6
+ARC_TOLERANCE_RAD = 1e-6
+#: the known-free grid reaches this far (m) beyond the odometry's extent plus the scans' range
+EXTENT_PAD_M = 2.0
+
+
+@dataclass(frozen=True)
+class AuditStep:
+    """One odometry step: stamps (s), poses (x, y in m, yaw in rad), whether it was certified, and why not."""
+
+    t0: float
+    t1: float
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+    certified: bool
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class AuditReport:
+    """Every step of the bag, the scans used, and what could not be used (with the reason)."""
+
+    bag: str
+    steps: list[AuditStep]
+    scans_used: int
+    skipped: list[str] = field(default_factory=list)
+
+    @property
+    def certified(self) -> bool:
+        return bool(self.steps) and all(s.certified for s in self.steps)
+
+    def summary(self) -> dict:
+        bad = [s for s in self.steps if not s.certified]
+        return {"bag": self.bag, "steps": len(self.steps), "certified_steps": len(self.steps) - len(bad),
+                "scans_used": self.scans_used, "all_certified": self.certified,
+                "first_uncertified": asdict(bad[0]) if bad else None, "skipped": self.skipped}
+
+
+def audit_bag(path: str | Path, footprint: Footprint, *, scan_topic: str = "/scan", odom_topic: str = "/odom",
+              no_return: NoReturn | str = NoReturn.UNKNOWN, start_free_radius: float | None = None,
+              cell: float = 0.1, assumption: SensorAssumption | None = None) -> AuditReport:
+    """Audit a ROS 2 bag (module docstring); ``assumption`` defaults to S(20 deg, 5 cm)."""
+    require("ros")
+    assumption = assumption or SensorAssumption()
+    scans, odom = _read(Path(path), scan_topic, odom_topic)
+    if len(odom) < 2:
+        raise InvalidArgument(f"{path}: {odom_topic}", f"needs at least 2 odometry messages, got {len(odom)}")
+    if not scans:
+        raise InvalidArgument(f"{path}: {scan_topic}", "has no LaserScan message")
+    first = scans[0][1]
+    rays = first.angle_min + first.angle_increment * np.arange(len(first.ranges))
+    full_circle = bool(rays[-1] - rays[0] + first.angle_increment >= 2 * math.pi - 1e-9)
+    reach = float(first.range_max) + EXTENT_PAD_M
+    xy = np.array([[p.x, p.y] for _, p in odom])
+    lo, hi = xy.min(axis=0) - reach, xy.max(axis=0) + reach
+    known = KnownFree((lo[0], lo[1], hi[0], hi[1]), cell, assumption)
+    known.add_disc(odom[0][1].position, footprint.circumradius + 0.3 if start_free_radius is None
+                   else float(start_free_radius))
+    skipped: list[str] = []
+    steps: list[AuditStep] = []
+    used, k = 0, 0
+    for (t0, a), (t1, b) in zip(odom, odom[1:], strict=False):
+        while k < len(scans) and scans[k][0] <= t0:      # every scan stamped before this step starts
+            ts, msg = scans[k]
+            k += 1
+            pose = _pose_at(odom, ts)
+            if pose is None:
+                skipped.append(f"scan at {ts:.3f} s: before the first odometry")
+                continue
+            try:
+                scan = scan_from_laserscan(msg, rays, no_return)
+                ranges = np.where(np.isinf(scan.ranges), 0.0, scan.ranges) if scan.no_return == NoReturn.UNKNOWN \
+                    else scan.ranges
+                known.add_scan(pose.position, pose.theta, rays, ranges, float(msg.range_max), full_circle)
+                used += 1
+            except InvalidArgument as exc:
+                skipped.append(f"scan at {ts:.3f} s: {exc}")
+        motion = motion_between(a, b)
+        if isinstance(motion, str):
+            steps.append(AuditStep(t0, t1, a.as_tuple(), b.as_tuple(), False, motion))
+            continue
+        check = known.motion_clear(footprint, [motion])
+        steps.append(AuditStep(t0, t1, a.as_tuple(), b.as_tuple(), check.passed, "" if check.passed else check.detail))
+    return AuditReport(str(path), steps, used, skipped)
+
+
+def motion_between(a: Pose, b: Pose) -> Motion | str:
+    """The line or constant-curvature arc from ``a`` that ends at ``b``, or why there is none."""
+    d = a.to_local(np.array([[b.x, b.y]]))[0]
+    turn = math.remainder(b.theta - a.theta, 2 * math.pi)
+    chord = float(np.hypot(*d))
+    if chord <= ARC_TOLERANCE_M and abs(turn) <= ARC_TOLERANCE_RAD:
+        return LineMotion(a, 0.0)
+    if abs(turn) <= ARC_TOLERANCE_RAD:
+        candidates: list[Motion] = [LineMotion(a, chord, 1), LineMotion(a, chord, -1)]
+    else:
+        radius = chord / (2 * abs(math.sin(turn / 2)))
+        if radius < MIN_TURNING_RADIUS_M:
+            return f"turns {turn:.3g} rad within {chord:.3g} m: tighter than {MIN_TURNING_RADIUS_M:g} m (on the spot)"
+        candidates = [ArcMotion(a, radius * abs(turn), gear, steer, radius) for gear in (1, -1) for steer in (1, -1)]
+    for m in candidates:
+        e = m.end
+        if math.hypot(e.x - b.x, e.y - b.y) <= ARC_TOLERANCE_M and \
+                abs(math.remainder(e.theta - b.theta, 2 * math.pi)) <= ARC_TOLERANCE_RAD:
+            return m
+    off = min(math.hypot(m.end.x - b.x, m.end.y - b.y) for m in candidates)
+    return f"not a constant-curvature step (the nearest line or arc ends {off:.3g} m off)"
+
+
+def _pose_at(odom: list[tuple[float, Pose]], t: float) -> Pose | None:
+    """The last odometry pose at or before t."""
+    times = [s for s, _ in odom]
+    i = int(np.searchsorted(times, t, side="right")) - 1
+    return odom[i][1] if i >= 0 else None
+
+
+def _read(path: Path, scan_topic: str, odom_topic: str):
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    try:
+        reader = Reader(path)
+        reader.open()
+    except Exception as exc:  # rosbags raises its own errors for a missing or malformed bag
+        raise InvalidArgument(str(path), f"is not a readable ROS 2 bag ({type(exc).__name__}: {exc})") from None
+    try:
+        topics = {c.topic: c for c in reader.connections}
+        for topic in (scan_topic, odom_topic):
+            if topic not in topics:
+                raise InvalidArgument(f"{path}: {topic}", f"is not a topic of the bag; it has {sorted(topics)}")
+        scans, odom = [], []
+        for conn, _, raw in reader.messages(connections=[topics[scan_topic], topics[odom_topic]]):
+            msg = store.deserialize_cdr(raw, conn.msgtype)
+            t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            if conn.topic == scan_topic:
+                scans.append((t, msg))
+            else:
+                q = msg.pose.pose.orientation
+                odom.append((t, Pose(msg.pose.pose.position.x, msg.pose.pose.position.y,
+                                     2 * math.atan2(q.z, q.w))))
+    finally:
+        reader.close()
+    return sorted(scans, key=lambda s: s[0]), sorted(odom, key=lambda s: s[0])

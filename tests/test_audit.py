@@ -1,0 +1,96 @@
+"""rawsafe audit: a recorded ROS 2 bag (written here with rosbags) checked step by step against its own scans."""
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rosbags")
+
+from rosbags.rosbag2 import Writer  # noqa: E402
+from rosbags.typesys import Stores, get_typestore  # noqa: E402
+
+from rawsafe import FieldOfView, Footprint, InvalidArgument, Polygon, Pose, World  # noqa: E402
+from rawsafe.audit import audit_bag, motion_between  # noqa: E402
+from rawsafe.cli import main  # noqa: E402
+from rawsafe.planning import RangeSensor  # noqa: E402
+
+STORE = get_typestore(Stores.ROS2_HUMBLE)
+T = STORE.types
+WORLD = World((-10, -10, 10, 10), (Polygon([[4.5, -0.5], [4.9, -0.5], [4.9, 4.0], [4.5, 4.0]]),))   # a wall
+
+
+def _stamp(t):
+    return T["builtin_interfaces/msg/Time"](sec=int(t), nanosec=int(round((t - int(t)) * 1e9)))
+
+
+def _header(t, frame):
+    return T["std_msgs/msg/Header"](stamp=_stamp(t), frame_id=frame)
+
+
+def _odometry(t, pose):
+    g = T
+    q = g["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=math.sin(pose.theta / 2), w=math.cos(pose.theta / 2))
+    p = g["geometry_msgs/msg/Pose"](position=g["geometry_msgs/msg/Point"](x=pose.x, y=pose.y, z=0.0), orientation=q)
+    zero3 = g["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)
+    return g["nav_msgs/msg/Odometry"](
+        header=_header(t, "odom"), child_frame_id="base_link",
+        pose=g["geometry_msgs/msg/PoseWithCovariance"](pose=p, covariance=np.zeros(36)),
+        twist=g["geometry_msgs/msg/TwistWithCovariance"](
+            twist=g["geometry_msgs/msg/Twist"](linear=zero3, angular=zero3), covariance=np.zeros(36)))
+
+
+def _scan(t, pose, sensor):
+    r = sensor.ranges(WORLD, pose)
+    rays = sensor.ray_angles
+    return T["sensor_msgs/msg/LaserScan"](
+        header=_header(t, "base_link"), angle_min=float(rays[0]), angle_max=float(rays[-1]),
+        angle_increment=float(rays[1] - rays[0]), time_increment=0.0, scan_time=0.1, range_min=0.05,
+        range_max=sensor.fov.radius, ranges=r.astype(np.float32), intensities=np.zeros(0, np.float32))
+
+
+def _write_bag(path, odometry, scans):
+    with Writer(path, version=8) as w:
+        c_odom = w.add_connection("/odom", "nav_msgs/msg/Odometry", typestore=STORE)
+        c_scan = w.add_connection("/scan", "sensor_msgs/msg/LaserScan", typestore=STORE)
+        for t, msg, conn, kind in sorted([(t, m, c_odom, "nav_msgs/msg/Odometry") for t, m in odometry]
+                                         + [(t, m, c_scan, "sensor_msgs/msg/LaserScan") for t, m in scans],
+                                         key=lambda e: e[0]):
+            w.write(conn, int(t * 1e9), STORE.serialize_cdr(msg, kind))
+
+
+def test_the_audit_certifies_what_the_scans_showed_free_and_names_what_they_did_not(tmp_path):
+    sensor = RangeSensor(FieldOfView.from_degrees(radius=6.0, half_angle_deg=180.0), math.radians(0.25))
+    start = Pose(0.0, 0.0, 0.0)
+    line_end = Pose(2.0, 0.0, 0.0)
+    arc = motion_between(line_end, Pose(2.0 + math.sin(0.5) * 2, 2 * (1 - math.cos(0.5)), 0.5))
+    poses = [start, line_end, arc.end,                        # a line, an arc: in the scanned free space
+             Pose(arc.end.x, arc.end.y, 1.5),                 # on the spot: no Reeds-Shepp motion
+             Pose(arc.end.x + 0.3, arc.end.y + 0.4, 1.5)]     # sideways: no constant-curvature step
+    poses.append(Pose(poses[-1].x + 7 * math.cos(1.5), poses[-1].y + 7 * math.sin(1.5), 1.5))  # past the 6 m range
+    odometry = [(float(k), _odometry(float(k), p)) for k, p in enumerate(poses)]
+    bag = tmp_path / "run"
+    _write_bag(bag, odometry, [(0.0, _scan(0.0, start, sensor))])   # scanned as the first step starts
+    fp = Footprint.square(0.6)
+    report = audit_bag(bag, fp, no_return="free")
+    verdicts = [(s.certified, s.reason.split(":")[0][:24]) for s in report.steps]
+    assert [v[0] for v in verdicts] == [True, True, False, False, False]
+    assert "on the spot" in report.steps[2].reason and "not a constant-curvature" in report.steps[3].reason
+    assert "unknown cell" in report.steps[4].reason or "edge" in report.steps[4].reason
+    assert report.scans_used == 1 and not report.certified
+    # read cautiously (+inf says nothing) only the rays that hit the wall show free space: not enough here
+    cautious = audit_bag(bag, fp)
+    assert not any(s.certified for s in cautious.steps) and "unknown cell" in cautious.steps[0].reason
+    out = tmp_path / "out"
+    assert main(["audit", str(bag), "--robot-radius", "0.3", "--no-return", "free", "--out", str(out)]) == 1
+    assert (out / "audit.json").exists()
+
+
+def test_audit_input_errors(tmp_path):
+    with pytest.raises(InvalidArgument, match="not a readable ROS 2 bag"):
+        audit_bag(tmp_path / "missing", Footprint.square(0.6))
+    bag = tmp_path / "odom_only"
+    _write_bag(bag, [(0.0, _odometry(0.0, Pose(0, 0, 0))), (1.0, _odometry(1.0, Pose(1, 0, 0)))], [])
+    with pytest.raises(InvalidArgument, match="/scan"):
+        audit_bag(bag, Footprint.square(0.6))
+    assert main(["audit", str(bag), "--robot-radius", "0.3"]) == 2
