@@ -176,7 +176,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy),
                **({"weights": str(args.weights)} if args.weights else {}), **result.summary()}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
-    png = plot_episode(sc.world, result, out / "trajectory.png", goal=sc.goal, fov=cfg.fov,
+    png = plot_episode(sc.world, result, out / "trajectory.png", goal=sc.goal, fov=cfg.fov, footprint=cfg.footprint,
                        title=f"{cfg.mode.upper()} {sc.name}: {result.status}, {result.path_length:.1f} m")
     print(f"rawsafe run: {path} ({cfg.mode} mode, {cfg.policy} policy)")
     print(f"  status   {result.status} ({result.reason}) after {len(result.steps)} steps, "

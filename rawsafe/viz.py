@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -55,16 +56,21 @@ def plot_filter(scene: LocalScene, result: FilterResult, path: str | Path, *, ti
     return out
 
 
-def plot_episode(world, result, path: str | Path, *, goal=None, fov=None, every: int = 5, title: str = "") -> Path:
+def plot_episode(world, result, path: str | Path, *, goal=None, fov=None, footprint=None, cycles: int = 6,
+                 title: str = "") -> Path:
     """PNG of an episode: obstacles, the cells known free at the end (when the episode kept a known-free
-    map), trajectory, the 0-level ellipses and the FOV every ``every`` steps."""
+    map), the trajectory, and at ``cycles`` evenly spaced planning cycles the 0-level ellipse, the FOV wedge
+    and the body (``footprint``); where the episode did not reach the goal, its last pose and the reason.
+    Every element has a legend entry."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
 
-    fig, ax = plt.subplots(figsize=(8, 6), dpi=120)
+    fig, ax = plt.subplots(figsize=(10.5, 6), dpi=120)
     x0, y0, x1, y1 = world.bounds
+    handles = [Patch(facecolor="#555555", edgecolor="k", label="obstacle")]
     known = getattr(result, "known_free", None)
     if known is not None:
         from matplotlib.colors import ListedColormap
@@ -73,30 +79,52 @@ def plot_episode(world, result, path: str | Path, *, goal=None, fov=None, every:
         extent = (gx, gx + known.cell * known.known.shape[0], gy, gy + known.cell * known.known.shape[1])
         ax.imshow(np.where(known.known.T, 1.0, np.nan), origin="lower", extent=extent, interpolation="nearest",
                   cmap=ListedColormap(["#b7e4c7"]), alpha=0.8, zorder=0)
-        ax.plot([], [], "s", color="#b7e4c7", ms=8, label="known free at the end")
+        handles.append(Patch(facecolor="#b7e4c7", label="known free at the end"))
     draw_world(ax, world)
-    for k, s in enumerate(result.steps):
-        if s.ellipse is not None and not k % every:
-            draw_cycle(ax, s.ellipse, s.pose, fov, "#1f77b4", ellipse_alpha=0.6, fov_alpha=0.12)
+    drawn = _spaced(len(result.steps), cycles)
+    for k in drawn:
+        s = result.steps[k]
+        draw_cycle(ax, s.ellipse, s.pose, fov, "#1f77b4", ellipse_alpha=0.7, fov_alpha=0.10)
+        if footprint is not None:
+            from .core.footprint import Pose
+
+            body = footprint.at(Pose(*s.pose))
+            ax.fill(body[:, 0], body[:, 1], facecolor="none", edgecolor="#7b3294", lw=1.0, zorder=4)
+    which = f"{len(drawn)} of {len(result.steps)} cycles"
+    if any(result.steps[k].ellipse is not None for k in drawn):
+        handles.append(plt.Line2D([], [], color="#1f77b4", lw=0.8, label=f"ellipse {{f <= 0}} ({which})"))
+    if fov is not None and drawn:
+        handles.append(Patch(facecolor="#f1c232", alpha=0.3, label=f"field of view ({which})"))
+    if footprint is not None and drawn:
+        handles.append(Patch(facecolor="none", edgecolor="#7b3294", label=f"body ({which})"))
     xy = [(p.x, p.y) for p in result.trajectory]
-    ax.plot(*zip(*xy, strict=True), "-", color="#cc0000", lw=1.6, label="trajectory")
-    ax.plot(*xy[0], "go", ms=8, label="start")
+    handles += ax.plot(*zip(*xy, strict=True), "-", color="#cc0000", lw=1.6, label="trajectory")
+    handles += ax.plot(*xy[0], "go", ms=8, label="start")
     if goal is not None:
-        ax.plot(goal[0], goal[1], "*", color="#cc0000", ms=14, label="goal")
+        handles += ax.plot(goal[0], goal[1], "*", color="#cc0000", ms=14, label="goal")
     if result.collision_pose is not None:
-        ax.plot(result.collision_pose.x, result.collision_pose.y, "kX", ms=12, label="collision")
+        handles += ax.plot(result.collision_pose.x, result.collision_pose.y, "kX", ms=12, label="collision")
+    elif str(result.status) != "reached":
+        reason = textwrap.shorten(result.reason, 120, placeholder="…")
+        handles += ax.plot(*xy[-1], "s", color="#e66101", ms=9,
+                           label=textwrap.fill(f"{result.status}: {reason}", 38))
     ax.set_xlim(x0 - 1, x1 + 1)
     ax.set_ylim(y0 - 1, y1 + 1)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title(title or f"{result.status}: {len(result.steps)} steps, {result.path_length:.1f} m", fontsize=10)
-    ax.legend(loc="upper left", fontsize=8)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
     out = Path(path)
     fig.tight_layout()
     fig.savefig(out)
     plt.close(fig)
     return out
+
+
+def _spaced(n: int, count: int) -> list[int]:
+    """At most ``count`` evenly spaced indices of n, the first and the last included."""
+    return sorted(set(np.linspace(0, n - 1, min(n, count)).round().astype(int).tolist())) if n else []
 
 
 def draw_world(ax, world) -> None:

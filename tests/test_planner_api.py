@@ -78,3 +78,20 @@ def test_run_drives_the_paper_agent_with_trained_weights(tmp_path, capsys):
     assert main(["run", "--weights", str(bad), "--quiet", "--out", str(out)]) == 2
     assert f"{bad}: features" in capsys.readouterr().err
     assert main(["run", "--weights", str(weights), "--policy", "memory", "--quiet", "--out", str(out)]) == 2
+
+
+def test_the_trajectory_figure_thins_the_cycles_and_marks_the_stop(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from rawsafe.planning import PlannerConfig, run_episode
+    from rawsafe.viz import _spaced, plot_episode
+    from rawsafe.world import Polygon, World
+
+    assert _spaced(36, 6) == [0, 7, 14, 21, 28, 35] and _spaced(3, 6) == [0, 1, 2] and _spaced(0, 6) == []
+    walled = World((0, 0, 12, 12), (Polygon([[6, 0], [7, 0], [7, 12], [6, 12]]),))
+    cfg = PlannerConfig(max_steps=8)
+    res = run_episode(walled, Pose(2, 6, 0), [10, 6], cfg)
+    assert res.status != "reached"
+    png = plot_episode(walled, res, tmp_path / "t.png", goal=[10, 6], fov=cfg.fov, footprint=cfg.footprint)
+    assert png.stat().st_size > 20_000
