@@ -47,9 +47,11 @@ def test_bench_prints_a_table_with_ratios():
     from rawsafe.experiments import bench
 
     table = bench.run(repeats=1, monitor_repeats=2, progress=False, planner=False)
-    assert "| filter reference, 1000 points |" in table and "| filter structured, 1000 points |" in table
-    assert "| monitor step, 1000 points |" in table
-    assert table.count("\n") >= 9
+    filter_table, monitor_table = table.split("\n\n")
+    assert filter_table.startswith("| obstacle points | structured median ms |") and "\n| 1000 |" in filter_table
+    assert monitor_table.startswith("| monitor check |") and "| step, 1000 points |" in monitor_table
+    assert filter_table.count("\n") == 6 and "first call in a fresh process" in filter_table
+    assert monitor_table.count("\n") == 5
 
 
 def test_prove_prints_the_table(capsys):

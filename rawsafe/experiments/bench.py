@@ -1,14 +1,14 @@
-"""``rawsafe bench``: medians over repeated runs, with a baseline measured in the same run.
+"""``rawsafe bench``: medians over repeated runs, with baselines measured in the same run, one table each.
 
-Filter baseline: the paper's SDP transcribed directly (PSD cone + log_det, objective
-as written) for cvxpy + Clarabel with default settings, on the same scenes.
-Monitor baseline: the same conditions evaluated in plain floating point, unchecked.
+Filter: the structured back-end, the reference chain (cvxpy + Clarabel, fallbacks) and the paper's SDP
+transcribed directly (PSD cone + log_det, objective as written, Clarabel defaults), on the same scenes.
+Monitor: the exact checks against the same conditions evaluated in plain floating point, unchecked.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -66,37 +66,68 @@ def _p95(values: list[float]) -> str:
     return f"{np.percentile(values, 95) * 1e3:8.1f}" if values else "       -"
 
 
-def bench_filter(repeats: int, seed: int, progress: bool = True) -> list[Row]:
-    """Per size: the reference chain against the direct transcription, and the structured
-    back-end against the reference chain, all on the same scenes in the same run."""
+@dataclass
+class FilterRow:
+    """One scene size: seconds per call of each back-end and of the SDP as written, and how many answers were
+    certified (the direct transcription's: solved to optimality)."""
+
+    points: int
+    structured: list[float] = field(default_factory=list)
+    reference: list[float] = field(default_factory=list)
+    written: list[float] = field(default_factory=list)
+    ok: list[int] = field(default_factory=lambda: [0, 0, 0])
+
+
+def bench_filter(repeats: int, seed: int, progress: bool = True) -> list[FilterRow]:
+    """Per size, on the same scenes in the same run: the structured back-end, the reference chain and the SDP
+    as written (PSD cone + log_det, Clarabel defaults)."""
     from tqdm import tqdm
 
     rows = []
     sizes = (0, 20, 200, 1000)
+    cold = FilterRow(-1)                  # the first call in the process: imports (scipy's LPs, cvxpy) included
+    first = random_scene(np.random.default_rng(seed - 1), 0)
+    for times, backend in ((cold.structured, "structured"), (cold.reference, "reference")):
+        t0 = time.perf_counter()
+        safety_filter(first, backend=backend)
+        times.append(time.perf_counter() - t0)
+    rows.append(cold)
     bar = tqdm(total=len(sizes) * repeats, desc="filter", disable=not progress, leave=False)
     for n in sizes:
         rng = np.random.default_rng(seed + n)
-        ref = Row(f"filter reference, {n} points", [], 0, [], 0)
-        st = Row(f"filter structured, {n} points", [], 0, [], 0)
+        row = FilterRow(n)
         for _ in range(repeats):
             scene = random_scene(rng, n)
-            for row, backend in ((ref, "reference"), (st, "structured")):
+            for k, (times, backend) in enumerate(((row.structured, "structured"), (row.reference, "reference"))):
                 t0 = time.perf_counter()
                 try:
-                    res = safety_filter(scene, backend=backend)
-                    row.ours_ok += int(res.verdict.safe)
+                    row.ok[k] += int(safety_filter(scene, backend=backend).verdict.safe)
                 except Exception:  # counted as a failure; bench must finish
                     pass
-                row.ours.append(time.perf_counter() - t0)
-            st.base.append(ref.ours[-1])
-            st.base_ok = ref.ours_ok
-            ok, sec = direct_transcription(scene)
-            ref.base.append(sec)
-            ref.base_ok += int(ok)
+                times.append(time.perf_counter() - t0)
+            solved, sec = direct_transcription(scene)
+            row.written.append(sec)
+            row.ok[2] += int(solved)
             bar.update()
-        rows += [ref, st]
+        rows.append(row)
     bar.close()
     return rows
+
+
+def format_filter_table(rows: list[FilterRow]) -> str:
+    lines = ["| obstacle points | structured median ms | structured p95 ms | reference chain median ms | "
+             "reference chain p95 ms | SDP as written median ms | certified: structured / reference / as written | "
+             "structured / reference |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows[1:]:
+        n = len(r.structured)
+        lines.append(f"| {r.points} | {_ms(r.structured).strip()} | {_p95(r.structured).strip()} | "
+                     f"{_ms(r.reference).strip()} | {_p95(r.reference).strip()} | {_ms(r.written).strip()} | "
+                     f"{r.ok[0]}/{n} / {r.ok[1]}/{n} / {r.ok[2]}/{n} | "
+                     f"{np.median(r.structured) / np.median(r.reference):.3f} |")
+    cold = rows[0]
+    lines.append(f"first call in a fresh process (0 points, imports included; not in the rows above): structured "
+                 f"{_ms(cold.structured).strip()} ms, reference {_ms(cold.reference).strip()} ms")
+    return "\n".join(lines)
 
 
 def bench_monitor(repeats: int, seed: int) -> list[Row]:
@@ -122,10 +153,10 @@ def bench_monitor(repeats: int, seed: int) -> list[Row]:
         return safe_duration(e, fp, [ArcMotion(pose, 1.0, 1, 1, 1.0)])[1]
 
     rows = []
-    cases = (("monitor step, 1000 points", lambda: check_step(e, fp, pose, scene.obstacles), plain_step, (e,)),
-             ("monitor motion, line", lambda: check_motion(e, fp, line), plain_motion, (line,)),
-             ("monitor motion, arc", lambda: check_motion(e, fp, arc), plain_motion, (arc,)),
-             ("monitor safe_duration, 1 m arc", tune, plain_motion, (arc,)))
+    cases = (("step, 1000 points", lambda: check_step(e, fp, pose, scene.obstacles), plain_step, (e,)),
+             ("motion, line", lambda: check_motion(e, fp, line), plain_motion, (line,)),
+             ("motion, arc", lambda: check_motion(e, fp, arc), plain_motion, (arc,)),
+             ("safe_duration, 1 m arc", tune, plain_motion, (arc,)))
     for label, ours, base, args in cases:
         row = Row(label, [], 0, [], 0)
         for _ in range(repeats):
@@ -139,15 +170,13 @@ def bench_monitor(repeats: int, seed: int) -> list[Row]:
     return rows
 
 
-def format_table(rows: list[Row]) -> str:
-    head = ("| case | rawsafe median ms | p95 ms | ok | baseline median ms | baseline ok | ratio |\n"
-            "|---|---:|---:|---:|---:|---:|---:|")
-    lines = [head]
+def format_monitor_table(rows: list[Row]) -> str:
+    lines = ["| monitor check | exact median ms | exact p95 ms | judged safe | float, unchecked median ms | "
+             "float judged safe | exact / float |", "|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
-        n = len(r.ours)
-        ratio = np.median(r.ours) / np.median(r.base) if r.base else float("nan")
-        lines.append(f"| {r.label} | {_ms(r.ours).strip()} | {_p95(r.ours).strip()} | {r.ours_ok}/{n} | "
-                     f"{_ms(r.base).strip()} | {r.base_ok}/{len(r.base)} | {ratio:.2f} |")
+        lines.append(f"| {r.label} | {_ms(r.ours).strip()} | {_p95(r.ours).strip()} | {r.ours_ok}/{len(r.ours)} | "
+                     f"{_ms(r.base).strip()} | {r.base_ok}/{len(r.base)} | "
+                     f"{np.median(r.ours) / np.median(r.base):.2f} |")
     return "\n".join(lines)
 
 
@@ -189,9 +218,6 @@ def bench_planner() -> str:
 
 def run(repeats: int = 10, monitor_repeats: int = 200, seed: int = 7, progress: bool = True,
         planner: bool = True) -> str:
-    rows = bench_filter(repeats, seed, progress) + bench_monitor(monitor_repeats, seed)
-    note = ("baseline: filter reference = the SDP as written (PSD + log_det) with Clarabel defaults; filter "
-            "structured = the reference chain; monitor = the same conditions in plain floats (sampled for "
-            "motions), unchecked; 'ok' = certified answers (filter) / judged safe (monitor).")
-    out = format_table(rows) + "\n" + note
+    out = (format_filter_table(bench_filter(repeats, seed, progress)) + "\n\n"
+           + format_monitor_table(bench_monitor(monitor_repeats, seed)))
     return out + ("\n\n" + bench_planner() if planner else "")
