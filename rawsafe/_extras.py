@@ -13,6 +13,7 @@ EXTRAS = {
     "distributed": ("distributed", "campaigns on a Dask cluster (rawsafe fuzz --scheduler)"),
     "experiments": ("ompl", "the RRT baselines of the paper's experiments (rawsafe reproduce)"),
     "ros": ("yaml", "ROS maps and bags (rawsafe.io.load_ros_map)"),
+    "shapely": ("shapely", "worlds to and from shapely geometries (rawsafe.world.shapely_io)"),
 }
 
 
