@@ -1,5 +1,5 @@
 """Counterexamples to the paper's guarantee: the paper-faithful planner collides in ground truth while
-every one of its own per-step certificates is valid (README, "Safety argument").  Each is a scenario
+every one of its own per-step certificates is valid (docs/site/safety-argument.md).  Each is a scenario
 file (``rawsafe run FILE`` replays it) with a PNG; the sound mode must not collide on any of them."""
 
 import dataclasses

@@ -12,7 +12,7 @@ it, that no unsafe or malformed certificate verifies, and that no motion (or cle
 passed as clear drives a body vertex into an unknown cell.
 
 ``python3 property_tests/oracle_campaign.py`` runs the same cases as a large campaign and prints the
-counts (README, "Rigorous arithmetic").
+counts (docs/site/trusted-core.md, "Rigorous arithmetic").
 """
 
 from __future__ import annotations

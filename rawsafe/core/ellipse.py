@@ -180,8 +180,8 @@ class Ellipse:
 
         The level sets are concentric and homothetic, so the distance is
         (R(high) - R(low)) / sqrt(lambda_max(P)), attained along the minor axis:
-        for x on the inner boundary and |w| = delta, ||x + w - c||_P <= R(low) +
-        delta sqrt(lambda_max) (proofs/metric_gap.py).  For the paper's levels
+        for x on the inner boundary and ``|w| = delta``, ``||x + w - c||_P <= R(low) +
+        delta sqrt(lambda_max)`` (proofs/metric_gap.py).  For the paper's levels
         (-1, 0) it equals 1 / ((R1 + R2) sqrt(lambda_max(P))).
         """
         if not low < high:

@@ -1,7 +1,7 @@
 """Motion segments of a Reeds–Shepp car: straight lines and circular arcs, forward or reverse.
 
 Kinematics (paper eq. (RSModel)): x' = u cos(theta), y' = u sin(theta), theta' = v,
-|u| = 1 m/s, so a segment of length L metres takes L seconds.  On an arc of the
+``|u| = 1`` m/s, so a segment of length L metres takes L seconds.  On an arc of the
 reference point's radius rho, theta' = gear * steer / rho: the whole body rotates
 rigidly about the turning centre p + steer * rho * (-sin theta, cos theta) by the
 signed angle gear * steer * L / rho.

@@ -11,7 +11,7 @@ The program, in the robot's local frame (robot at the origin, heading +x)::
                 lambda, nu >= 0
     with f(x) = x^T P x + q^T x + r.
 
-Transcription (why it solves where the direct one does not, see README):
+Transcription (why it solves where the direct one does not, see docs/site/solver.md):
 
 * P >= I and log det P use no PSD cone: a 2x2 symmetric matrix is PSD iff it
   lies in a rotated second-order cone, so P - I >= 0 is the SOC
@@ -61,7 +61,7 @@ class ChainLink:
         return ",".join(f"{k}={v}" for k, v in self.settings) or "defaults"
 
 
-#: The reference chain, measured on random scenes (README, "Solving the SDP").
+#: The reference chain, measured on random scenes (docs/site/solver.md).
 DEFAULT_CHAIN: tuple[ChainLink, ...] = (
     ChainLink("CLARABEL", (("max_step_fraction", 0.8),)),
     ChainLink("CLARABEL", (("max_step_fraction", 0.9), ("equilibrate_enable", False))),

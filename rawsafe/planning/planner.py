@@ -8,7 +8,7 @@ solver failure, no feasible waypoint, Delta-T = 0, a failed check) stops it with
 ground-truth collision check of the real body against the real world judges every executed motion,
 independently of what the robot sensed.
 
-Decisions (README, "Paper ambiguities"): the heading at a waypoint is the bearing of the waypoint
+Decisions (docs/site/decisions.md): the heading at a waypoint is the bearing of the waypoint
 from the robot; the goal itself is a candidate action when it lies in the FOV (and, for RAW, inside
 the ellipse); grid points inside the body are never waypoints (the robot is already there); Delta-T
 stops ``SHORT_OF_WAYPOINT_M`` short of a waypoint that is not the goal; AWGS drives

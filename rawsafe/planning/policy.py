@@ -1,6 +1,6 @@
 """The learned waypoint policy (paper §III-B): features per grid point, linear Q, greedy choice, trainer.
 
-Decisions the paper leaves open (README, "Paper ambiguities"):
+Decisions the paper leaves open (docs/site/decisions.md):
 
 * Potential map: V_j = max_i exp(-|gamma_j - z_i|^2 / (2 sigma^2)), sigma = 0.5 m, so V in [0, 1],
   1 on an obstacle point, ~0 far from every point; V = 0 when nothing is sensed.
