@@ -49,3 +49,10 @@ def test_ompl_plans_and_rawsafe_certifies_example():
     pytest.importorskip("ompl")
     certified, length = runpy.run_path(str(EXAMPLES / "ompl_plans_rawsafe_certifies.py"), run_name="not_main")["main"]()
     assert certified and length > 4.0
+
+
+def test_audit_a_recorded_run_example(tmp_path):
+    """An episode recorded into a ROS 2 bag (scans, odometry) and audited from the bag alone: every step certified."""
+    pytest.importorskip("rosbags")
+    summary = runpy.run_path(str(EXAMPLES / "audit_a_recorded_run.py"), run_name="not_main")["main"](tmp_path / "run")
+    assert summary["all_certified"] and summary["steps"] >= summary["cycles driven"] > 10
