@@ -56,3 +56,9 @@ def test_audit_a_recorded_run_example(tmp_path):
     pytest.importorskip("rosbags")
     summary = runpy.run_path(str(EXAMPLES / "audit_a_recorded_run.py"), run_name="not_main")["main"](tmp_path / "run")
     assert summary["all_certified"] and summary["steps"] >= summary["cycles driven"] > 10
+
+
+def test_shapely_world_example():
+    pytest.importorskip("shapely")
+    status, skipped, area = runpy.run_path(str(EXAMPLES / "shapely_world.py"), run_name="not_main")["main"]()
+    assert status == "reached" and len(skipped) == 2 and area > 16.0
