@@ -17,7 +17,7 @@ from ..core.ellipse import Ellipse
 from ..core.footprint import Footprint, Pose
 from ..core.motion import ArcMotion, LineMotion
 from ..core.motion_check import check_motion, safe_duration
-from ..filter import LocalScene, quadric_rows, safety_filter
+from ..filter import LocalScene, quadric_rows, safety_filter, structured
 from .scenes import random_scene
 
 
@@ -73,6 +73,7 @@ class FilterRow:
 
     points: int
     structured: list[float] = field(default_factory=list)
+    numpy_iteration: list[float] = field(default_factory=list)
     reference: list[float] = field(default_factory=list)
     written: list[float] = field(default_factory=list)
     ok: list[int] = field(default_factory=lambda: [0, 0, 0])
@@ -105,6 +106,12 @@ def bench_filter(repeats: int, seed: int, progress: bool = True) -> list[FilterR
                 except Exception:  # counted as a failure; bench must finish
                     pass
                 times.append(time.perf_counter() - t0)
+            if structured.compiled_iteration_available():
+                structured.COMPILED = False
+                t0 = time.perf_counter()
+                safety_filter(scene, backend="structured")
+                row.numpy_iteration.append(time.perf_counter() - t0)
+                structured.COMPILED = True
             solved, sec = direct_transcription(scene)
             row.written.append(sec)
             row.ok[2] += int(solved)
@@ -115,18 +122,21 @@ def bench_filter(repeats: int, seed: int, progress: bool = True) -> list[FilterR
 
 
 def format_filter_table(rows: list[FilterRow]) -> str:
-    lines = ["| obstacle points | structured median ms | structured p95 ms | reference chain median ms | "
-             "reference chain p95 ms | SDP as written median ms | certified: structured / reference / as written | "
-             "structured / reference |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    compiled = "compiled" if structured.compiled_iteration_available() else "numpy iteration, numba not installed"
+    lines = [f"| obstacle points | structured ({compiled}) median ms | p95 ms | "
+             "structured, numpy iteration median ms | reference chain median ms | p95 ms | SDP as written median ms | "
+             "certified: structured / reference / as written | structured / reference |",
+             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows[1:]:
         n = len(r.structured)
         lines.append(f"| {r.points} | {_ms(r.structured).strip()} | {_p95(r.structured).strip()} | "
-                     f"{_ms(r.reference).strip()} | {_p95(r.reference).strip()} | {_ms(r.written).strip()} | "
-                     f"{r.ok[0]}/{n} / {r.ok[1]}/{n} / {r.ok[2]}/{n} | "
+                     f"{_ms(r.numpy_iteration).strip()} | {_ms(r.reference).strip()} | {_p95(r.reference).strip()} | "
+                     f"{_ms(r.written).strip()} | {r.ok[0]}/{n} / {r.ok[1]}/{n} / {r.ok[2]}/{n} | "
                      f"{np.median(r.structured) / np.median(r.reference):.3f} |")
     cold = rows[0]
-    lines.append(f"first call in a fresh process (0 points, imports included; not in the rows above): structured "
-                 f"{_ms(cold.structured).strip()} ms, reference {_ms(cold.reference).strip()} ms")
+    lines.append(f"first call in a fresh process (0 points; imports, and loading or compiling the compiled iteration, "
+                 f"included; not in the rows above): structured {_ms(cold.structured).strip()} ms, reference "
+                 f"{_ms(cold.reference).strip()} ms")
     return "\n".join(lines)
 
 

@@ -51,9 +51,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.geometry import convex_hull_indices
+from . import _compiled
 from .result import SolveStatus
 from .scene import quadric_rows
 
+#: run the iteration compiled (rawsafe.filter._compiled) when numba is there; False: the numpy iteration below
+COMPILED = True
 PD_MAX_ITER = 60
 PD_RESIDUAL_TOL = 1e-9   # dual residual relative to its largest term
 PD_INACCURATE_RESIDUAL = 1e-6   # an iterate that met the gap with a residual below this is INACCURATE,
@@ -207,12 +210,39 @@ def _solve_reduced(corners: np.ndarray, prob: _Reduced, gap_tol: float, obstacle
         up = rate > 0
         t = min(1.0, _psd_step(th, d), float((room[up] / rate[up]).min()) if up.any() else 1.0)
         th = th + WARM_STEP * t * d
+    if _compiled.AVAILABLE and COMPILED:
+        return _mehrotra_compiled(prob, th, gap_tol)
     best: list = []     # [residual, theta, iteration, gap] of the best iterate that met the gap
     try:
         with np.errstate(divide="raise", invalid="raise", over="raise"):
             return _mehrotra(prob, th, gap_tol, best)
     except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError, ValueError) as exc:
         return _best_or(best, (None, 0, SolveStatus.BREAKDOWN, math.inf, str(exc)))
+
+
+def compiled_iteration_available() -> bool:
+    """Whether the iteration runs compiled (numba installed, RAWSAFE_PURE_NUMPY not set)."""
+    return _compiled.AVAILABLE
+
+
+_STATUS = {_compiled.OPTIMAL: SolveStatus.OPTIMAL, _compiled.UNBOUNDED: SolveStatus.UNBOUNDED,
+           _compiled.ITERATION_LIMIT: SolveStatus.ITERATION_LIMIT, _compiled.BREAKDOWN: SolveStatus.BREAKDOWN,
+           _compiled.INACCURATE: SolveStatus.INACCURATE}
+
+
+def _mehrotra_compiled(prob: _Reduced, th: np.ndarray, gap_tol: float):
+    """``_mehrotra`` compiled (:mod:`rawsafe.filter._compiled`), returning what ``_solve_reduced`` returns."""
+    cost = np.zeros(6) if prob.cost is None else np.asarray(prob.cost, dtype=float)
+    x, it, code, eta, residual = _compiled.mehrotra(
+        np.ascontiguousarray(prob.M, dtype=float), np.ascontiguousarray(prob.G, dtype=float).reshape(-1, 6),
+        np.asarray(prob.weight, dtype=float), np.asarray(prob.bounds(), dtype=float), cost,
+        1.0 if prob.log_det else 0.0, np.asarray(th, dtype=float), gap_tol, PD_MAX_ITER, PD_RESIDUAL_TOL,
+        PD_INACCURATE_RESIDUAL, PD_STALL, STEP_FRACTION, NEWTON_REGULARISATION)
+    status = _STATUS[code]
+    if status == SolveStatus.BREAKDOWN:
+        return None, it, status, math.inf, "a non-positive slack, cone or step (compiled iteration)"
+    detail = f"dual residual {residual:.1e} (relative)" if status == SolveStatus.INACCURATE else ""
+    return x, it, status, eta, detail
 
 
 def _mehrotra(prob: _Reduced, th: np.ndarray, gap_tol: float, best: list):
