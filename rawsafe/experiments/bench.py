@@ -1,7 +1,8 @@
 """``rawsafe bench``: medians over repeated runs, with baselines measured in the same run, one table each.
 
-Filter: the structured back-end, the reference chain (cvxpy + Clarabel, fallbacks) and the paper's SDP
-transcribed directly (PSD cone + log_det, objective as written, Clarabel defaults), on the same scenes.
+Filter: the structured back-end (compiled iteration and numpy iteration), the reference chain (cvxpy +
+Clarabel, fallbacks), the reference program in Clarabel's own API (no cvxpy) and the paper's SDP transcribed
+directly (PSD cone + log_det, objective as written, Clarabel defaults), on the same scenes.
 Monitor: the exact checks against the same conditions evaluated in plain floating point, unchecked.
 """
 
@@ -18,6 +19,8 @@ from ..core.footprint import Footprint, Pose
 from ..core.motion import ArcMotion, LineMotion
 from ..core.motion_check import check_motion, safe_duration
 from ..filter import LocalScene, quadric_rows, safety_filter, structured
+from ..filter.certify import certify
+from .clarabel_direct import solve_clarabel_direct
 from .scenes import random_scene
 
 
@@ -75,8 +78,9 @@ class FilterRow:
     structured: list[float] = field(default_factory=list)
     numpy_iteration: list[float] = field(default_factory=list)
     reference: list[float] = field(default_factory=list)
+    clarabel: list[float] = field(default_factory=list)
     written: list[float] = field(default_factory=list)
-    ok: list[int] = field(default_factory=lambda: [0, 0, 0])
+    ok: list[int] = field(default_factory=lambda: [0, 0, 0, 0])   # structured, reference, Clarabel's API, as written
 
 
 def bench_filter(repeats: int, seed: int, progress: bool = True) -> list[FilterRow]:
@@ -112,9 +116,13 @@ def bench_filter(repeats: int, seed: int, progress: bool = True) -> list[FilterR
                 safety_filter(scene, backend="structured")
                 row.numpy_iteration.append(time.perf_counter() - t0)
                 structured.COMPILED = True
+            t0 = time.perf_counter()
+            status, theta = solve_clarabel_direct(scene)
+            row.clarabel.append(time.perf_counter() - t0)
+            row.ok[2] += int(status == "Solved" and certify(scene, theta).accepted)
             solved, sec = direct_transcription(scene)
             row.written.append(sec)
-            row.ok[2] += int(solved)
+            row.ok[3] += int(solved)
             bar.update()
         rows.append(row)
     bar.close()
@@ -124,15 +132,18 @@ def bench_filter(repeats: int, seed: int, progress: bool = True) -> list[FilterR
 def format_filter_table(rows: list[FilterRow]) -> str:
     compiled = "compiled" if structured.compiled_iteration_available() else "numpy iteration, numba not installed"
     lines = [f"| obstacle points | structured ({compiled}) median ms | p95 ms | "
-             "structured, numpy iteration median ms | reference chain median ms | p95 ms | SDP as written median ms | "
-             "certified: structured / reference / as written | structured / reference |",
-             "|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "structured, numpy iteration median ms | reference chain median ms | p95 ms | "
+             "Clarabel's own API median ms | SDP as written median ms | "
+             "certified: structured / reference / Clarabel's API / as written | structured / reference | "
+             "structured / Clarabel's API |", "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows[1:]:
         n = len(r.structured)
         lines.append(f"| {r.points} | {_ms(r.structured).strip()} | {_p95(r.structured).strip()} | "
                      f"{_ms(r.numpy_iteration).strip()} | {_ms(r.reference).strip()} | {_p95(r.reference).strip()} | "
-                     f"{_ms(r.written).strip()} | {r.ok[0]}/{n} / {r.ok[1]}/{n} / {r.ok[2]}/{n} | "
-                     f"{np.median(r.structured) / np.median(r.reference):.3f} |")
+                     f"{_ms(r.clarabel).strip()} | {_ms(r.written).strip()} | "
+                     + " / ".join(f"{k}/{n}" for k in r.ok) + " | "
+                     f"{np.median(r.structured) / np.median(r.reference):.3f} | "
+                     f"{np.median(r.structured) / np.median(r.clarabel):.3f} |")
     cold = rows[0]
     lines.append(f"first call in a fresh process (0 points; imports, and loading or compiling the compiled iteration, "
                  f"included; not in the rows above): structured {_ms(cold.structured).strip()} ms, reference "
