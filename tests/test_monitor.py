@@ -270,3 +270,24 @@ def test_filtered_arc_decision_equals_the_rational_one(unit_square):
     first = [sum((Fraction(math.comb(j, i), math.comb(n, i)) * k[i] * U**i for i in range(j + 1)), Fraction(0))
              for j in range(n + 1)]
     assert list(exact.bernstein12(k, U)) == [12 * b for b in first]
+
+
+def test_the_bisection_evaluates_the_body_where_the_truncated_motion_ends_bit_for_bit():
+    """safe_duration's float bisection computes the end vertices without building motions: the same floats as
+    before (an arc: fp.at(m.truncated(s).end); a line: the start vertices moved by the truncated length), so
+    the proposal, and every Delta-T, is unchanged by that shortcut."""
+    import numpy as np
+
+    from rawsafe.core.motion_check import _end_vertices
+
+    rng = np.random.default_rng(5)
+    for k in range(300):
+        pose = Pose(*rng.uniform(-50, 50, 2), rng.uniform(-7, 7))
+        fp = Footprint.rectangle(rng.uniform(0.3, 2.0), rng.uniform(0.3, 1.0), 0.2)
+        m = LineMotion(pose, rng.uniform(0, 9), int(rng.choice([-1, 1]))) if k % 2 else \
+            ArcMotion(pose, rng.uniform(0, 9), int(rng.choice([-1, 1])), int(rng.choice([-1, 1])), rng.uniform(0.2, 4))
+        at = _end_vertices(m, fp)
+        for s in rng.uniform(0, 10, 5):
+            t = m.truncated(s)
+            before = fp.at(t.end) if isinstance(m, ArcMotion) else fp.at(m.start) + t.length * m.direction
+            assert np.array_equal(at(s), before), (k, s)

@@ -328,17 +328,17 @@ def _certified_prefix(e: Ellipse, fp: Footprint, m: Motion) -> tuple[Motion, Geo
     n = PROPOSAL_SAMPLES - 1
     hi_idx = int(above[0]) if above.size else n
     lo, hi = m.length * (hi_idx - 1) / n, m.length * hi_idx / n
-    verts = fp.at(m.start)
+    end_vertices = _end_vertices(m, fp)
     for _ in range(BISECTION_STEPS):  # float bisection of the first crossing between two samples
         mid = 0.5 * (lo + hi)
         with np.errstate(all="ignore"):
-            f_mid = e(_end_points(m.truncated(mid), verts, fp)).max()
+            f_mid = e(end_vertices(mid)).max()
         lo, hi = (lo, mid) if f_mid > 0 else (mid, hi)
     cand = m.truncated(lo * (1 - ROOT_SHRINK))
     g = motion_geometry(fp, cand)
     if cand.length > 0 and _decide(e, g)[0] == Decision.SAFE:
         with np.errstate(all="ignore"):
-            beyond = e(_end_points(m.truncated(cand.length * (1 + PREFIX_REL_TOL)), verts, fp)).max()
+            beyond = e(end_vertices(cand.length * (1 + PREFIX_REL_TOL))).max()
         if beyond > 0:             # f > 0 just past the certified length: the proposal found the first crossing
             return cand, g
         best, lo, hi = (cand, g), cand.length, m.length   # it stopped short (a tangency): search above it
@@ -371,6 +371,24 @@ def _driven_profile(e: Ellipse, fp: Footprint, m: Motion, samples: int) -> np.nd
         return e(pts.reshape(-1, 2)).reshape(len(w), samples)
 
 
-def _end_points(m: Motion, start_vertices: np.ndarray, fp: Footprint) -> np.ndarray:
-    """The body's vertices at the end of ``m`` (floats, for the bisection)."""
-    return fp.at(m.end) if isinstance(m, ArcMotion) else start_vertices + m.length * m.direction
+def _end_vertices(m: Motion, fp: Footprint):
+    """s -> the body's vertices (floats, for the bisection) at the end of ``m.truncated(s)``: for an arc the
+    arithmetic of ``fp.at(m.truncated(s).end)`` step for step, for a line the start vertices moved by the
+    truncated length, without building a motion and a pose per call."""
+    length, th, v = m.length, m.start.theta, fp.vertices
+    if isinstance(m, LineMotion):
+        start_vertices, direction = fp.at(m.start), m.direction
+        return lambda s: start_vertices + min(length, s) * direction
+    centre = m.centre
+    rel = m.start.position - centre
+    sense, radius = m.sense, m.turning_radius
+
+    def at(s: float) -> np.ndarray:
+        phi = sense * min(length, s) / radius
+        cs, sn = math.cos(phi), math.sin(phi)
+        p = centre + np.array([cs * rel[0] - sn * rel[1], sn * rel[0] + cs * rel[1]])
+        x, y, theta = float(p[0]), float(p[1]), th + phi
+        c, s_ = math.cos(theta), math.sin(theta)
+        return np.stack([x + c * v[:, 0] - s_ * v[:, 1], y + s_ * v[:, 0] + c * v[:, 1]], axis=1)
+
+    return at
