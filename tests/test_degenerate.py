@@ -38,6 +38,16 @@ def test_the_one_point_scene_is_answered_without_a_fallback():
     assert st.objective <= ref.objective + 1e-7 * abs(ref.objective)
 
 
+def test_a_point_near_the_sector_corner_is_answered_without_a_fallback():
+    """From the paper's convex world (pair 14, cycle 15): one point 8 mm from the grid's corner (5 m, -60 deg).
+    Both iterations broke down with the dual residual stalled at 2e-6, and the reference chain took 10 s (SCS,
+    itself inaccurate); an inaccurate answer is now taken up to Clarabel's almost-solved bound, 1e-4."""
+    scene, _ = load_scene(DATA / "one_point_near_the_sector_corner.json")
+    res = safety_filter(scene)
+    assert [a.solver for a in res.report.attempts] == ["STRUCTURED"] and res.verdict.safe
+    assert res.report.attempts[0].status in ("optimal", "inaccurate")
+
+
 def test_obstacles_on_the_grid_arc_make_the_program_unbounded():
     """Points on the FOV's outer arc, one on a grid point: d with f_d = |x|^2 - 25 keeps every constraint
     (<= 0 on the grid, >= 0 at the points, < 0 at the corners) while -log det(P + t d_P) -> -inf, yet

@@ -59,8 +59,10 @@ from .scene import quadric_rows
 COMPILED = True
 PD_MAX_ITER = 60
 PD_RESIDUAL_TOL = 1e-9   # dual residual relative to its largest term
-PD_INACCURATE_RESIDUAL = 1e-6   # an iterate that met the gap with a residual below this is INACCURATE,
-PD_STALL = 5                    # taken once the residual has not improved for this many iterations
+#: an iterate that met the gap with a dual residual below this is INACCURATE (Clarabel's reduced_tol_feas,
+#: the bound of its almost-solved answers), taken once the residual has not improved for PD_STALL iterations
+PD_INACCURATE_RESIDUAL = 1e-4
+PD_STALL = 5
 WARM_STEP = 0.9         # a start moves this fraction of the feasible way towards a guess
 WARM_LEVEL = 3.0        # obstacle rows seeded from a guess: f_guess below this,
 WARM_ROWS = 128         # at most this many of the lowest
@@ -80,7 +82,7 @@ RECESSION_TOL = 1e-6           # a direction of unboundedness may break a normal
 R_BOUND_MARGIN = 1e-3   # phase one needs r > -rb (1 - this) to use the hard rule
 
 
-#: Statuses whose theta is offered to the monitor: met the gap, and the dual residual (INACCURATE: to 1e-6).
+#: Statuses whose theta is offered to the monitor: met the gap, and the dual residual (INACCURATE: to 1e-4).
 ANSWERED = (SolveStatus.OPTIMAL, SolveStatus.INACCURATE)
 
 
