@@ -13,13 +13,11 @@ import math
 import numpy as np
 
 from rawsafe import FieldOfView, Footprint, KnownFree, Polygon, Pose, World
-from rawsafe.ompl import KnownFreeRegion, certified_space_information, certify_plan, plan_motions
+from rawsafe.ompl import KnownFreeRegion, certified_space_information, certify_plan, plan, plan_motions
 from rawsafe.planning.sensing import RangeSensor
 
 
 def main(seconds: float = 10.0, seed: int = 3) -> tuple[bool, float]:
-    import ompl.base as ob
-    import ompl.geometric as og
     import ompl.util as ou
 
     ou.setLogLevel(ou.LogLevel.LOG_ERROR)
@@ -33,20 +31,10 @@ def main(seconds: float = 10.0, seed: int = 3) -> tuple[bool, float]:
     known.add_scan(start.position, start.theta, scan.angles, scan.ranges, sensor.fov.radius, full_circle=True)
     region = KnownFreeRegion(known)
     si = certified_space_information(region, body, (-9, -9, 9, 9), turning_radius=1.0)
-    states = []
-    for x, y, yaw in ((start.x, start.y, start.theta), goal):
-        s = si.getStateSpace().allocState()
-        s.setX(x), s.setY(y), s.setYaw(yaw)
-        states.append(s)
-    pdef = ob.ProblemDefinition(si)
-    pdef.setStartAndGoalStates(states[0], states[1], 0.3)
-    rrt = og.RRT(si)
-    rrt.setProblemDefinition(pdef)
-    rrt.setup()
-    rrt.solve(seconds)
-    if not pdef.hasExactSolution():
+    exact, path = plan(si, start, Pose(*goal), seconds=seconds)
+    if not exact:
         return False, math.nan
-    motions = plan_motions(pdef.getSolutionPath().getStates())
+    motions = plan_motions(path.getStates())
     return certify_plan(region, body, motions), float(np.sum([m.length for m in motions]))
 
 

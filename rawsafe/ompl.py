@@ -12,7 +12,8 @@ The motion OMPL asks about, from state s1 to s2, is certified as rawsafe's own t
 path between them (``rawsafe.planning.shortest_path``); where its length differs from OMPL's distance
 (the two libraries would drive different paths) the motion is refused.  ``plan_motions`` turns a
 solution path into those motions -- what the robot should drive -- and ``certify_plan`` re-checks the
-whole chain in one monitor verdict.  Needs the ``experiments`` extra (OMPL's Python wheels).
+whole chain in one monitor verdict; ``plan`` runs an OMPL planner (RRT by default) on such a
+space.  Needs the ``experiments`` extra (OMPL's Python wheels).
 """
 
 from __future__ import annotations
@@ -77,6 +78,28 @@ def certified_space_information(region: EllipseRegion | KnownFreeRegion, footpri
     si.setup()
     si._rawsafe = (space, checker, validator)      # OMPL holds raw pointers: keep the Python objects alive
     return si
+
+
+def plan(si, start: Pose, goal: Pose, *, seconds: float = 5.0, goal_tolerance: float = 0.3, planner: str = "RRT"):
+    """Run an OMPL geometric planner (``ompl.geometric.<planner>``) on ``si`` from ``start`` to ``goal``
+    (within ``goal_tolerance`` in OMPL's Reeds–Shepp distance) for at most ``seconds``.  Returns (whether
+    an exact solution was found, the solution path or None)."""
+    import ompl.base as ob
+    import ompl.geometric as og
+
+    states = []
+    for p in (start, goal):
+        s = si.getStateSpace().allocState()
+        s.setX(p.x), s.setY(p.y), s.setYaw(p.theta)
+        states.append(s)
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(states[0], states[1], float(goal_tolerance))
+    solver = getattr(og, planner)(si)
+    solver.setProblemDefinition(pdef)
+    solver.setup()
+    solver.solve(float(seconds))
+    exact = bool(pdef.hasExactSolution())
+    return exact, pdef.getSolutionPath() if exact else None
 
 
 def pose_of(state) -> Pose:

@@ -7,32 +7,25 @@ import pytest
 
 pytest.importorskip("ompl")
 
-import ompl.base as ob  # noqa: E402
-import ompl.geometric as og  # noqa: E402
 import ompl.util as ou  # noqa: E402
 
-from rawsafe import Ellipse, Footprint, KnownFree  # noqa: E402
+from rawsafe import Ellipse, Footprint, KnownFree, Pose  # noqa: E402
 from rawsafe.core.motion_check import check_motion  # noqa: E402
-from rawsafe.ompl import EllipseRegion, KnownFreeRegion, certified_space_information, certify_plan, plan_motions  # noqa: E402
+from rawsafe.ompl import (  # noqa: E402
+    EllipseRegion,
+    KnownFreeRegion,
+    certified_space_information,
+    certify_plan,
+    plan,
+    plan_motions,
+)
 
 ou.setLogLevel(ou.LogLevel.LOG_ERROR)
 BODY = Footprint.square(1.0)
 
 
 def _plan(si, start, goal, seconds=5.0):
-    space = si.getStateSpace()
-    states = []
-    for x, y, yaw in (start, goal):
-        s = space.allocState()
-        s.setX(x), s.setY(y), s.setYaw(yaw)
-        states.append(s)
-    pdef = ob.ProblemDefinition(si)
-    pdef.setStartAndGoalStates(states[0], states[1], 0.3)
-    planner = og.RRT(si)
-    planner.setProblemDefinition(pdef)
-    planner.setup()
-    solved = planner.solve(seconds)
-    return bool(solved) and pdef.hasExactSolution(), pdef.getSolutionPath()
+    return plan(si, Pose(*start), Pose(*goal), seconds=seconds)
 
 
 def test_rrt_inside_an_ellipse_is_certified_by_the_monitor():
