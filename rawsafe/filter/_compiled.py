@@ -27,8 +27,8 @@ def _jit(f):
     return nb.njit(cache=True, error_model="numpy")(f) if nb is not None else f
 
 
-@_jit
-def _first_positive_root(a, b, c):
+def first_positive_root(a: float, b: float, c: float) -> float:
+    """Smallest s > 0 with a s^2 + b s + c = 0 (c > 0), or inf (plain Python: the numpy iteration's too)."""
     if a == 0.0:
         return -c / b if b < 0 else math.inf
     disc = b * b - 4 * a * c
@@ -44,6 +44,9 @@ def _first_positive_root(a, b, c):
         if 0 < r2 < best:
             best = r2
     return best
+
+
+_first_positive_root = _jit(first_positive_root)
 
 
 @_jit

@@ -114,23 +114,11 @@ def _pd_step(X, dX) -> float:
     da, db, dc = dX[0], dX[1], dX[2]
     # det(X + s dX) = (a + s da)(c + s dc) - (b + s db)^2 = k2 s^2 + k1 s + k0 > 0
     k2, k1, k0 = da * dc - db * db, a * dc + c * da - 2 * b * db, a * c - b * b
-    step = _first_positive_root(k2, k1, k0)
+    step = _compiled.first_positive_root(k2, k1, k0)
     for x, dx in ((a, da), (c, dc)):
         if dx < 0:
             step = min(step, -x / dx)
     return step
-
-
-def _first_positive_root(a: float, b: float, c: float) -> float:
-    """Smallest s > 0 with a s^2 + b s + c = 0 (c > 0), or inf."""
-    if a == 0.0:
-        return -c / b if b < 0 else math.inf
-    disc = b * b - 4 * a * c
-    if disc < 0:
-        return math.inf
-    q = -0.5 * (b + math.copysign(math.sqrt(disc), b))
-    roots = [r for r in (q / a, c / q if q != 0 else math.inf) if r > 0]
-    return min(roots, default=math.inf)
 
 
 def _start(corners: np.ndarray, obstacles: np.ndarray) -> np.ndarray | None:
