@@ -101,3 +101,66 @@ def test_the_float_points_stay_within_their_error_bound_at_the_domain_extremes()
         for poly, pts in zip(exact_pieces, float_pieces, strict=True):
             for x, y in poly:
                 assert np.hypot(pts[:, 0] - float(x), pts[:, 1] - float(y)).min() <= sweep.FLOAT_POINT_ERROR_M
+
+
+def _random_motion(rng):
+    start = Pose(*rng.uniform(-20, 20, 2), float(rng.uniform(-math.pi, math.pi)))
+    if rng.random() < 0.3:
+        return LineMotion(start, float(rng.uniform(0, 3)), int(rng.choice([-1, 1])))
+    return ArcMotion(start, float(rng.uniform(0, 6)), int(rng.choice([-1, 1])), int(rng.choice([-1, 1])),
+                     float(rng.uniform(0.2, 3)))
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_the_float_filters_agree_with_the_exact_test_where_they_decide(seed):
+    """Squares around and across random sweeps: "clearly meets" only where the exact polygon meets, "clearly
+    apart" only where it does not, and between them they decide most squares."""
+    rng = np.random.default_rng(seed)
+    fp = Footprint.rectangle(1.4, 0.8, 0.3)
+    decided = total = met = 0
+    for _ in range(10):
+        m = _random_motion(rng)
+        for poly, pts in zip(sweep.swept_polygons(fp, m), sweep.swept_points_float(fp, m), strict=True):
+            h = float(rng.choice([0.05, 0.1, 0.5]))
+            lower_left = pts[rng.integers(len(pts), size=30)] + rng.uniform(-1.5 * h, 0.5 * h, (30, 2))
+            meet, apart = sweep.clearly_meet(pts, lower_left, h), sweep.clearly_apart(pts, lower_left, h)
+            for (x0, y0), mt, ap in zip(lower_left, meet, apart, strict=True):
+                truth = sweep.polygon_meets_square(poly, Fraction(float(x0)), Fraction(float(y0)), Fraction(h))
+                assert not (mt and not truth) and not (ap and truth)
+                total, decided, met = total + 1, decided + bool(mt or ap), met + bool(mt)
+    assert decided >= 0.95 * total and met >= 0.3 * total
+
+
+def test_clearly_meet_keeps_its_margin():
+    """A point, or a square's corner, less than SEPARATION_M inside is left to the exact test; touching is not
+    "clearly" meeting."""
+    tri = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    h, eps = 0.1, 0.5 * sweep.SEPARATION_M
+    assert sweep.clearly_meet(tri, np.array([[-0.05, -0.05]]), h)[0]               # a vertex well inside
+    assert not sweep.clearly_meet(tri, np.array([[-h + eps, -0.05]]), h)[0]       # the vertex eps from its edge
+    assert sweep.clearly_meet(tri, np.array([[0.2, 0.2]]), h)[0]                   # the square inside the triangle
+    assert not sweep.clearly_meet(tri, np.array([[0.5 - eps, 0.5 - eps]]), h)[0]  # its corner eps from an edge
+    assert not sweep.clearly_meet(tri, np.array([[1.0, 0.0]]), h)[0]               # touching at a vertex
+    poly = [(Fraction(x), Fraction(y)) for x, y in tri.tolist()]
+    assert sweep.polygon_meets_square(poly, Fraction(1), Fraction(0), Fraction(h))   # the exact test decides that
+
+
+def test_motion_clear_decides_as_the_exact_test_alone(monkeypatch):
+    """The float "meets" filter changes no decision: clear_duration on random maps and motions gives the same
+    prefixes and checks with the filter and with every undecided cell sent to the exact test."""
+    rng = np.random.default_rng(11)
+    fp = Footprint.rectangle(1.0, 0.6, 0.2)
+    cases = []
+    for _ in range(12):
+        known = KnownFree((-10, -10, 10, 10), 0.1)
+        known.known[1:-1, 1:-1] = rng.random((known.known.shape[0] - 2, known.known.shape[1] - 2)) < 0.97
+        known.known[80:120, 80:120] = True
+        m = ArcMotion(Pose(0, 0, float(rng.uniform(-3, 3))), 4.0, 1, int(rng.choice([-1, 1])), 1.5) \
+            if rng.random() < 0.6 else LineMotion(Pose(0, 0, float(rng.uniform(-3, 3))), 4.0)
+        cases.append((known, m))
+    filtered = [known.clear_duration(fp, [m], 4.0) for known, m in cases]
+    monkeypatch.setattr(sweep, "clearly_meet", lambda pts, lower_left, h: np.zeros(len(lower_left), dtype=bool))
+    alone = [known.clear_duration(fp, [m], 4.0) for known, m in cases]
+    assert [(t, c.passed, c.margin, c.detail) for t, _, c in filtered] == \
+        [(t, c.passed, c.margin, c.detail) for t, _, c in alone]
+    assert any(t < 4.0 for t, _, _ in filtered) and any(t > 0.5 for t, _, _ in filtered)

@@ -282,8 +282,8 @@ class KnownFree:
     def motion_clear(self, footprint: Footprint, motions: Sequence[Motion]) -> Check:
         """Check ``motion_in_known_free``: the region the body sweeps along ``motions`` meets no unknown cell,
         so it lies in known-free cells (they tile the plane), decided exactly: the sweep polygons of
-        :mod:`rawsafe.core.sweep`, against each unknown cell in their box, by a float filter with an error
-        bound and by exact rational separating axes where it cannot decide.  The cells considered are those
+        :mod:`rawsafe.core.sweep`, against each unknown cell in their box, by float filters with an error
+        bound (clearly apart, clearly meeting) and by exact rational separating axes where they cannot decide.  The cells considered are those
         meeting the polygons' boxes widened by SEPARATION_M; a box reaching the grid's edge fails.  The
         margin is a lower bound (m) of the distance to the nearest unknown cell considered."""
         margin, h = math.inf, Fraction(self.cell)
@@ -308,9 +308,14 @@ class KnownFree:
                 undecided += [(k, c) for c in cells[~apart]]
             if not undecided:
                 continue
-            exact_pieces = sweep.swept_polygons(footprint, m)        # only where floats could not decide
+            exact_pieces = None                 # built only where neither float filter decides
             for k, c in undecided:
-                if sweep.polygon_meets_square(exact_pieces[k], ox + int(c[0]) * h, oy + int(c[1]) * h, h):
+                if sweep.clearly_meet(pieces[k], self.origin + self.cell * c.astype(float), self.cell)[0]:
+                    meets = True
+                else:
+                    exact_pieces = exact_pieces or sweep.swept_polygons(footprint, m)
+                    meets = sweep.polygon_meets_square(exact_pieces[k], ox + int(c[0]) * h, oy + int(c[1]) * h, h)
+                if meets:
                     return Check("motion_in_known_free", False, -max(0.0, margin), "m", True,
                                  f"segment {i} sweeps into the unknown cell at "
                                  f"{(self.origin + self.cell * c).tolist()}")

@@ -11,8 +11,9 @@
   conv{p_k, p'_k, t_k}.
 
 :func:`polygon_meets_square` decides exactly whether such a polygon and a closed axis-aligned square
-meet (separating axes: the square's two and the polygon's edge normals); a float filter decides the
-clearly separated squares first.  numpy and the standard library only.
+meet (separating axes: the square's two and the polygon's edge normals); float filters decide the
+clearly separated squares (:func:`clearly_apart`) and the squares the polygon clearly reaches into
+(:func:`clearly_meet`) first.  numpy and the standard library only.
 """
 
 from __future__ import annotations
@@ -163,3 +164,38 @@ def clearly_apart(points_float: np.ndarray, lower_left: np.ndarray, h: float) ->
     rel = corners[:, None, :, :] - a[None, :, None, :]                      # (k, edges, 4, 2)
     cross = (edge[None, :, None, 0] * rel[..., 1] - edge[None, :, None, 1] * rel[..., 0]) / norm[None, :, None]
     return apart | (cross < -SEPARATION_M).all(axis=2).any(axis=1)
+
+
+def clearly_meet(points_float: np.ndarray, lower_left: np.ndarray, h: float) -> np.ndarray:
+    """Float filter over squares (k, 2) lower-left corners: True where the exact polygon (the hull of the
+    points' exact counterparts) certainly meets the square; False decides nothing.
+
+    * a float point lies more than SEPARATION_M inside the square on every side: its exact counterpart,
+      within FLOAT_POINT_ERROR_M, is a point of the polygon inside the square;
+    * a corner c of the square lies more than SEPARATION_M (= delta) to the left of every edge of the closed
+      counter-clockwise polygon through the float hull's vertices: every point of the disc B(c, delta) is then
+      strictly left of every edge, so the polygon winds around it (each edge turns the bearing from it forward
+      by less than pi) and it lies in the hull H of the float points, whether or not rounding left that
+      polygon exactly convex.  Every point of H is a convex combination of float points, within
+      FLOAT_POINT_ERROR_M (= eps < delta) of the same combination of the exact points, a point of the exact
+      polygon K.  Were c outside K, some unit n would have n.y <= n.c on K; yet c + delta n is in H, so within
+      eps of a y in K with n.y >= n.c + delta - eps > n.c.
+
+    Either way the exact test would answer "meets", so the filter changes no decision, only its cost; and a
+    "meets" can only refuse a motion, never certify one."""
+    from .geometry import convex_hull_indices
+
+    sq_lo = np.asarray(lower_left, dtype=float).reshape(-1, 2)
+    sq_hi = sq_lo + h
+    inside = ((points_float[None, :, :] > sq_lo[:, None, :] + SEPARATION_M)
+              & (points_float[None, :, :] < sq_hi[:, None, :] - SEPARATION_M)).all(axis=2).any(axis=1)
+    p = points_float[convex_hull_indices(points_float)]
+    if len(p) < 3:
+        return inside
+    a, b = p, np.roll(p, -1, axis=0)
+    edge = b - a
+    norm = np.hypot(edge[:, 0], edge[:, 1])
+    corners = np.stack([sq_lo, np.c_[sq_hi[:, 0], sq_lo[:, 1]], np.c_[sq_lo[:, 0], sq_hi[:, 1]], sq_hi], axis=1)
+    rel = corners[:, None, :, :] - a[None, :, None, :]                      # (k, edges, 4, 2)
+    cross = (edge[None, :, None, 0] * rel[..., 1] - edge[None, :, None, 1] * rel[..., 0]) / norm[None, :, None]
+    return inside | (cross > SEPARATION_M).all(axis=1).any(axis=1)
