@@ -283,9 +283,10 @@ class KnownFree:
         """Check ``motion_in_known_free``: the region the body sweeps along ``motions`` meets no unknown cell,
         so it lies in known-free cells (they tile the plane), decided exactly: the sweep polygons of
         :mod:`rawsafe.core.sweep`, against each unknown cell in their box, by float filters with an error
-        bound (clearly apart, clearly meeting) and by exact rational separating axes where they cannot decide.  The cells considered are those
-        meeting the polygons' boxes widened by SEPARATION_M; a box reaching the grid's edge fails.  The
-        margin is a lower bound (m) of the distance to the nearest unknown cell considered."""
+        bound (clearly apart, clearly meeting) and by exact rational separating axes where they cannot
+        decide.  The cells considered are those meeting the polygons' boxes widened by SEPARATION_M; a box
+        reaching the grid's edge fails.  The margin is a lower bound (m) of the distance to the nearest
+        unknown cell considered."""
         margin, h = math.inf, Fraction(self.cell)
         ox, oy = Fraction(float(self.origin[0])), Fraction(float(self.origin[1]))
         shape = self.known.shape
