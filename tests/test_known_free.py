@@ -121,3 +121,31 @@ def test_sound_mode_refuses_a_start_whose_assumed_free_disc_is_not_free():
     default = dataclasses.replace(sc, params={k: v for k, v in sc.params.items() if k != "initial_free_radius"})
     with pytest.raises(InvalidArgument, match="start_free_margin: the assumed free start disc"):
         run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(default, "sound"))
+
+
+def test_range_min_is_the_minimum_of_each_range():
+    from rawsafe.core.known_free import _range_min
+
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 7, 240, 241):
+        values = rng.uniform(0, 5, n)
+        first = rng.integers(0, n, 300)
+        last = np.clip(first + rng.integers(-2, n, 300), 0, n - 1)
+        want = [values[f:e + 1].min() if e >= f else np.inf for f, e in zip(first, last, strict=True)]
+        assert _range_min(values, first, last).tolist() == want
+
+
+def test_the_sector_box_holds_the_sector():
+    """Cells are marked only inside the scan's sector; the box the marking looks in holds all of it."""
+    from rawsafe.core.known_free import _sector_box
+
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        sensor, a0 = rng.uniform(-50, 50, 2), rng.uniform(-10, 10)
+        a1, radius = a0 + rng.uniform(0, 2 * math.pi - 1e-6), rng.uniform(0.1, 30)
+        lo, hi = _sector_box(sensor, a0, a1, radius)
+        t, r = rng.uniform(a0, a1, 2000), radius * np.sqrt(rng.uniform(0, 1, 2000))
+        pts = sensor + np.stack([r * np.cos(t), r * np.sin(t)], 1)
+        pts = np.vstack([pts, sensor + radius * np.stack([np.cos(np.linspace(a0, a1, 500)),
+                                                          np.sin(np.linspace(a0, a1, 500))], 1)])
+        assert (pts >= lo).all() and (pts <= hi).all()

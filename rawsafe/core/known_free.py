@@ -155,7 +155,8 @@ class KnownFree:
         d = np.minimum(rho[:-1], rho[1:])
         depth = self.assumption.penetration(2 * d * np.sin(dphi / 2))
         radius = np.maximum((d - depth / np.cos(dphi / 2)) * np.cos(dphi / 2) - MARGIN_M, 0.0)
-        i, j, corners = self._cells_near(sensor, max_range)
+        i, j, corners = self._cells_in_box(*_sector_box(sensor, heading + ray_angles[0], heading + ray_angles[-1],
+                                                         max_range))
         todo = ~self.known[i, j]  # known cells stay known
         i, j, corners = i[todo], j[todo], corners[:, todo]
         rel = corners - sensor
@@ -167,17 +168,17 @@ class KnownFree:
             (hi - lo <= _MAX_SPAN_RAD)
         first = np.clip(np.searchsorted(ray_angles, lo - ANGLE_MARGIN_RAD, side="right") - 1, 0, len(radius) - 1)
         last = np.clip(np.searchsorted(ray_angles, hi + ANGLE_MARGIN_RAD, side="left") - 1, 0, len(radius) - 1)
-        limit = np.full(len(first), np.inf)
-        for k in range(int(np.max(last - first, initial=0)) + 1):
-            w = np.minimum(first + k, len(radius) - 1)
-            limit = np.where(first + k <= last, np.minimum(limit, radius[w]), limit)
-        inside = ok & (far <= limit)
+        inside = ok & (far <= _range_min(radius, first, last))
         self._mark(i, j, inside)
         return int(np.count_nonzero(inside))      # the cells considered were all unknown
 
     def _cells_near(self, centre: np.ndarray, radius: float):
-        lo = np.floor((centre - radius - self.origin) / self.cell).astype(int)
-        hi = np.ceil((centre + radius - self.origin) / self.cell).astype(int)
+        return self._cells_in_box(centre - radius, centre + radius)
+
+    def _cells_in_box(self, box_lo: np.ndarray, box_hi: np.ndarray):
+        """Indices (i, j) and corners (4, k, 2) of the cells meeting the box, the grid's outer ring excluded."""
+        lo = np.floor((box_lo - self.origin) / self.cell).astype(int)
+        hi = np.ceil((box_hi - self.origin) / self.cell).astype(int)
         lo = np.maximum(lo, 1)
         hi = np.minimum(hi, np.array(self.known.shape) - 1)  # the outer ring stays unknown
         ii, jj = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
@@ -346,6 +347,35 @@ class KnownFree:
         return best
 
 
+
+
+def _sector_box(sensor: np.ndarray, a0: float, a1: float, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """A box (lo, hi; m) holding the disc sector of ``radius`` about ``sensor`` between the bearings a0 <= a1
+    (rad, a1 - a0 < 2 pi): the sensor, the arc's ends and the axis directions between them, widened by MARGIN_M
+    (far above the rounding of cos and sin)."""
+    quarter = math.pi / 2
+    angles = [a0, a1] + [k * quarter for k in range(math.ceil(a0 / quarter), math.floor(a1 / quarter) + 1)]
+    pts = np.vstack([sensor, sensor + radius * np.stack([np.cos(angles), np.sin(angles)], 1)])
+    return pts.min(axis=0) - MARGIN_M, pts.max(axis=0) + MARGIN_M
+
+
+def _range_min(values: np.ndarray, first: np.ndarray, last: np.ndarray) -> np.ndarray:
+    """min(values[first_k : last_k + 1]) for every k (inf where last_k < first_k), by a sparse table:
+    row l holds the minima of the windows of 2^l values, and a range is covered by two such windows."""
+    table = [np.asarray(values, dtype=float)]
+    while 2 ** len(table) <= len(values):
+        prev, step = table[-1], 2 ** (len(table) - 1)
+        table.append(np.minimum(prev[:-step], prev[step:]))
+    count = last - first + 1
+    level = np.zeros(len(first), dtype=int)
+    for lv in range(1, len(table)):
+        level[count >= 2 ** lv] = lv
+    out = np.full(len(first), np.inf)
+    for lv, row in enumerate(table):
+        sel = np.flatnonzero((level == lv) & (count >= 1))
+        if len(sel):
+            out[sel] = np.minimum(row[first[sel]], row[last[sel] - 2 ** lv + 1])
+    return out
 
 
 def _separation(points: np.ndarray, lower_left: np.ndarray, h: float) -> float:
