@@ -1,4 +1,5 @@
-"""The compiled iteration of the structured solver gives the numpy iteration's answers."""
+"""The compiled iteration of the structured solver gives the numpy iteration's answers; the compiled features
+equal the numpy ones."""
 
 import os
 import subprocess
@@ -35,3 +36,25 @@ def test_the_numpy_iteration_can_be_forced():
     out = subprocess.run([sys.executable, "-c", "from rawsafe.filter import _compiled; print(_compiled.AVAILABLE)"],
                          capture_output=True, text=True, env=env, check=True)
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba is not installed")
+def test_compiled_and_numpy_features_agree(monkeypatch):
+    """The paper agent's features from the compiled pass equal the numpy ones bit for bit on random clouds
+    (points on the grid, in the body, far away; the goal in and out of the FOV)."""
+    from rawsafe.filter import FieldOfView
+    from rawsafe.planning import _compiled_features, policy
+
+    rng = np.random.default_rng(4)
+    grid = FieldOfView().grid()
+    zeta = []
+    for _ in range(40):
+        m = int(rng.integers(1, 40))
+        points = np.vstack([rng.uniform(-12, 12, (m, 2)), grid[rng.integers(len(grid), size=3)]])
+        goal = rng.uniform(-20, 20, 2)
+        monkeypatch.setattr(_compiled_features, "AVAILABLE", True)
+        compiled = policy.features(grid, points, goal, 5.0)
+        monkeypatch.setattr(_compiled_features, "AVAILABLE", False)
+        assert np.array_equal(compiled, policy.features(grid, points, goal, 5.0))
+        zeta.append(compiled[:, 3].mean())
+    assert 0.05 < np.mean(zeta) < 0.95

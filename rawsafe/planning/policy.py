@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidArgument
+from . import _compiled_features
 
 FEATURES = ("potential", "progress", "alignment", "zeta", "bias")
 SIGMA_M = 0.5
@@ -60,11 +61,16 @@ def features(grid: np.ndarray, points: np.ndarray, goal: np.ndarray, fov_radius:
     The constant feature does not change the greedy choice; it lets the linear Q absorb the
     value baseline (the -5 per step), without which least squares bends the other weights.
     """
-    V = potential_map(grid, points)
+    if _compiled_features.AVAILABLE and len(points):
+        d, zeta = _compiled_features.nearest_and_blocked(np.ascontiguousarray(grid, dtype=float),
+                                                         np.ascontiguousarray(points, dtype=float), ZETA_CLEARANCE_M)
+        V = np.exp(-d * d / (2 * SIGMA_M * SIGMA_M))
+    else:
+        V, zeta = potential_map(grid, points), blocked(grid, points)
     gd = float(np.hypot(*goal))
     p1 = -np.hypot(*(goal - grid).T) / fov_radius
     p2 = (grid @ goal) / (np.hypot(*grid.T) * max(gd, 1e-12))
-    return np.stack([V, p1, p2, blocked(grid, points).astype(float), np.ones(len(grid))], axis=1)
+    return np.stack([V, p1, p2, zeta.astype(float), np.ones(len(grid))], axis=1)
 
 
 def reward(phi: np.ndarray, at_goal: np.ndarray) -> np.ndarray:
