@@ -291,3 +291,27 @@ def test_the_bisection_evaluates_the_body_where_the_truncated_motion_ends_bit_fo
             t = m.truncated(s)
             before = fp.at(t.end) if isinstance(m, ArcMotion) else fp.at(m.start) + t.length * m.direction
             assert np.array_equal(at(s), before), (k, s)
+
+
+def test_the_bisection_values_are_those_of_the_end_vertices_bit_for_bit():
+    """The bisection's f (Python floats) is e(end vertices).max() to the last bit, also with coefficients at the
+    edge of the input domain."""
+    import numpy as np
+
+    from rawsafe.core.motion_check import _end_value, _end_vertices
+
+    rng = np.random.default_rng(6)
+    for k in range(200):
+        pose = Pose(*rng.uniform(-50, 50, 2), rng.uniform(-7, 7))
+        fp = Footprint.rectangle(rng.uniform(0.3, 2.0), rng.uniform(0.3, 1.0), 0.2)
+        m = LineMotion(pose, rng.uniform(0, 9), int(rng.choice([-1, 1]))) if k % 2 else \
+            ArcMotion(pose, rng.uniform(0, 9), int(rng.choice([-1, 1])), int(rng.choice([-1, 1])), rng.uniform(0.2, 4))
+        a = rng.normal(size=(2, 2))
+        e = Ellipse.from_axes(pose.position + rng.normal(size=2), rng.uniform(0.5, 6, 2), rng.uniform(0, 3),
+                              depth=40.0) if k % 3 else Ellipse(a @ a.T + np.eye(2), [1e12, -1e12], 1e12)
+        at, value = _end_vertices(m, fp), _end_value(e, m, fp)
+        for s in rng.uniform(0, 10, 5):
+            with np.errstate(all="ignore"):
+                want = e(at(s)).max()
+            got = value(s)
+            assert got == want or (math.isnan(got) and math.isnan(want)), (k, s, got, want)

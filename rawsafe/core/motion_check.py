@@ -328,12 +328,10 @@ def _certified_prefix(e: Ellipse, fp: Footprint, m: Motion) -> tuple[Motion, Geo
     n = PROPOSAL_SAMPLES - 1
     hi_idx = int(above[0]) if above.size else n
     lo, hi = m.length * (hi_idx - 1) / n, m.length * hi_idx / n
-    end_vertices = _end_vertices(m, fp)
+    end_vertices, end_value = _end_vertices(m, fp), _end_value(e, m, fp)
     for _ in range(BISECTION_STEPS):  # float bisection of the first crossing between two samples
         mid = 0.5 * (lo + hi)
-        with np.errstate(all="ignore"):
-            f_mid = e(end_vertices(mid)).max()
-        lo, hi = (lo, mid) if f_mid > 0 else (mid, hi)
+        lo, hi = (lo, mid) if end_value(mid) > 0 else (mid, hi)
     cand = m.truncated(lo * (1 - ROOT_SHRINK))
     g = motion_geometry(fp, cand)
     if cand.length > 0 and _decide(e, g)[0] == Decision.SAFE:
@@ -369,6 +367,40 @@ def _driven_profile(e: Ellipse, fp: Footprint, m: Motion, samples: int) -> np.nd
                                    + c[None] * rel[:, 1:]], axis=-1)
     with np.errstate(all="ignore"):
         return e(pts.reshape(-1, 2)).reshape(len(w), samples)
+
+
+def _end_value(e: Ellipse, m: Motion, fp: Footprint):
+    """s -> max f over the body's vertices at the end of ``m.truncated(s)``, the floats of
+    ``e(_end_vertices(m, fp)(s)).max()`` (NaN if any is NaN) computed in Python floats, operation for operation:
+    the bisection's 60 steps without numpy's per-call cost."""
+    p11, p12, p22, q1, q2, r = e.coefficients
+    length, th = m.length, m.start.theta
+    nan = math.nan
+
+    def f_max(xs, ys) -> float:
+        vals = [p11 * x * x + 2 * p12 * x * y + p22 * y * y + q1 * x + q2 * y + r for x, y in zip(xs, ys)]
+        return nan if any(v != v for v in vals) else max(vals)
+
+    if isinstance(m, LineMotion):
+        sv = fp.at(m.start).tolist()
+        dx, dy = (float(v) for v in m.direction)
+
+        def line_value(s: float) -> float:
+            t = min(length, s)
+            return f_max([x + t * dx for x, _ in sv], [y + t * dy for _, y in sv])
+
+        return line_value
+    (cx, cy), (rx, ry) = (float(v) for v in m.centre), (float(v) for v in m.start.position - m.centre)
+    sense, radius, vx, vy = m.sense, m.turning_radius, fp.vertices[:, 0].tolist(), fp.vertices[:, 1].tolist()
+
+    def arc_value(s: float) -> float:
+        phi = sense * min(length, s) / radius
+        cs, sn = math.cos(phi), math.sin(phi)
+        x, y, theta = cx + (cs * rx - sn * ry), cy + (sn * rx + cs * ry), th + phi
+        c, s_ = math.cos(theta), math.sin(theta)
+        return f_max([x + c * a - s_ * b for a, b in zip(vx, vy)], [y + s_ * a + c * b for a, b in zip(vx, vy)])
+
+    return arc_value
 
 
 def _end_vertices(m: Motion, fp: Footprint):
