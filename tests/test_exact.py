@@ -209,3 +209,24 @@ def test_subnormal_coefficients_are_decided_in_rationals():
     tiny = Ellipse([[1e-170, 0], [0, 1e-170]], [0, 0], -1)   # det P underflows to 0 in floats
     verdict = check_step(tiny, Footprint.square(1.0), Pose(0, 0, 0), [])
     assert not verdict.safe and not verdict.check("ellipse_well_formed").passed
+
+
+def test_tan_upper_is_the_smallest_double_above_the_series_bound():
+    """tan_upper against its specification evaluated in Fractions: U is the smallest double >= S(x) / C(x),
+    x the double at or just above the argument; and U >= tan x."""
+    import math
+    from fractions import Fraction
+    from math import factorial
+
+    rng = np.random.default_rng(8)
+    n = exact.SERIES_TERMS
+    args = [Fraction(float(v)) * Fraction(1, int(d)) for v, d in zip(rng.uniform(0, 1, 300),
+                                                                      rng.choice([1, 3, 20, 10**9], 300), strict=True)]
+    for x_exact in args + [Fraction(1), Fraction(1, 2**60)]:
+        x = Fraction(float(x_exact)) if Fraction(float(x_exact)) >= x_exact else \
+            Fraction(math.nextafter(float(x_exact), math.inf))
+        S = sum(Fraction((-1) ** i, factorial(2 * i + 1)) * x ** (2 * i + 1) for i in range(n))
+        C = sum(Fraction((-1) ** i, factorial(2 * i)) * x ** (2 * i) for i in range(n + 1))
+        u = exact.tan_upper(x_exact)
+        assert Fraction(u) >= S / C > Fraction(math.nextafter(u, 0.0)), x_exact
+        assert u >= math.tan(float(x))

@@ -404,7 +404,8 @@ def tan_upper(x_exact: Fraction) -> float:
     x^(2i+1) / (2i+1)! and cos x >= C(x) = sum_{i <= N} (-1)^i x^(2i) / (2i)! for 0 <= x <= 1
     (alternating series with decreasing terms, ending on a + and on a - term; proofs/arc_cover.py),
     C(x) > 0, so tan x = sin x / cos x <= S(x) / C(x); U is the smallest double >= that.  With
-    x = m / 2^k both series are evaluated in integers.
+    x = m / 2^k both series are evaluated in integers (Horner's rule in m^2, the powers of 2^k as shifts),
+    and U from Python's correctly rounded integer division, moved up one double if it lies below.
     """
     if x_exact == 0:
         return 0.0
@@ -413,18 +414,28 @@ def tan_upper(x_exact: Fraction) -> float:
         x = math.nextafter(x, math.inf)
     if not 0 < x <= 1:
         raise ValueError(f"tan_upper needs 0 <= x <= 1, got {x!r}")
-    m, k = Fraction(x).numerator, Fraction(x).denominator.bit_length() - 1   # x = m / 2^k exactly
-    n = SERIES_TERMS
-    top = factorial(2 * n - 1)
-    sine = sum((-1) ** i * m ** (2 * i + 1) * 2 ** (k * (2 * n - 2 - 2 * i)) * (top // factorial(2 * i + 1))
-               for i in range(n))                           # S(x) * (2n-1)! * 2^(k (2n-1))
-    cosine = sum((-1) ** i * m ** (2 * i) * 2 ** (k * (2 * n - 2 * i)) * (factorial(2 * n) // factorial(2 * i))
-                 for i in range(n + 1))                     # C(x) * (2n)! * 2^(2nk)
-    bound = Fraction(sine * 2 * n * 2 ** k, cosine)         # S / C
-    u = float(bound)
-    if Fraction(u) < bound:
+    m, two_k = x.as_integer_ratio()                 # x = m / 2^k exactly
+    k, n, mm = two_k.bit_length() - 1, SERIES_TERMS, m * m
+    sine = 0                                        # S(x) * (2n-1)! * 2^(k (2n-1))
+    for i in range(n - 1, -1, -1):
+        sine = sine * mm + (_SINE_COEFFICIENTS[i] << (2 * k * (n - 1 - i)))
+    sine *= m
+    cosine = 0                                      # C(x) * (2n)! * 2^(2nk)
+    for i in range(n, -1, -1):
+        cosine = cosine * mm + (_COSINE_COEFFICIENTS[i] << (2 * k * (n - i)))
+    num = sine * 2 * n << k                         # S / C = num / cosine
+    u = num / cosine
+    a, b = u.as_integer_ratio()
+    if a * cosine < num * b:
         u = math.nextafter(u, math.inf)
     return u
+
+
+#: (-1)^i (2N-1)! / (2i+1)! and (-1)^i (2N)! / (2i)!: the series of tan_upper in integers
+_SINE_COEFFICIENTS = [(-1) ** i * (factorial(2 * SERIES_TERMS - 1) // factorial(2 * i + 1))
+                      for i in range(SERIES_TERMS)]
+_COSINE_COEFFICIENTS = [(-1) ** i * (factorial(2 * SERIES_TERMS) // factorial(2 * i))
+                        for i in range(SERIES_TERMS + 1)]
 
 
 def fraction_pqr(coefficients: Sequence[float]) -> tuple[tuple, tuple, Fraction]:

@@ -378,7 +378,7 @@ def _end_value(e: Ellipse, m: Motion, fp: Footprint):
     nan = math.nan
 
     def f_max(xs, ys) -> float:
-        vals = [p11 * x * x + 2 * p12 * x * y + p22 * y * y + q1 * x + q2 * y + r for x, y in zip(xs, ys)]
+        vals = [p11 * x * x + 2 * p12 * x * y + p22 * y * y + q1 * x + q2 * y + r for x, y in zip(xs, ys, strict=True)]
         return nan if any(v != v for v in vals) else max(vals)
 
     if isinstance(m, LineMotion):
@@ -398,7 +398,8 @@ def _end_value(e: Ellipse, m: Motion, fp: Footprint):
         cs, sn = math.cos(phi), math.sin(phi)
         x, y, theta = cx + (cs * rx - sn * ry), cy + (sn * rx + cs * ry), th + phi
         c, s_ = math.cos(theta), math.sin(theta)
-        return f_max([x + c * a - s_ * b for a, b in zip(vx, vy)], [y + s_ * a + c * b for a, b in zip(vx, vy)])
+        body = list(zip(vx, vy, strict=True))
+        return f_max([x + c * a - s_ * b for a, b in body], [y + s_ * a + c * b for a, b in body])
 
     return arc_value
 
