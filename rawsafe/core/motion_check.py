@@ -391,14 +391,13 @@ def _end_value(e: Ellipse, m: Motion, fp: Footprint):
 
         return line_value
     (cx, cy), (rx, ry) = (float(v) for v in m.centre), (float(v) for v in m.start.position - m.centre)
-    sense, radius, vx, vy = m.sense, m.turning_radius, fp.vertices[:, 0].tolist(), fp.vertices[:, 1].tolist()
+    sense, radius, body = m.sense, m.turning_radius, fp.vertices.tolist()
 
     def arc_value(s: float) -> float:
         phi = sense * min(length, s) / radius
         cs, sn = math.cos(phi), math.sin(phi)
         x, y, theta = cx + (cs * rx - sn * ry), cy + (sn * rx + cs * ry), th + phi
         c, s_ = math.cos(theta), math.sin(theta)
-        body = list(zip(vx, vy, strict=True))
         return f_max([x + c * a - s_ * b for a, b in body], [y + s_ * a + c * b for a, b in body])
 
     return arc_value
