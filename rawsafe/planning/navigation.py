@@ -65,6 +65,7 @@ class NavigationMap:
         self.goal = np.asarray(goal, dtype=float)
         self.block_radius = block_radius
         self._ctg: np.ndarray | None = None
+        self._graph: tuple | None = None
         self._ctg_hits = -1
 
     # ------------------------------------------------------------------ what the robot learns
@@ -107,29 +108,40 @@ class NavigationMap:
         return cost
 
     def _dijkstra(self) -> np.ndarray:
-        from scipy.sparse import coo_matrix
+        from scipy.sparse import csr_matrix
         from scipy.sparse.csgraph import dijkstra
 
-        cost = self._cell_costs()
-        nx, ny = self.shape
-        ids = np.arange(nx * ny).reshape(nx, ny)
-        free = np.isfinite(cost)
-        rows, cols, weights = [], [], []
-        for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
-            i0, i1, j0, j1 = max(0, -di), nx - max(0, di), max(0, -dj), ny - max(0, dj)
-            a, b = ids[i0:i1, j0:j1], ids[i0 + di:i1 + di, j0 + dj:j1 + dj]
-            ca, cb = cost.ravel()[a.ravel()], cost.ravel()[b.ravel()]
-            ok = free.ravel()[a.ravel()] & free.ravel()[b.ravel()]
-            w = 0.5 * (ca + cb) * self.cell * math.hypot(di, dj)
-            rows.append(a.ravel()[ok])
-            cols.append(b.ravel()[ok])
-            weights.append(w[ok])
-        r, c, w = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
-        graph = coo_matrix((np.r_[w, w], (np.r_[r, c], np.r_[c, r])), shape=(nx * ny, nx * ny)).tocsr()
+        cost = self._cell_costs().ravel()
+        rows, cols, length, indices, indptr = self._grid_graph()
+        # an edge between two cells costs its length times their mean cost; inf (never relaxed) at a hit cell
+        weights = 0.5 * (cost[rows] + cost[cols]) * self.cell * length
+        n = self.shape[0] * self.shape[1]
         gi, gj, inside = self.cells_of(self.goal)
         if not inside[0]:
             return np.full(self.shape, np.inf)
-        return dijkstra(graph, indices=int(ids[gi[0], gj[0]])).reshape(nx, ny)
+        graph = csr_matrix((weights, indices, indptr), shape=(n, n))
+        return dijkstra(graph, indices=int(gi[0] * self.shape[1] + gj[0])).reshape(self.shape)
+
+    def _grid_graph(self):
+        """The 8-connected grid's edges, both ways, in the order of a canonical CSR matrix: (rows, cols,
+        length in cells, indices, indptr); built once."""
+        if self._graph is None:
+            from scipy.sparse import coo_matrix
+
+            nx, ny = self.shape
+            ids = np.arange(nx * ny).reshape(nx, ny)
+            rows, cols, length = [], [], []
+            for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
+                i0, i1, j0, j1 = max(0, -di), nx - max(0, di), max(0, -dj), ny - max(0, dj)
+                a, b = ids[i0:i1, j0:j1].ravel(), ids[i0 + di:i1 + di, j0 + dj:j1 + dj].ravel()
+                rows += [a, b]
+                cols += [b, a]
+                length.append(np.full(2 * len(a), math.hypot(di, dj)))
+            r, c, h = np.concatenate(rows), np.concatenate(cols), np.concatenate(length)
+            order = coo_matrix((np.arange(1, len(r) + 1, dtype=float), (r, c)), shape=(nx * ny, nx * ny)).tocsr()
+            perm = order.data.astype(int) - 1
+            self._graph = (r[perm], c[perm], h[perm], order.indices, order.indptr)
+        return self._graph
 
     def value(self, points: np.ndarray) -> np.ndarray:
         """Cost-to-go at each world point plus its revisit penalty (m; inf outside the window or blocked)."""
@@ -164,6 +176,6 @@ class MemoryPolicy:
         bucket = np.floor((np.arctan2(rel[:, 1], rel[:, 0]) - heading) / BEARING_BUCKET_RAD).astype(int)
         order = np.lexsort((scores, ~feasible))            # feasible first, then by score
         order = order[np.isfinite(scores[order])]
-        _, first = np.unique(np.stack([bucket[order], feasible[order]], 1), axis=0, return_index=True)
+        _, first = np.unique(2 * bucket[order] + feasible[order], return_index=True)   # one key per pair
         best = order[np.sort(first)]                        # the best of each (bucket, feasibility), in order
         return Ranking(best, scores)
