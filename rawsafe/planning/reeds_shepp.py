@@ -239,12 +239,13 @@ def shortest_path(start: Pose, goal: Pose, turning_radius: float = 1.0) -> Reeds
     best: Word | None = None
     best_len = math.inf
     for word in _candidates(x, y, phi):
+        length = sum(abs(v) for _, v in word)
+        if not length < best_len - _LENGTH_TIE:     # not shorter: its end need not be checked
+            continue
         ex, ey, eth = _integrate(word)
         if math.hypot(ex - x, ey - y) > _ENDPOINT_TOL * (1 + math.hypot(x, y)) or abs(_wrap(eth - phi)) > _HEADING_TOL:
             continue
-        length = sum(abs(v) for _, v in word)
-        if length < best_len - _LENGTH_TIE:
-            best, best_len = word, length
+        best, best_len = word, length
     if best is None:
         raise InvalidArgument("goal", f"no Reeds–Shepp word reaches {goal} from {start} (numerical failure)")
     segments = tuple(Segment(k, v * rho) for k, v in _simplify(best))
