@@ -92,12 +92,14 @@ def arc_rotations(length: float, radius: float) -> list[tuple[Fraction, Fraction
     the largest with n phi0_hi <= theta, phi0_hi = 2 (1/K - 1/(3K^3) + 1/(5K^5)) >= phi0.
     """
     theta = Fraction(length) / Fraction(radius) if length / radius < _FULL_TURN_RAD else Fraction(_BEYOND_FULL_TURN)
-    x = Fraction(1, BASE_K)
-    atan_lo, atan_hi = x - x**3 / 3, x - x**3 / 3 + x**5 / 5
-    n = math.floor(theta / (2 * atan_hi))
-    U = Fraction(exact.tan_upper(theta / 2 - n * atan_lo))
-    base = (Fraction(BASE_K**2 - 1, BASE_K**2 + 1), Fraction(2 * BASE_K, BASE_K**2 + 1))
-    return [base] * n + [((1 - U * U) / (1 + U * U), 2 * U / (1 + U * U))]
+    n = math.floor(theta / _TWO_ATAN_HI)
+    a, b = exact.tan_upper(theta / 2 - n * _ATAN_LO).as_integer_ratio()      # U = a / b, b a power of 2
+    return [_BASE_ROTATION] * n + [(Fraction(b * b - a * a, b * b + a * a), Fraction(2 * a * b, b * b + a * a))]
+
+
+_ATAN_LO = Fraction(1, BASE_K) - Fraction(1, BASE_K) ** 3 / 3
+_TWO_ATAN_HI = 2 * (_ATAN_LO + Fraction(1, BASE_K) ** 5 / 5)
+_BASE_ROTATION = (Fraction(BASE_K**2 - 1, BASE_K**2 + 1), Fraction(2 * BASE_K, BASE_K**2 + 1))
 
 
 def tangent_point(centre, p, q, cos):
