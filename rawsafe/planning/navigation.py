@@ -98,7 +98,10 @@ class NavigationMap:
 
         fine = self.known.known[self.lo[0] * COARSE:self.hi[0] * COARSE, self.lo[1] * COARSE:self.hi[1] * COARSE]
         fine = fine[:self.shape[0] * COARSE, :self.shape[1] * COARSE]
-        known = fine.reshape(self.shape[0], COARSE, self.shape[1], COARSE).all(axis=(1, 3))
+        known = np.ones(self.shape, dtype=bool)        # every fine cell of a coarse one known
+        for di in range(COARSE):
+            for dj in range(COARSE):
+                known &= fine[di::COARSE, dj::COARSE]
         cost = np.where(known, 1.0, UNKNOWN_COST)
         if self.hits.any():
             dist = distance_transform_edt(~self.hits) * self.cell
@@ -114,7 +117,7 @@ class NavigationMap:
         cost = self._cell_costs().ravel()
         rows, cols, length, indices, indptr = self._grid_graph()
         # an edge between two cells costs its length times their mean cost; inf (never relaxed) at a hit cell
-        weights = 0.5 * (cost[rows] + cost[cols]) * self.cell * length
+        weights = 0.5 * (cost.take(rows) + cost.take(cols)) * self.cell * length
         n = self.shape[0] * self.shape[1]
         gi, gj, inside = self.cells_of(self.goal)
         if not inside[0]:
