@@ -43,7 +43,7 @@ def test_compiled_and_numpy_features_agree(monkeypatch):
     """The paper agent's features from the compiled pass equal the numpy ones bit for bit on random clouds
     (points on the grid, in the body, far away; the goal in and out of the FOV)."""
     from rawsafe.filter import FieldOfView
-    from rawsafe.planning import _compiled_features, policy
+    from rawsafe.planning import _compiled, policy
 
     rng = np.random.default_rng(4)
     grid = FieldOfView().grid()
@@ -52,9 +52,30 @@ def test_compiled_and_numpy_features_agree(monkeypatch):
         m = int(rng.integers(1, 40))
         points = np.vstack([rng.uniform(-12, 12, (m, 2)), grid[rng.integers(len(grid), size=3)]])
         goal = rng.uniform(-20, 20, 2)
-        monkeypatch.setattr(_compiled_features, "AVAILABLE", True)
+        monkeypatch.setattr(_compiled, "AVAILABLE", True)
         compiled = policy.features(grid, points, goal, 5.0)
-        monkeypatch.setattr(_compiled_features, "AVAILABLE", False)
+        monkeypatch.setattr(_compiled, "AVAILABLE", False)
         assert np.array_equal(compiled, policy.features(grid, points, goal, 5.0))
         zeta.append(compiled[:, 3].mean())
     assert 0.05 < np.mean(zeta) < 0.95
+
+
+@pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba is not installed")
+def test_compiled_and_numpy_manoeuvre_checks_agree(monkeypatch):
+    """The manoeuvre search's body test gives the same answers compiled, on a random known map, poses
+    inside it, on its edge and outside."""
+    from rawsafe import Footprint
+    from rawsafe.core.known_free import KnownFree
+    from rawsafe.planning import _compiled as planning_compiled
+    from rawsafe.planning.maneuver import ManeuverSearch
+
+    rng = np.random.default_rng(9)
+    known = KnownFree((-10, -10, 10, 10), 0.1)
+    known.known[:] = rng.random(known.known.shape) < 0.999
+    search = ManeuverSearch(known, None, Footprint.rectangle(1.0, 0.6, 0.2), 1.5)
+    poses = np.c_[rng.uniform(-11, 11, (4000, 2)), rng.uniform(-7, 7, 4000)]
+    monkeypatch.setattr(planning_compiled, "AVAILABLE", True)
+    compiled = search._free(poses)
+    monkeypatch.setattr(planning_compiled, "AVAILABLE", False)
+    assert np.array_equal(compiled, search._free(poses))
+    assert 0.1 < compiled.mean() < 0.9

@@ -18,6 +18,7 @@ import numpy as np
 from ..core.footprint import Footprint, Pose
 from ..core.known_free import KnownFree
 from ..core.motion import ArcMotion, LineMotion, Motion
+from . import _compiled
 from .navigation import NavigationMap
 
 PRIMITIVE_M = 0.3
@@ -60,6 +61,10 @@ class ManeuverSearch:
     def _free(self, poses: np.ndarray) -> np.ndarray:
         """Do the body's sample points at ``poses`` (n, 3) all fall in known-free cells?  (floats)"""
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
+        if _compiled.AVAILABLE:
+            return _compiled.body_in_known(np.ascontiguousarray(poses[:, 0]), np.ascontiguousarray(poses[:, 1]), c, s,
+                                           self.body, float(self.known.origin[0]), float(self.known.origin[1]),
+                                           self.known.cell, self.known.known)
         bx, by = self.body[:, 0], self.body[:, 1]
         px = poses[:, 0:1] + c[:, None] * bx - s[:, None] * by
         py = poses[:, 1:2] + s[:, None] * bx + c[:, None] * by
@@ -85,10 +90,10 @@ class ManeuverSearch:
         best, best_value = None, start_value - PROGRESS_M
         for _ in range(DEPTH):
             ends, costs, gears, hist = [], [], [], []
-            for gear, steer in _PRIMITIVES:
-                free = np.ones(len(beam), dtype=bool)
-                for k in range(1, SAMPLES + 1):
-                    free &= self._free(_propagate(beam, gear, steer, PRIMITIVE_M * k / SAMPLES, self.radius))
+            samples = [_propagate(beam, gear, steer, PRIMITIVE_M * k / SAMPLES, self.radius)
+                       for gear, steer in _PRIMITIVES for k in range(1, SAMPLES + 1)]
+            free_all = self._free(np.vstack(samples)).reshape(len(_PRIMITIVES), SAMPLES, len(beam)).all(axis=1)
+            for (gear, steer), free in zip(_PRIMITIVES, free_all, strict=True):
                 end = _propagate(beam, gear, steer, PRIMITIVE_M, self.radius)
                 step = cost + LENGTH_COST * PRIMITIVE_M + REVERSAL_COST * ((last_gear != 0) & (last_gear != gear))
                 for i in np.flatnonzero(free):
