@@ -79,3 +79,25 @@ def test_compiled_and_numpy_manoeuvre_checks_agree(monkeypatch):
     monkeypatch.setattr(planning_compiled, "AVAILABLE", False)
     assert np.array_equal(compiled, search._free(poses))
     assert 0.1 < compiled.mean() < 0.9
+
+
+@pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba is not installed")
+def test_compiled_and_scipy_cost_to_go_agree(monkeypatch):
+    """The navigation map's cost-to-go: the compiled grid Dijkstra gives scipy's distances bit for bit, on
+    random maps of hits (walled-off regions left at inf) and known cells."""
+    from rawsafe.core.known_free import KnownFree
+    from rawsafe.planning import _compiled as planning_compiled
+    from rawsafe.planning.navigation import NavigationMap
+
+    rng = np.random.default_rng(12)
+    for _ in range(6):
+        known = KnownFree((-20, -20, 20, 20), 0.1)
+        known.known[:] = rng.random(known.known.shape) < 0.5
+        nav = NavigationMap(known, np.array([-3.0, 0.0]), np.array([3.0, 1.0]), 0.8)
+        nav.add_hits(rng.uniform(-18, 18, (int(rng.integers(0, 300)), 2)))
+        monkeypatch.setattr(planning_compiled, "AVAILABLE", True)
+        compiled = nav._dijkstra()
+        monkeypatch.setattr(planning_compiled, "AVAILABLE", False)
+        reference = nav._dijkstra()
+        assert np.array_equal(compiled, reference)
+        assert np.isfinite(reference).any() and np.isinf(reference).any()

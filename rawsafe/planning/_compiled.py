@@ -7,6 +7,10 @@ the numpy functions run.
   without the fused multiply-add the BLAS product may use.
 * ``body_in_known``: the manoeuvre search's float test (``maneuver.ManeuverSearch._free``), stopping at a pose's
   first sample point outside the known cells.
+* ``grid_dijkstra``: the navigation map's cost-to-go (``navigation.NavigationMap._dijkstra``, scipy's Dijkstra
+  on the 8-connected grid) on the grid itself, with a binary heap.  The distances are the same doubles:
+  with positive weights, any Dijkstra that relaxes with d(u) + w < d(v) ends with d(v) = the least
+  d(u) + w over the neighbours u with d(u) < d(v), whatever order it settles equal distances in.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ import numpy as np
 
 from ..filter._compiled import AVAILABLE, _jit
 
-__all__ = ["AVAILABLE", "body_in_known", "nearest_and_blocked"]
+__all__ = ["AVAILABLE", "body_in_known", "grid_dijkstra", "nearest_and_blocked"]
 
 
 @_jit
@@ -66,3 +70,65 @@ def body_in_known(x, y, c, s, body, ox, oy, cell, known):
                 out[k] = False
                 break
     return out
+
+
+@_jit
+def grid_dijkstra(cost, cell, source_i, source_j):
+    """Distances (m) from the source cell over the 8-connected grid; an edge costs 0.5 (c_u + c_v) cell
+    |(di, dj)|, cells of infinite cost are never entered (nor left: their edges cost inf)."""
+    nx, ny = cost.shape
+    n = nx * ny
+    dist = np.full(n, np.inf)
+    done = np.zeros(n, dtype=np.bool_)
+    heap_d = np.empty(8 * n + 1)
+    heap_v = np.empty(8 * n + 1, dtype=np.int64)
+    size = 0
+    src = source_i * ny + source_j
+    dist[src] = 0.0
+    heap_d[0], heap_v[0], size = 0.0, src, 1
+    diag = math.hypot(1.0, 1.0)
+    while size > 0:
+        d, u = heap_d[0], heap_v[0]
+        size -= 1
+        last_d, last_v, k = heap_d[size], heap_v[size], 0      # sift the last entry down from the root
+        while True:
+            child = 2 * k + 1
+            if child >= size:
+                break
+            if child + 1 < size and heap_d[child + 1] < heap_d[child]:
+                child += 1
+            if heap_d[child] >= last_d:
+                break
+            heap_d[k], heap_v[k] = heap_d[child], heap_v[child]
+            k = child
+        heap_d[k], heap_v[k] = last_d, last_v
+        if done[u]:
+            continue
+        done[u] = True
+        ui, uj = u // ny, u % ny
+        cu = cost[ui, uj]
+        if not cu < math.inf:
+            continue
+        for di in range(-1, 2):
+            for dj in range(-1, 2):
+                vi, vj = ui + di, uj + dj
+                if (di == 0 and dj == 0) or vi < 0 or vj < 0 or vi >= nx or vj >= ny:
+                    continue
+                cv = cost[vi, vj]
+                v = vi * ny + vj
+                if done[v] or not cv < math.inf:
+                    continue
+                w = 0.5 * (cu + cv) * cell * (diag if di != 0 and dj != 0 else 1.0)
+                nd = d + w
+                if nd < dist[v]:
+                    dist[v] = nd
+                    k = size                                      # sift up
+                    size += 1
+                    while k > 0:
+                        parent = (k - 1) // 2
+                        if heap_d[parent] <= nd:
+                            break
+                        heap_d[k], heap_v[k] = heap_d[parent], heap_v[parent]
+                        k = parent
+                    heap_d[k], heap_v[k] = nd, v
+    return dist.reshape(nx, ny)

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.known_free import KnownFree
+from . import _compiled
 
 #: coarse cell (in fine known-free cells per side)
 COARSE = 3
@@ -114,14 +115,16 @@ class NavigationMap:
         from scipy.sparse import csr_matrix
         from scipy.sparse.csgraph import dijkstra
 
+        gi, gj, inside = self.cells_of(self.goal)
+        if not inside[0]:
+            return np.full(self.shape, np.inf)
+        if _compiled.AVAILABLE:
+            return _compiled.grid_dijkstra(self._cell_costs(), self.cell, int(gi[0]), int(gj[0]))
         cost = self._cell_costs().ravel()
         rows, cols, length, indices, indptr = self._grid_graph()
         # an edge between two cells costs its length times their mean cost; inf (never relaxed) at a hit cell
         weights = 0.5 * (cost.take(rows) + cost.take(cols)) * self.cell * length
         n = self.shape[0] * self.shape[1]
-        gi, gj, inside = self.cells_of(self.goal)
-        if not inside[0]:
-            return np.full(self.shape, np.inf)
         graph = csr_matrix((weights, indices, indptr), shape=(n, n))
         return dijkstra(graph, indices=int(gi[0] * self.shape[1] + gj[0])).reshape(self.shape)
 
