@@ -1,5 +1,6 @@
 """Per-cycle wall time of the sound mode on all 130 pairs of the paper's four worlds (2 processes; each process
-first makes one filter call, so imports and loading the compiled iteration are not counted as a cycle).
+first makes one filter call and loads the planner's compiled loops, so imports and loading compiled code are not
+counted as a cycle).
 
     python3 examples/cycle_times.py
 """
@@ -12,8 +13,10 @@ def one(suite: str, k: int) -> tuple[str, int, str, list[float]]:
     from rawsafe.experiments.suites import build_suite
     from rawsafe.filter import LocalScene, safety_filter
     from rawsafe.planning import PlannerConfig, run_episode
+    from rawsafe.planning._compiled import warm_up
 
     safety_filter(LocalScene.build([], goal=[5.0, 0.0]))   # imports and the compiled iteration, once per process
+    warm_up()                                              # the planner's compiled loops, once per process
     start, goal = build_suite(suite).pairs[k]
     res = run_episode(build_suite(suite).world, start, goal, PlannerConfig())
     return suite, k, str(res.status), [sum(s.timings_ms.values()) for s in res.steps]

@@ -212,9 +212,12 @@ def bench_planner() -> str:
     import dataclasses
 
     from ..io.scenario import default_scenario_path, load_scenario
-    from ..planning import PlannerConfig, run_episode
+    from ..planning import PlannerConfig, _compiled, run_episode
 
     sc = load_scenario(default_scenario_path())
+    t0 = time.perf_counter()
+    _compiled.warm_up()
+    load_s = time.perf_counter() - t0
     lines = ["| planning cycle (default world) | steps | " + " | ".join(STAGES) + " | total median ms | total p95 ms |",
              "|---|---:|" + "---:|" * (len(STAGES) + 2)]
     totals = {}
@@ -234,6 +237,8 @@ def bench_planner() -> str:
     lines.append(f"RAW / AWGS cycle time (same run): {totals['RAW'] / totals['AWGS']:.1f}x, sound / RAW "
                  f"{totals['sound'] / totals['RAW']:.1f}x, warm / cold start {warm:.2f}x; "
                  "the paper reports 98.36 +- 8.68 ms per RAW step (MATLAB/CVX).")
+    if _compiled.AVAILABLE:
+        lines.append(f"the planner's compiled loops loaded (or compiled) in {load_s:.2f} s before the first episode")
     return "\n".join(lines)
 
 

@@ -132,3 +132,14 @@ def grid_dijkstra(cost, cell, source_i, source_j):
                         k = parent
                     heap_d[k], heap_v[k] = nd, v
     return dist.reshape(nx, ny)
+
+
+def warm_up() -> None:
+    """Compile (first time after installing, ~2 s) or load from the cache (~0.4 s) every loop above, with the
+    argument types the planner passes, so that a timing run does not charge it to its first cycle."""
+    if not AVAILABLE:
+        return
+    nearest_and_blocked(np.ones((3, 2)), np.ones((2, 2)), 0.5)
+    body_in_known(np.zeros(1), np.zeros(1), np.ones(1), np.zeros(1), np.zeros((1, 2)), 0.0, 0.0, 0.1,
+                  np.ones((2, 2), dtype=bool))
+    grid_dijkstra(np.ones((3, 3)), 0.3, 0, 0)

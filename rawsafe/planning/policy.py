@@ -63,7 +63,7 @@ def features(grid: np.ndarray, points: np.ndarray, goal: np.ndarray, fov_radius:
     """
     if _compiled.AVAILABLE and len(points):
         d, zeta = _compiled.nearest_and_blocked(np.ascontiguousarray(grid, dtype=float),
-                                                         np.ascontiguousarray(points, dtype=float), ZETA_CLEARANCE_M)
+                                                np.ascontiguousarray(points, dtype=float), ZETA_CLEARANCE_M)
         V = np.exp(-d * d / (2 * SIGMA_M * SIGMA_M))
     else:
         V, zeta = potential_map(grid, points), blocked(grid, points)
