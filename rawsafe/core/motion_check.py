@@ -143,14 +143,13 @@ def _arc_certainly_safe(e: Ellipse, g: ArcGeometry) -> np.ndarray:
         return np.zeros(len(g.vertices), dtype=bool)
     p11, p12, p22, q1, q2, r = e.coefficients
     P, q, ctr, U = ((p11, p12), (None, p22)), (q1, q2), (float(g.centre[0]), float(g.centre[1])), g.half_tan
-    w = (g.vertices[:, 0], g.vertices[:, 1])
-    form = exact.arc_quadratic_form(P, q, r, ctr, (w[0] - ctr[0], w[1] - ctr[1]), g.sense)
-    values = exact.bernstein12(exact.arc_quartic(form), U)
-    scales = exact.bernstein12(exact.arc_quartic_magnitude(P, q, r, ctr, w), U)
-    safe = np.ones(len(g.vertices), dtype=bool)
-    for v, m in zip(values, scales, strict=True):
-        safe &= exact.filtered_sign(v, m, exact.ARC_BERNSTEIN_DEPTH) < 0
-    return safe
+    values, scales = [], []
+    for w in g.vertices.tolist():      # Python floats: the same roundings as numpy's, without its per-call cost
+        form = exact.arc_quadratic_form(P, q, r, ctr, (w[0] - ctr[0], w[1] - ctr[1]), g.sense)
+        values.append(exact.bernstein12(exact.arc_quartic(form), U))
+        scales.append(exact.bernstein12(exact.arc_quartic_magnitude(P, q, r, ctr, w), U))
+    signs = exact.filtered_sign(np.array(values), np.array(scales), exact.ARC_BERNSTEIN_DEPTH)
+    return (signs < 0).all(axis=1)
 
 
 def _arc_decision(e: Ellipse, g: ArcGeometry) -> tuple[Decision, int | None]:
