@@ -101,3 +101,22 @@ def test_compiled_and_scipy_cost_to_go_agree(monkeypatch):
         reference = nav._dijkstra()
         assert np.array_equal(compiled, reference)
         assert np.isfinite(reference).any() and np.isinf(reference).any()
+
+
+@pytest.mark.skipif(not _compiled.AVAILABLE, reason="numba is not installed")
+def test_a_sound_episode_is_the_same_compiled_and_in_numpy(monkeypatch):
+    """End to end: the sound mode on the default world drives the same poses with the compiled loops (solver
+    and planner) as with the numpy ones."""
+    from rawsafe.io.scenario import default_scenario_path, load_scenario
+    from rawsafe.planning import PlannerConfig, run_episode
+    from rawsafe.planning import _compiled as planning_compiled
+
+    sc = load_scenario(default_scenario_path())
+
+    def poses(compiled: bool):
+        monkeypatch.setattr(structured, "COMPILED", compiled)
+        monkeypatch.setattr(planning_compiled, "AVAILABLE", compiled)
+        res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "sound"))
+        return res.status, [s.pose for s in res.steps]
+
+    assert poses(True) == poses(False)
