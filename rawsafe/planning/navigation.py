@@ -54,6 +54,9 @@ class NavigationMap:
     """Hits, known-free cells and visits on a coarse grid; cost-to-go to a goal (metres)."""
 
     def __init__(self, known: KnownFree, start: np.ndarray, goal: np.ndarray, block_radius: float) -> None:
+        from scipy.ndimage import distance_transform_edt  # imported with the map, not in a planning cycle
+
+        self._distance_transform = distance_transform_edt
         self.known, self.cell = known, known.cell * COARSE
         shape = np.array(known.known.shape) // COARSE
         lo = np.floor((np.minimum(start, goal) - WINDOW_MARGIN_M - known.origin) / self.cell).astype(int)
@@ -95,8 +98,6 @@ class NavigationMap:
         return self._ctg
 
     def _cell_costs(self) -> np.ndarray:
-        from scipy.ndimage import distance_transform_edt
-
         fine = self.known.known[self.lo[0] * COARSE:self.hi[0] * COARSE, self.lo[1] * COARSE:self.hi[1] * COARSE]
         fine = fine[:self.shape[0] * COARSE, :self.shape[1] * COARSE]
         known = np.ones(self.shape, dtype=bool)        # every fine cell of a coarse one known
@@ -105,7 +106,7 @@ class NavigationMap:
                 known &= fine[di::COARSE, dj::COARSE]
         cost = np.where(known, 1.0, UNKNOWN_COST)
         if self.hits.any():
-            dist = distance_transform_edt(~self.hits) * self.cell
+            dist = self._distance_transform(~self.hits) * self.cell
             cost = cost + PROXIMITY_COST * np.clip(self.block_radius + SOFT_CLEARANCE_M - dist, 0.0, None)
             cost[dist <= self.block_radius] = BAND_COST       # passable at a price: a way out of a tight spot
             cost[self.hits] = np.inf
