@@ -40,6 +40,8 @@ FLOAT_POINT_ERROR_M = 1e-8
 SEPARATION_M = 1e-7
 
 Point = tuple[Fraction, Fraction]
+#: a square's corners as offsets in units of its side (x0 + h * 1 and y0 + h * 0 are the floats x0 + h, y0)
+_UNIT_SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
 
 
 def swept_polygons(footprint: Footprint, motion: Motion) -> list[list[Point]]:
@@ -162,7 +164,7 @@ def clearly_apart(points_float: np.ndarray, lower_left: np.ndarray, h: float) ->
     norm = np.hypot(edge[:, 0], edge[:, 1])
     ok = norm > 0
     a, edge, norm = a[ok], edge[ok], norm[ok]
-    corners = np.stack([sq_lo, np.c_[sq_hi[:, 0], sq_lo[:, 1]], np.c_[sq_lo[:, 0], sq_hi[:, 1]], sq_hi], axis=1)
+    corners = sq_lo[:, None, :] + h * _UNIT_SQUARE[None]                    # (k, 4, 2): x0 + h, y0 + 0, ...
     rel = corners[:, None, :, :] - a[None, :, None, :]                      # (k, edges, 4, 2)
     cross = (edge[None, :, None, 0] * rel[..., 1] - edge[None, :, None, 1] * rel[..., 0]) / norm[None, :, None]
     return apart | (cross < -SEPARATION_M).all(axis=2).any(axis=1)
@@ -197,7 +199,7 @@ def clearly_meet(points_float: np.ndarray, lower_left: np.ndarray, h: float) -> 
     a, b = p, np.roll(p, -1, axis=0)
     edge = b - a
     norm = np.hypot(edge[:, 0], edge[:, 1])
-    corners = np.stack([sq_lo, np.c_[sq_hi[:, 0], sq_lo[:, 1]], np.c_[sq_lo[:, 0], sq_hi[:, 1]], sq_hi], axis=1)
+    corners = sq_lo[:, None, :] + h * _UNIT_SQUARE[None]
     rel = corners[:, None, :, :] - a[None, :, None, :]                      # (k, edges, 4, 2)
     cross = (edge[None, :, None, 0] * rel[..., 1] - edge[None, :, None, 1] * rel[..., 0]) / norm[None, :, None]
     return inside | (cross > SEPARATION_M).all(axis=1).any(axis=1)
