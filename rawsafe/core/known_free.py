@@ -155,10 +155,8 @@ class KnownFree:
         d = np.minimum(rho[:-1], rho[1:])
         depth = self.assumption.penetration(2 * d * np.sin(dphi / 2))
         radius = np.maximum((d - depth / np.cos(dphi / 2)) * np.cos(dphi / 2) - MARGIN_M, 0.0)
-        i, j, corners = self._cells_in_box(*_sector_box(sensor, heading + ray_angles[0], heading + ray_angles[-1],
-                                                         max_range))
-        todo = ~self.known[i, j]  # known cells stay known
-        i, j, corners = i[todo], j[todo], corners[:, todo]
+        box = _sector_box(sensor, heading + ray_angles[0], heading + ray_angles[-1], max_range)
+        i, j, corners = self._cells_in_box(*box, unknown_only=True)     # known cells stay known
         rel = corners - sensor
         bearing = np.arctan2(rel[..., 1], rel[..., 0]) - heading
         bearing = (bearing + math.pi) % (2 * math.pi) - math.pi
@@ -175,14 +173,19 @@ class KnownFree:
     def _cells_near(self, centre: np.ndarray, radius: float):
         return self._cells_in_box(centre - radius, centre + radius)
 
-    def _cells_in_box(self, box_lo: np.ndarray, box_hi: np.ndarray):
-        """Indices (i, j) and corners (4, k, 2) of the cells meeting the box, the grid's outer ring excluded."""
+    def _cells_in_box(self, box_lo: np.ndarray, box_hi: np.ndarray, unknown_only: bool = False):
+        """Indices (i, j) and corners (4, k, 2) of the cells meeting the box (only the unknown ones, if asked), the
+        grid's outer ring excluded; row by row."""
         lo = np.floor((box_lo - self.origin) / self.cell).astype(int)
         hi = np.ceil((box_hi - self.origin) / self.cell).astype(int)
         lo = np.maximum(lo, 1)
         hi = np.minimum(hi, np.array(self.known.shape) - 1)  # the outer ring stays unknown
-        ii, jj = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
-        i, j = ii.ravel(), jj.ravel()
+        if unknown_only:
+            ii, jj = np.nonzero(~self.known[lo[0]:max(hi[0], lo[0]), lo[1]:max(hi[1], lo[1])])
+            i, j = ii + lo[0], jj + lo[1]
+        else:
+            ii, jj = np.meshgrid(np.arange(lo[0], hi[0]), np.arange(lo[1], hi[1]), indexing="ij")
+            i, j = ii.ravel(), jj.ravel()
         base = self.origin + self.cell * np.stack([i, j], 1)
         offsets = self.cell * np.array([[0, 0], [1, 0], [0, 1], [1, 1]], float)
         return i, j, base[None] + offsets[:, None, :]
