@@ -207,10 +207,13 @@ STAGES = ("sensing", "features", "sdp", "monitor", "policy", "path", "delta_t")
 def bench_planner() -> str:
     """Per-stage medians of every planning cycle of one episode on the default world: the sound mode (memory
     policy), the paper-faithful RAW (paper mode and agent; also with the previous cycle's ellipse as warm
-    start), the paper mode with the memory policy, and AWGS.  ``delta_t`` holds the sound mode's swept-region
-    search, ``policy`` the memory policy's ranking and manoeuvre search."""
+    start), the paper mode with the memory policy, and AWGS; with numba, the sound mode and RAW again with
+    every loop in numpy (the solver's iteration and the planner's), the baseline of the compiled ones.
+    ``delta_t`` holds the sound mode's swept-region search, ``policy`` the memory policy's ranking and
+    manoeuvre search."""
     import dataclasses
 
+    from ..filter import structured
     from ..io.scenario import default_scenario_path, load_scenario
     from ..planning import PlannerConfig, _compiled, run_episode
 
@@ -221,12 +224,20 @@ def bench_planner() -> str:
     lines = ["| planning cycle (default world) | steps | " + " | ".join(STAGES) + " | total median ms | total p95 ms |",
              "|---|---:|" + "---:|" * (len(STAGES) + 2)]
     totals = {}
-    for label, mode, policy, warm in (("sound", "sound", "memory", False), ("RAW", "paper", "paper", False),
-                                      ("RAW, warm start", "paper", "paper", True),
-                                      ("paper mode, memory policy", "paper", "memory", False),
-                                      ("AWGS", "awgs", "paper", False)):
+    runs = [("sound", "sound", "memory", False, True), ("RAW", "paper", "paper", False, True),
+            ("RAW, warm start", "paper", "paper", True, True),
+            ("paper mode, memory policy", "paper", "memory", False, True), ("AWGS", "awgs", "paper", False, True)]
+    if _compiled.AVAILABLE:
+        runs += [("sound, numpy loops", "sound", "memory", False, False), ("RAW, numpy loops", "paper", "paper", False,
+                                                                            False)]
+    for label, mode, policy, warm, compiled in runs:
         cfg = dataclasses.replace(PlannerConfig.from_scenario(sc, mode, policy), warm_start=warm)
-        res = run_episode(sc.world, sc.start, sc.goal, cfg)
+        saved = structured.COMPILED, _compiled.AVAILABLE
+        structured.COMPILED, _compiled.AVAILABLE = compiled and saved[0], compiled and saved[1]
+        try:
+            res = run_episode(sc.world, sc.start, sc.goal, cfg)
+        finally:
+            structured.COMPILED, _compiled.AVAILABLE = saved
         per = {k: [s.timings_ms.get(k, 0.0) for s in res.steps] for k in STAGES}
         tot = [sum(s.timings_ms.values()) for s in res.steps]
         totals[label] = float(np.median(tot))
@@ -238,7 +249,9 @@ def bench_planner() -> str:
                  f"{totals['sound'] / totals['RAW']:.1f}x, warm / cold start {warm:.2f}x; "
                  "the paper reports 98.36 +- 8.68 ms per RAW step (MATLAB/CVX).")
     if _compiled.AVAILABLE:
-        lines.append(f"the planner's compiled loops loaded (or compiled) in {load_s:.2f} s before the first episode")
+        lines.append(f"compiled / numpy loops (same run): sound {totals['sound'] / totals['sound, numpy loops']:.2f}x, "
+                     f"RAW {totals['RAW'] / totals['RAW, numpy loops']:.2f}x; the planner's compiled loops loaded (or "
+                     f"compiled) in {load_s:.2f} s before the first episode")
     return "\n".join(lines)
 
 
