@@ -75,11 +75,14 @@ def swept_points_float(footprint: Footprint, motion: Motion) -> list[np.ndarray]
         return [np.vstack([w, w + motion.length * motion.direction])]
     if motion.length == 0:
         return [w]
-    c, sigma, out = np.asarray(motion.centre, dtype=float), motion.sense, []
+    (cx, cy), sigma, out = (float(v) for v in motion.centre), motion.sense, []
+    w = w.tolist()                      # Python floats: numpy's roundings, one by one, without its per-call cost
     for cos_f, sin_f in ((float(a), float(b)) for a, b in arc_rotations(motion.length, motion.turning_radius)):
-        d = w - c
-        nxt = c + np.stack([cos_f * d[:, 0] - sigma * sin_f * d[:, 1], sigma * sin_f * d[:, 0] + cos_f * d[:, 1]], 1)
-        out.append(np.vstack([w, nxt, c + (w + nxt - 2 * c) / (1 + cos_f)]))
+        s_f = sigma * sin_f
+        nxt = [(cx + (cos_f * (x - cx) - s_f * (y - cy)), cy + (s_f * (x - cx) + cos_f * (y - cy))) for x, y in w]
+        tangents = [(cx + (x + u - 2 * cx) / (1 + cos_f), cy + (y + v - 2 * cy) / (1 + cos_f))
+                    for (x, y), (u, v) in zip(w, nxt, strict=True)]
+        out.append(np.array(w + nxt + tangents))
         w = nxt
     return out
 
