@@ -51,7 +51,7 @@ def test_bench_prints_a_table_with_ratios():
     assert filter_table.startswith("| obstacle points | structured (") and "\n| 1000 |" in filter_table
     assert monitor_table.startswith("| monitor check |") and "| step, 1000 points |" in monitor_table
     assert filter_table.count("\n") == 6 and "first call in a fresh process" in filter_table
-    assert monitor_table.count("\n") == 5
+    assert monitor_table.count("\n") == 6 and "| step, 1000 points, and the arc |" in monitor_table
 
 
 def test_prove_prints_the_table(capsys):

@@ -61,12 +61,12 @@ def direct_transcription(scene: LocalScene) -> tuple[bool, float]:
     return ok, time.perf_counter() - t0
 
 
-def _ms(values: list[float]) -> str:
-    return f"{np.median(values) * 1e3:8.1f}" if values else "       -"
+def _ms(values: list[float], digits: int = 1) -> str:
+    return f"{np.median(values) * 1e3:8.{digits}f}" if values else "       -"
 
 
-def _p95(values: list[float]) -> str:
-    return f"{np.percentile(values, 95) * 1e3:8.1f}" if values else "       -"
+def _p95(values: list[float], digits: int = 1) -> str:
+    return f"{np.percentile(values, 95) * 1e3:8.{digits}f}" if values else "       -"
 
 
 @dataclass
@@ -177,6 +177,9 @@ def bench_monitor(repeats: int, seed: int) -> list[Row]:
     cases = (("step, 1000 points", lambda: check_step(e, fp, pose, scene.obstacles), plain_step, (e,)),
              ("motion, line", lambda: check_motion(e, fp, line), plain_motion, (line,)),
              ("motion, arc", lambda: check_motion(e, fp, arc), plain_motion, (arc,)),
+             ("step, 1000 points, and the arc", lambda: _both(check_step(e, fp, pose, scene.obstacles),
+                                                              check_motion(e, fp, arc)),
+              lambda m: plain_step(e) and plain_motion(m), (arc,)),
              ("safe_duration, 1 m arc", tune, plain_motion, (arc,)))
     for label, ours, base, args in cases:
         row = Row(label, [], 0, [], 0)
@@ -191,12 +194,17 @@ def bench_monitor(repeats: int, seed: int) -> list[Row]:
     return rows
 
 
+def _both(a: object, b: object) -> object:
+    """The verdict that is safe when both are (for timing two checks as one row)."""
+    return a if not a.safe else b
+
+
 def format_monitor_table(rows: list[Row]) -> str:
     lines = ["| monitor check | exact median ms | exact p95 ms | judged safe | float, unchecked median ms | "
              "float judged safe | exact / float |", "|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
-        lines.append(f"| {r.label} | {_ms(r.ours).strip()} | {_p95(r.ours).strip()} | {r.ours_ok}/{len(r.ours)} | "
-                     f"{_ms(r.base).strip()} | {r.base_ok}/{len(r.base)} | "
+        lines.append(f"| {r.label} | {_ms(r.ours, 2).strip()} | {_p95(r.ours, 2).strip()} | "
+                     f"{r.ours_ok}/{len(r.ours)} | {_ms(r.base, 2).strip()} | {r.base_ok}/{len(r.base)} | "
                      f"{np.median(r.ours) / np.median(r.base):.2f} |")
     return "\n".join(lines)
 
