@@ -156,21 +156,11 @@ def clearly_apart(points_float: np.ndarray, lower_left: np.ndarray, h: float) ->
     """Float filter over many squares (k, 2) lower-left corners: True where an axis separates the square
     from the hull of the (float) points by more than SEPARATION_M; False decides nothing.  The exact
     polygon lies within FLOAT_POINT_ERROR_M of that hull, so True holds for it too."""
-    from .geometry import convex_hull_indices
-
-    p = points_float[convex_hull_indices(points_float)]
+    p, dist = _corner_distances(points_float, lower_left, h)
     lo, hi = p.min(axis=0), p.max(axis=0)
     sq_lo, sq_hi = lower_left, lower_left + h
     apart = ((sq_lo > hi + SEPARATION_M) | (sq_hi < lo - SEPARATION_M)).any(axis=1)
-    a, b = p, np.roll(p, -1, axis=0)
-    edge = b - a
-    norm = np.hypot(edge[:, 0], edge[:, 1])
-    ok = norm > 0
-    a, edge, norm = a[ok], edge[ok], norm[ok]
-    corners = sq_lo[:, None, :] + h * _UNIT_SQUARE[None]                    # (k, 4, 2): x0 + h, y0 + 0, ...
-    rel = corners[:, None, :, :] - a[None, :, None, :]                      # (k, edges, 4, 2)
-    cross = (edge[None, :, None, 0] * rel[..., 1] - edge[None, :, None, 1] * rel[..., 0]) / norm[None, :, None]
-    return apart | (cross < -SEPARATION_M).all(axis=2).any(axis=1)
+    return apart | (dist < -SEPARATION_M).all(axis=2).any(axis=1)
 
 
 def clearly_meet(points_float: np.ndarray, lower_left: np.ndarray, h: float) -> np.ndarray:
@@ -190,19 +180,26 @@ def clearly_meet(points_float: np.ndarray, lower_left: np.ndarray, h: float) -> 
 
     Either way the exact test would answer "meets", so the filter changes no decision, only its cost; and a
     "meets" can only refuse a motion, never certify one."""
+    sq_lo = np.asarray(lower_left, dtype=float).reshape(-1, 2)
+    inside = ((points_float[None, :, :] > sq_lo[:, None, :] + SEPARATION_M)
+              & (points_float[None, :, :] < sq_lo[:, None, :] + h - SEPARATION_M)).all(axis=2).any(axis=1)
+    p, dist = _corner_distances(points_float, sq_lo, h)
+    if len(p) < 3:                      # no polygon to be inside of
+        return inside
+    return inside | (dist > SEPARATION_M).all(axis=1).any(axis=1)
+
+
+def _corner_distances(points_float: np.ndarray, lower_left: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """The float points' hull vertices (counter-clockwise) and the signed distances (k, edges, 4), positive to
+    the left, of every square's corners from the lines of the hull's edges of nonzero length."""
     from .geometry import convex_hull_indices
 
-    sq_lo = np.asarray(lower_left, dtype=float).reshape(-1, 2)
-    sq_hi = sq_lo + h
-    inside = ((points_float[None, :, :] > sq_lo[:, None, :] + SEPARATION_M)
-              & (points_float[None, :, :] < sq_hi[:, None, :] - SEPARATION_M)).all(axis=2).any(axis=1)
     p = points_float[convex_hull_indices(points_float)]
-    if len(p) < 3:
-        return inside
     a, b = p, np.roll(p, -1, axis=0)
     edge = b - a
     norm = np.hypot(edge[:, 0], edge[:, 1])
-    corners = sq_lo[:, None, :] + h * _UNIT_SQUARE[None]
+    ok = norm > 0
+    a, edge, norm = a[ok], edge[ok], norm[ok]
+    corners = lower_left[:, None, :] + h * _UNIT_SQUARE[None]               # (k, 4, 2): x0 + h, y0 + 0, ...
     rel = corners[:, None, :, :] - a[None, :, None, :]                      # (k, edges, 4, 2)
-    cross = (edge[None, :, None, 0] * rel[..., 1] - edge[None, :, None, 1] * rel[..., 0]) / norm[None, :, None]
-    return inside | (cross > SEPARATION_M).all(axis=1).any(axis=1)
+    return p, (edge[None, :, None, 0] * rel[..., 1] - edge[None, :, None, 1] * rel[..., 0]) / norm[None, :, None]
