@@ -13,7 +13,7 @@ def one(suite: str, k: int) -> tuple[str, int, str, list[float]]:
     from rawsafe.experiments.suites import build_suite
     from rawsafe.filter import LocalScene, safety_filter
     from rawsafe.planning import PlannerConfig, run_episode
-    from rawsafe.planning._compiled import warm_up
+    from rawsafe.planning.compiled import warm_up
 
     safety_filter(LocalScene.build([], goal=[5.0, 0.0]))   # imports and the compiled iteration, once per process
     warm_up()                                              # the planner's compiled loops, once per process

@@ -43,7 +43,8 @@ def test_compiled_and_numpy_features_agree(monkeypatch):
     """The paper agent's features from the compiled pass equal the numpy ones bit for bit on random clouds
     (points on the grid, in the body, far away; the goal in and out of the FOV)."""
     from rawsafe.filter import FieldOfView
-    from rawsafe.planning import _compiled, policy
+    from rawsafe.planning import compiled as planning_compiled
+    from rawsafe.planning import policy
 
     rng = np.random.default_rng(4)
     grid = FieldOfView().grid()
@@ -52,9 +53,9 @@ def test_compiled_and_numpy_features_agree(monkeypatch):
         m = int(rng.integers(1, 40))
         points = np.vstack([rng.uniform(-12, 12, (m, 2)), grid[rng.integers(len(grid), size=3)]])
         goal = rng.uniform(-20, 20, 2)
-        monkeypatch.setattr(_compiled, "AVAILABLE", True)
+        monkeypatch.setattr(planning_compiled, "AVAILABLE", True)
         compiled = policy.features(grid, points, goal, 5.0)
-        monkeypatch.setattr(_compiled, "AVAILABLE", False)
+        monkeypatch.setattr(planning_compiled, "AVAILABLE", False)
         assert np.array_equal(compiled, policy.features(grid, points, goal, 5.0))
         zeta.append(compiled[:, 3].mean())
     assert 0.05 < np.mean(zeta) < 0.95
@@ -66,7 +67,7 @@ def test_compiled_and_numpy_manoeuvre_checks_agree(monkeypatch):
     inside it, on its edge and outside."""
     from rawsafe import Footprint
     from rawsafe.core.known_free import KnownFree
-    from rawsafe.planning import _compiled as planning_compiled
+    from rawsafe.planning import compiled as planning_compiled
     from rawsafe.planning.maneuver import ManeuverSearch
 
     rng = np.random.default_rng(9)
@@ -86,7 +87,7 @@ def test_compiled_and_scipy_cost_to_go_agree(monkeypatch):
     """The navigation map's cost-to-go: the compiled grid Dijkstra gives scipy's distances bit for bit, on
     random maps of hits (walled-off regions left at inf) and known cells."""
     from rawsafe.core.known_free import KnownFree
-    from rawsafe.planning import _compiled as planning_compiled
+    from rawsafe.planning import compiled as planning_compiled
     from rawsafe.planning.navigation import NavigationMap
 
     rng = np.random.default_rng(12)
@@ -109,7 +110,7 @@ def test_a_sound_episode_is_the_same_compiled_and_in_numpy(monkeypatch):
     and planner) as with the numpy ones."""
     from rawsafe.io.scenario import default_scenario_path, load_scenario
     from rawsafe.planning import PlannerConfig, run_episode
-    from rawsafe.planning import _compiled as planning_compiled
+    from rawsafe.planning import compiled as planning_compiled
 
     sc = load_scenario(default_scenario_path())
 

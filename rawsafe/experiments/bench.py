@@ -223,11 +223,11 @@ def bench_planner() -> str:
 
     from ..filter import structured
     from ..io.scenario import default_scenario_path, load_scenario
-    from ..planning import PlannerConfig, _compiled, run_episode
+    from ..planning import PlannerConfig, compiled, run_episode
 
     sc = load_scenario(default_scenario_path())
     t0 = time.perf_counter()
-    _compiled.warm_up()
+    compiled.warm_up()
     load_s = time.perf_counter() - t0
     lines = ["| planning cycle (default world) | steps | " + " | ".join(STAGES) + " | total median ms | total p95 ms |",
              "|---|---:|" + "---:|" * (len(STAGES) + 2)]
@@ -235,17 +235,17 @@ def bench_planner() -> str:
     runs = [("sound", "sound", "memory", False, True), ("RAW", "paper", "paper", False, True),
             ("RAW, warm start", "paper", "paper", True, True),
             ("paper mode, memory policy", "paper", "memory", False, True), ("AWGS", "awgs", "paper", False, True)]
-    if _compiled.AVAILABLE:
+    if compiled.AVAILABLE:
         runs += [("sound, numpy loops", "sound", "memory", False, False), ("RAW, numpy loops", "paper", "paper", False,
                                                                             False)]
-    for label, mode, policy, warm, compiled in runs:
+    for label, mode, policy, warm, use_compiled in runs:
         cfg = dataclasses.replace(PlannerConfig.from_scenario(sc, mode, policy), warm_start=warm)
-        saved = structured.COMPILED, _compiled.AVAILABLE
-        structured.COMPILED, _compiled.AVAILABLE = compiled and saved[0], compiled and saved[1]
+        saved = structured.COMPILED, compiled.AVAILABLE
+        structured.COMPILED, compiled.AVAILABLE = use_compiled and saved[0], use_compiled and saved[1]
         try:
             res = run_episode(sc.world, sc.start, sc.goal, cfg)
         finally:
-            structured.COMPILED, _compiled.AVAILABLE = saved
+            structured.COMPILED, compiled.AVAILABLE = saved
         per = {k: [s.timings_ms.get(k, 0.0) for s in res.steps] for k in STAGES}
         tot = [sum(s.timings_ms.values()) for s in res.steps]
         totals[label] = float(np.median(tot))
@@ -256,7 +256,7 @@ def bench_planner() -> str:
     lines.append(f"RAW / AWGS cycle time (same run): {totals['RAW'] / totals['AWGS']:.1f}x, sound / RAW "
                  f"{totals['sound'] / totals['RAW']:.1f}x, warm / cold start {warm:.2f}x; "
                  "the paper reports 98.36 +- 8.68 ms per RAW step (MATLAB/CVX).")
-    if _compiled.AVAILABLE:
+    if compiled.AVAILABLE:
         lines.append(f"compiled / numpy loops (same run): sound {totals['sound'] / totals['sound, numpy loops']:.2f}x, "
                      f"RAW {totals['RAW'] / totals['RAW, numpy loops']:.2f}x; the planner's compiled loops loaded (or "
                      f"compiled) in {load_s:.2f} s before the first episode")

@@ -8,23 +8,13 @@ pure-numpy iteration runs.  RAWSAFE_PURE_NUMPY=1 in the environment forces it.
 from __future__ import annotations
 
 import math
-import os
 
 import numpy as np
 
-try:
-    import numba as nb
-except ImportError:     # the pure-numpy iteration is used
-    nb = None
-
-AVAILABLE = nb is not None and os.environ.get("RAWSAFE_PURE_NUMPY", "") != "1"
+from .._jit import AVAILABLE, jit  # noqa: F401  (AVAILABLE: structured asks it)
 
 #: status codes of ``mehrotra`` (structured maps them to SolveStatus)
 OPTIMAL, UNBOUNDED, ITERATION_LIMIT, BREAKDOWN, INACCURATE = range(5)
-
-
-def _jit(f):
-    return nb.njit(cache=True, error_model="numpy")(f) if nb is not None else f
 
 
 def first_positive_root(a: float, b: float, c: float) -> float:
@@ -46,10 +36,10 @@ def first_positive_root(a: float, b: float, c: float) -> float:
     return best
 
 
-_first_positive_root = _jit(first_positive_root)
+_first_positive_root = jit(first_positive_root)
 
 
-@_jit
+@jit
 def _pd_step(a, b, c, da, db, dc):
     k2, k1, k0 = da * dc - db * db, a * dc + c * da - 2 * b * db, a * c - b * b
     step = _first_positive_root(k2, k1, k0)
@@ -60,7 +50,7 @@ def _pd_step(a, b, c, da, db, dc):
     return step
 
 
-@_jit
+@jit
 def _ratio(x, dx):
     if x.shape[0] == 0:
         return math.inf
@@ -70,7 +60,7 @@ def _ratio(x, dx):
     return -1.0 / lo if lo < 0 else math.inf
 
 
-@_jit
+@jit
 def _add_trace_form(H, a0, a1, a2, b0, b1, b2):
     t12, t23 = a0 * b1 + a1 * b0, a2 * b1 + a1 * b2
     H[0, 0] += a0 * b0
@@ -84,7 +74,7 @@ def _add_trace_form(H, a0, a1, a2, b0, b1, b2):
     H[2, 2] += a2 * b2
 
 
-@_jit
+@jit
 def _objective(G, wt, cost, ld, th):
     value = 0.0
     for j in range(G.shape[0]):
@@ -100,7 +90,7 @@ def _objective(G, wt, cost, ld, th):
     return value
 
 
-@_jit
+@jit
 def _newton(MG, m, n, X, Y, R, D, a, aD, r_th, r_lam, Si, Z, dsc, Hs, reg, tv, T):
     """One Newton direction (structured._Newton.step): (dth, dX, dY, dS, dZ)."""
     q = tv / X - Y
@@ -145,7 +135,7 @@ def _newton(MG, m, n, X, Y, R, D, a, aD, r_th, r_lam, Si, Z, dsc, Hs, reg, tv, T
     return dth, dX, dY, dZ
 
 
-@_jit
+@jit
 def mehrotra(M, G, wt, hb, cost, ld, th, gap_tol, max_iter, res_tol, inaccurate_tol, stall, step_fraction, reg):
     """structured._mehrotra: returns (theta, iterations, status code, gap, best residual)."""
     m, n = M.shape[0], G.shape[0]

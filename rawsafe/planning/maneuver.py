@@ -18,7 +18,7 @@ import numpy as np
 from ..core.footprint import Footprint, Pose
 from ..core.known_free import KnownFree
 from ..core.motion import ArcMotion, LineMotion, Motion
-from . import _compiled
+from . import compiled
 from .navigation import NavigationMap
 
 PRIMITIVE_M = 0.3
@@ -61,8 +61,8 @@ class ManeuverSearch:
     def _free(self, poses: np.ndarray) -> np.ndarray:
         """Do the body's sample points at ``poses`` (n, 3) all fall in known-free cells?  (floats)"""
         c, s = np.cos(poses[:, 2]), np.sin(poses[:, 2])
-        if _compiled.AVAILABLE:
-            return _compiled.body_in_known(np.ascontiguousarray(poses[:, 0]), np.ascontiguousarray(poses[:, 1]), c, s,
+        if compiled.AVAILABLE:
+            return compiled.body_in_known(np.ascontiguousarray(poses[:, 0]), np.ascontiguousarray(poses[:, 1]), c, s,
                                            self.body, float(self.known.origin[0]), float(self.known.origin[1]),
                                            self.known.cell, self.known.known)
         bx, by = self.body[:, 0], self.body[:, 1]

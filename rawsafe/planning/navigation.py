@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.known_free import KnownFree
-from . import _compiled
+from . import compiled
 
 #: coarse cell (in fine known-free cells per side)
 COARSE = 3
@@ -119,8 +119,8 @@ class NavigationMap:
         gi, gj, inside = self.cells_of(self.goal)
         if not inside[0]:
             return np.full(self.shape, np.inf)
-        if _compiled.AVAILABLE:
-            return _compiled.grid_dijkstra(self._cell_costs(), self.cell, int(gi[0]), int(gj[0]))
+        if compiled.AVAILABLE:
+            return compiled.grid_dijkstra(self._cell_costs(), self.cell, int(gi[0]), int(gj[0]))
         cost = self._cell_costs().ravel()
         rows, cols, length, indices, indptr = self._grid_graph()
         # an edge between two cells costs its length times their mean cost; inf (never relaxed) at a hit cell

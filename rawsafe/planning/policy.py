@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InvalidArgument
-from . import _compiled
+from . import compiled
 
 FEATURES = ("potential", "progress", "alignment", "zeta", "bias")
 SIGMA_M = 0.5
@@ -61,8 +61,8 @@ def features(grid: np.ndarray, points: np.ndarray, goal: np.ndarray, fov_radius:
     The constant feature does not change the greedy choice; it lets the linear Q absorb the
     value baseline (the -5 per step), without which least squares bends the other weights.
     """
-    if _compiled.AVAILABLE and len(points):
-        d, zeta = _compiled.nearest_and_blocked(np.ascontiguousarray(grid, dtype=float),
+    if compiled.AVAILABLE and len(points):
+        d, zeta = compiled.nearest_and_blocked(np.ascontiguousarray(grid, dtype=float),
                                                 np.ascontiguousarray(points, dtype=float), ZETA_CLEARANCE_M)
         V = np.exp(-d * d / (2 * SIGMA_M * SIGMA_M))
     else:

@@ -19,12 +19,12 @@ import math
 
 import numpy as np
 
-from ..filter._compiled import AVAILABLE, _jit
+from .._jit import AVAILABLE, jit
 
 __all__ = ["AVAILABLE", "body_in_known", "grid_dijkstra", "nearest_and_blocked"]
 
 
-@_jit
+@jit
 def nearest_and_blocked(grid, points, clearance):
     """(d, zeta): d_j the distance (m) from grid point j to its nearest sensed point, zeta_j whether some
     sensed point lies within ``clearance`` (m) of the segment [0, gamma_j]."""
@@ -56,7 +56,7 @@ def nearest_and_blocked(grid, points, clearance):
     return d, zeta
 
 
-@_jit
+@jit
 def body_in_known(x, y, c, s, body, ox, oy, cell, known):
     """Per pose (x, y and cos, sin of its heading): do all body sample points fall in known cells?"""
     n, nx, ny = x.shape[0], known.shape[0], known.shape[1]
@@ -72,7 +72,7 @@ def body_in_known(x, y, c, s, body, ox, oy, cell, known):
     return out
 
 
-@_jit
+@jit
 def grid_dijkstra(cost, cell, source_i, source_j):
     """Distances (m) from the source cell over the 8-connected grid; an edge costs 0.5 (c_u + c_v) cell
     |(di, dj)|, cells of infinite cost are never entered (nor left: their edges cost inf)."""
