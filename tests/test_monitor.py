@@ -274,34 +274,15 @@ def test_filtered_arc_decision_equals_the_rational_one(unit_square):
 
 def test_the_bisection_evaluates_the_body_where_the_truncated_motion_ends_bit_for_bit():
     """safe_duration's float bisection computes the end vertices without building motions: the same floats as
-    before (an arc: fp.at(m.truncated(s).end); a line: the start vertices moved by the truncated length), so
-    the proposal, and every Delta-T, is unchanged by that shortcut."""
-    import numpy as np
-
-    from rawsafe.core.motion_check import _end_vertices
-
-    rng = np.random.default_rng(5)
-    for k in range(300):
-        pose = Pose(*rng.uniform(-50, 50, 2), rng.uniform(-7, 7))
-        fp = Footprint.rectangle(rng.uniform(0.3, 2.0), rng.uniform(0.3, 1.0), 0.2)
-        m = LineMotion(pose, rng.uniform(0, 9), int(rng.choice([-1, 1]))) if k % 2 else \
-            ArcMotion(pose, rng.uniform(0, 9), int(rng.choice([-1, 1])), int(rng.choice([-1, 1])), rng.uniform(0.2, 4))
-        at = _end_vertices(m, fp)
-        for s in rng.uniform(0, 10, 5):
-            t = m.truncated(s)
-            before = fp.at(t.end) if isinstance(m, ArcMotion) else fp.at(m.start) + t.length * m.direction
-            assert np.array_equal(at(s), before), (k, s)
-
-
-def test_the_bisection_values_are_those_of_the_end_vertices_bit_for_bit():
-    """The bisection's f (Python floats) is e(end vertices).max() to the last bit, also with coefficients at the
-    edge of the input domain."""
+    before (an arc: fp.at(m.truncated(s).end); a line: the start vertices moved by the truncated length), and
+    f there in Python floats, e(end vertices).max() to the last bit (also with coefficients at the edge of the
+    input domain), so the proposal, and every Delta-T, is unchanged by those shortcuts."""
     import numpy as np
 
     from rawsafe.core.motion_check import _end_value, _end_vertices
 
-    rng = np.random.default_rng(6)
-    for k in range(200):
+    rng = np.random.default_rng(5)
+    for k in range(300):
         pose = Pose(*rng.uniform(-50, 50, 2), rng.uniform(-7, 7))
         fp = Footprint.rectangle(rng.uniform(0.3, 2.0), rng.uniform(0.3, 1.0), 0.2)
         m = LineMotion(pose, rng.uniform(0, 9), int(rng.choice([-1, 1]))) if k % 2 else \
@@ -311,6 +292,9 @@ def test_the_bisection_values_are_those_of_the_end_vertices_bit_for_bit():
                               depth=40.0) if k % 3 else Ellipse(a @ a.T + np.eye(2), [1e12, -1e12], 1e12)
         at, value = _end_vertices(m, fp), _end_value(e, m, fp)
         for s in rng.uniform(0, 10, 5):
+            t = m.truncated(s)
+            before = fp.at(t.end) if isinstance(m, ArcMotion) else fp.at(m.start) + t.length * m.direction
+            assert np.array_equal(at(s), before), (k, s)
             with np.errstate(all="ignore"):
                 want = e(at(s)).max()
             got = value(s)
