@@ -21,7 +21,7 @@ import numpy as np
 
 from .._jit import AVAILABLE, jit
 
-__all__ = ["AVAILABLE", "body_in_known", "grid_dijkstra", "nearest_and_blocked"]
+__all__ = ["AVAILABLE", "body_in_known", "grid_dijkstra", "nearest_and_blocked", "warm_up"]
 
 
 @jit
