@@ -181,3 +181,127 @@ def test_safe_duration_is_within_the_tolerance_of_the_first_crossing():
     T, v = safe_duration(e, fp, [LineMotion(Pose(0, 0, 0), 5.0)], t_max=5.0)
     crossing = math.sqrt(9 - 0.25) - 0.5                              # corner (0.5 + s, 0.5) reaches radius 3
     assert v.safe and crossing * (1 - 1e-6) <= T <= crossing
+
+
+# ----------------------------------------------------------------------------- round three
+def _certified_length(verdict):
+    from fractions import Fraction
+
+    return sum((Fraction(m.length) for m in verdict.inputs["motions"]), Fraction(0))
+
+
+def test_safe_duration_at_another_speed_never_passes_t_max_or_the_certified_length():
+    from fractions import Fraction
+
+    e = Ellipse([[1, 0], [0, 1]], [0, 0], -67600.0)
+    fp = Footprint([[46, 224], [44.8, 223.2], [44.8, 222]])
+    T, v = safe_duration(e, fp, [LineMotion(Pose(0, 0, 0), 129.0)], t_max=12.285714285714285, speed=7.0)
+    assert v.safe and T <= 12.285714285714285 and Fraction(T) * 7 <= _certified_length(v)
+    T, v = safe_duration(e, fp, [LineMotion(Pose(0, 0, 0), 129.0)], t_max=0.7, speed=5e-324)
+    assert T <= 0.7 and Fraction(T) * Fraction(5e-324) <= _certified_length(v)
+    rng = np.random.default_rng(3)
+    disc = Ellipse(np.eye(2), [0.0, 0.0], -16.0)
+    for _ in range(300):
+        t_max, speed = float(rng.uniform(0.01, 20)), float(10 ** rng.uniform(-6, 3))
+        T, v = safe_duration(disc, Footprint.square(1.0), [LineMotion(Pose(0, 0, rng.uniform(-3, 3)), 10.0)],
+                             t_max=t_max, speed=speed)
+        assert v.safe and T <= t_max and Fraction(T) * Fraction(speed) <= _certified_length(v)
+
+
+def test_safe_duration_refuses_a_chain_with_a_gap():
+    e = Ellipse(np.eye(2), [0.0, 0.0], -100.0)
+    with pytest.raises(InvalidArgument, match="segment 1 does not start where segment 0 ends"):
+        safe_duration(e, Footprint.square(1.0), [LineMotion(Pose(0, 0, 0), 1.0), LineMotion(Pose(2, 0, 0), 1.0)])
+
+
+def test_a_chain_ending_a_hair_past_the_domain_edge_is_continuous():
+    a = LineMotion(Pose(9999.0, 0.0, 1e-300), 1.0 + 2e-12)       # ends 2e-12 m past |x| <= 1e4
+    b = LineMotion(Pose(1e4, 0.0, 1e-300), 0.0)
+    assert check_motion(Ellipse(np.eye(2), [-2e4, 0.0], 1e8 - 100.0), Footprint.square(1.0), [a, b]).check(
+        "motion_continuous").passed
+
+
+@pytest.mark.parametrize("make", [
+    lambda: Pose(10**400, 0.0, 0.0), lambda: Pose(0.0, 0.0, __import__("fractions").Fraction(10**400)),
+    lambda: Ellipse([[10**400, 0], [0, 1]], [0, 0], -1.0), lambda: Ellipse(np.eye(2), [0, 0], -(10**400)),
+    lambda: Footprint([[10**400, 0], [0, 1], [1, 1]]), lambda: LineMotion(Pose(0, 0, 0), 10**400),
+    lambda: ArcMotion(Pose(0, 0, 0), 1.0, 1, 1, 10**400), lambda: Footprint.square(10**400),
+    lambda: Ellipse.from_axes([0, 0], [10**400, 1]), lambda: Footprint.circle(1.0, sides=10**400),
+    lambda: safe_duration(Ellipse(np.eye(2), [0, 0], -4.0), Footprint.square(1.0), LineMotion(Pose(0, 0, 0), 1.0),
+                          t_max=10**400),
+    lambda: safe_duration(Ellipse(np.eye(2), [0, 0], -4.0), Footprint.square(1.0), LineMotion(Pose(0, 0, 0), 1.0),
+                          speed=10**400),
+    lambda: Footprint.from_nav2("[" * 100_000 + "]" * 100_000),
+])
+def test_numbers_beyond_the_doubles_are_invalid_arguments(make):
+    with pytest.raises(InvalidArgument):
+        make()
+
+
+def test_from_axes_terminates_on_tiny_axes():
+    import subprocess
+    import sys
+
+    code = ("from rawsafe import Ellipse, InvalidArgument\n"
+            "for ab in ([1e-170, 1.0], [1e-200, 1e-200], [5e-324, 1.0]):\n"
+            "    try:\n        Ellipse.from_axes([0.0, 0.0], ab)\n    except InvalidArgument:\n        pass\n"
+            "    else:\n        raise SystemExit(3)\n")
+    assert subprocess.run([sys.executable, "-c", code], timeout=60).returncode == 0
+
+
+def test_footprints_are_normalised_not_refused():
+    square = [[0.5, 0.5], [-0.5, 0.5], [-0.5, -0.5], [0.5, -0.5]]
+    midpoints = [[0.5, 0.5], [0.0, 0.5], [-0.5, 0.5], [-0.5, -0.5], [0.0, -0.5], [0.5, -0.5], [0.5, 0.0]]
+    ring = square + [square[0]]                                     # shapely's exterior.coords
+    for vertices in (midpoints, ring):
+        assert Footprint(vertices).vertices.tolist() == square
+    with pytest.raises(InvalidArgument, match="spike"):
+        Footprint([[1, 1], [-1, 1], [2, 1], [-1, -1]])
+    with pytest.raises(InvalidArgument, match="winds 2 times"):      # a pentagram: every turn left
+        Footprint([[math.cos(a), math.sin(a)] for a in np.arange(5) * 4 * math.pi / 5])
+
+
+def _strictly_convex_by_every_edge(v):
+    """The definition the O(n) test replaces: every vertex strictly left of every edge it is not on (exact)."""
+    from fractions import Fraction
+
+    F = [(Fraction(a), Fraction(b)) for a, b in v]
+    n = len(F)
+    area = sum(F[i][0] * F[(i + 1) % n][1] - F[(i + 1) % n][0] * F[i][1] for i in range(n))
+    if area < 0:
+        F = F[::-1]
+    for i in range(n):
+        (ax, ay), (bx, by) = F[i], F[(i + 1) % n]
+        for j in range(n):
+            if j not in (i, (i + 1) % n) and (bx - ax) * (F[j][1] - ay) - (by - ay) * (F[j][0] - ax) <= 0:
+                return False
+    return True
+
+
+def test_the_linear_convexity_test_agrees_with_the_definition():
+    rng = np.random.default_rng(11)
+    agreed = 0
+    for _ in range(3000):
+        n = int(rng.integers(3, 9))
+        if rng.random() < 0.5:       # near-convex: points on a circle, some jittered or shuffled
+            a = np.sort(rng.uniform(0, 2 * math.pi, n))
+            v = np.stack([np.cos(a), np.sin(a)], 1) * rng.uniform(0.5, 2, (n, 1))
+            if rng.random() < 0.3:
+                v = v[rng.permutation(n)]
+        else:
+            v = rng.integers(-3, 4, (n, 2)).astype(float)
+        if len({tuple(p) for p in v.tolist()}) < n:
+            continue
+        expected = _strictly_convex_by_every_edge(v.tolist())
+        try:
+            got = Footprint(v).vertices.shape[0] == n      # no vertex dropped as collinear
+        except InvalidArgument:
+            got = False
+        assert got == expected, v.tolist()
+        agreed += 1
+    assert agreed > 2000
+
+
+def test_a_footprint_of_4096_vertices_is_built():
+    fp = Footprint.circle(0.3, sides=4096)
+    assert len(fp.vertices) == 4096 and fp.inradius >= 0.3 * (1 - 1e-9)

@@ -131,7 +131,7 @@ def test_safe_duration_is_certified_and_tight(tilted, unit_square, motion):
 @pytest.mark.parametrize("motion", [m for m in MOTIONS])
 def test_safe_duration_verdict_is_check_motion_on_what_it_kept(tilted, unit_square, motion):
     """safe_duration reuses its own exact decisions: its verdict equals a fresh check_motion."""
-    for path in ([motion], [motion, motion.truncated(0.0)], [LineMotion(motion.start, 0.0), motion]):
+    for path in ([motion], [motion, LineMotion(motion.end, 0.0)], [LineMotion(motion.start, 0.0), motion]):
         T, v = safe_duration(tilted, unit_square, path, t_max=10.0)
         fresh = check_motion(tilted, unit_square, v.inputs["motions"])
         assert v.checks == fresh.checks and v.safe == fresh.safe

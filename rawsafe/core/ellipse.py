@@ -9,11 +9,14 @@ from fractions import Fraction
 import numpy as np
 
 from ..errors import InvalidArgument
+from ..tolerances import MAX_COEFFICIENT
 from . import exact
-from .validate import as_coefficients
+from .validate import as_coefficients, as_scalar, as_vector
 
 #: from_axes scales P up by this factor until P >= I holds exactly despite the rotation's rounding
 FROM_AXES_NUDGE = 1e-12
+#: ... at most this many times: a rotation's rounding is undone in one or two (the loop always ends)
+FROM_AXES_MAX_NUDGES = 64
 
 
 def _at_least_identity(P: np.ndarray) -> bool:
@@ -82,25 +85,33 @@ class Ellipse:
         >>> e.semi_axes().round(6).tolist(), e.eigenvalues.round(6).tolist()
         ([3.0, 2.0], [1.0, 2.25])
         """
-        c = np.asarray(centre, dtype=float).reshape(-1)
-        ab = np.asarray(semi_axes, dtype=float).reshape(-1)
-        if c.shape != (2,) or not np.all(np.isfinite(c)):
-            raise InvalidArgument("centre", f"must be 2 finite numbers (m), got {centre!r}")
-        if ab.shape != (2,) or not np.all(np.isfinite(ab)) or not (ab > 0).all():
-            raise InvalidArgument("semi_axes", f"must be 2 positive finite numbers (m), got {semi_axes!r}")
-        if not math.isfinite(angle):
-            raise InvalidArgument("angle", f"must be a finite number (rad), got {angle!r}")
-        smallest = float(ab.max() ** 2)
-        d = smallest if depth is None else float(depth)
-        if not d >= smallest or not math.isfinite(d):
+        c, ab = as_vector(centre, "centre", 2), as_vector(semi_axes, "semi_axes", 2)
+        if not (ab > 0).all():
+            raise InvalidArgument("semi_axes", f"must be 2 positive numbers (m), got {ab.tolist()}")
+        angle = as_scalar(angle, "angle", low=-1e3, high=1e3)
+        smallest = float(ab.max()) ** 2
+        d = smallest if depth is None else as_scalar(depth, "depth", high=MAX_COEFFICIENT)
+        if not d >= smallest:
             raise InvalidArgument("depth", f"P >= I needs depth = -f(centre) >= max(semi_axes)^2 = {smallest:.6g}; "
                                            f"got {depth!r} (scale it up to {smallest:.6g} or more)")
+        with np.errstate(all="ignore"):
+            eig = d / ab ** 2
+        if not (np.isfinite(eig).all() and eig.max() * (1 + 1e-9) <= MAX_COEFFICIENT):
+            raise InvalidArgument("semi_axes", f"{ab.tolist()} with depth {d:.6g} give P's eigenvalues "
+                                               f"{eig.tolist()}, beyond |coefficient| <= {MAX_COEFFICIENT:g}")
         u = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
-        P = d * u @ np.diag(1.0 / ab ** 2) @ u.T
+        P = u @ np.diag(eig) @ u.T
         P = 0.5 * (P + P.T)
-        while not _at_least_identity(P):   # rounding of the rotation (an eigenvalue exactly 1 at the default)
+        for _ in range(FROM_AXES_MAX_NUDGES):   # rounding of the rotation (an eigenvalue exactly 1 at the default)
+            if _at_least_identity(P):
+                break
             P = P * (1.0 + FROM_AXES_NUDGE)
-        return cls(P, -2.0 * P @ c, float(c @ P @ c - d))
+        else:
+            raise InvalidArgument("semi_axes", f"{ab.tolist()} at angle {angle!r}: P >= I does not hold after "
+                                               f"{FROM_AXES_MAX_NUDGES} nudges of the rounded rotation")
+        with np.errstate(all="ignore"):       # an overflow is refused by the constructor, naming q or r
+            q, r = -2.0 * P @ c, float(c @ P @ c - d)
+        return cls(P, q, r)
 
     # ---------------------------------------------------------------- evaluation
     def __call__(self, points: np.ndarray) -> np.ndarray:

@@ -12,7 +12,10 @@ import numpy as np
 from ..errors import InvalidArgument
 from ..tolerances import MAX_COORDINATE_M
 from .geometry import convex_contains
-from .validate import as_points, as_scalar
+from .validate import as_points, as_scalar, describe
+
+#: Most vertices a footprint may have (Footprint.circle's sides included)
+MAX_VERTICES = 4096
 
 
 @dataclass(frozen=True)
@@ -59,11 +62,16 @@ class Footprint:
     reference point (the point whose position the pose gives); the paper's SDP
     argument r <= -1 needs that point inside the polygon, see ``contains_origin``.
 
+    Normalised on construction (the region is unchanged): a closed ring's repeated last vertex is
+    dropped, and so is every vertex lying strictly between its two neighbours on their segment
+    (a rectangle given with its edge midpoints); clockwise input is reversed.
+
     Raises
     ------
     InvalidArgument
-        Fewer than 3 vertices, NaN/inf, duplicates, collinear or reflex vertices,
-        self-intersection (decided exactly).
+        Fewer than 3 vertices (after normalisation), more than MAX_VERTICES, NaN/inf, duplicates,
+        a reflex vertex or a spike (a collinear vertex outside its neighbours' segment), a polygon that
+        winds more than once (all decided exactly, in O(n) rational operations).
 
     Examples
     --------
@@ -74,24 +82,20 @@ class Footprint:
     vertices: np.ndarray
 
     def __post_init__(self) -> None:
-        v = np.array(as_points(self.vertices, "footprint", allow_empty=False))
+        raw = as_points(self.vertices, "footprint", allow_empty=False, unique=False)
+        if len(raw) > MAX_VERTICES:
+            raise InvalidArgument("footprint", f"has {len(raw)} vertices, more than {MAX_VERTICES}")
+        if len(raw) > 3 and (raw[0] == raw[-1]).all():     # a closed ring (shapely's exterior.coords)
+            raw = raw[:-1]
+        v = np.array(as_points(raw, "footprint"))
         if len(v) < 3:
             raise InvalidArgument("footprint", f"needs at least 3 vertices, got {len(v)}")
         F = [(Fraction(float(a)), Fraction(float(b))) for a, b in v]
         if _signed_area2(F) < 0:
             v, F = v[::-1].copy(), F[::-1]
-        n = len(F)
-        for i in range(n):
-            a, b = F[i], F[(i + 1) % n]
-            for j in range(n):
-                if j in (i, (i + 1) % n):
-                    continue
-                if _cross(a, b, F[j]) <= 0:
-                    raise InvalidArgument(
-                        "footprint",
-                        f"must be a strictly convex polygon; vertex {j} {v[j].tolist()} is not strictly left of "
-                        f"edge {i}->{(i + 1) % n} (collinear, reflex or self-intersecting)",
-                    )
+        keep = _without_collinear(F, v)
+        v, F = v[keep], [F[k] for k in keep]
+        _require_strictly_convex(F, v)
         v.setflags(write=False)
         object.__setattr__(self, "vertices", v)
 
@@ -115,8 +119,8 @@ class Footprint:
         inradius is ``radius``, its vertices at radius / cos(pi / sides)): certifying the polygon certifies the
         disc.  Nav2's ``robot_radius``."""
         r = as_scalar(radius, "radius", low=0.0, low_open=True, high=MAX_COORDINATE_M)
-        if isinstance(sides, bool) or not isinstance(sides, int) or sides < 3:
-            raise InvalidArgument("sides", f"must be an integer >= 3, got {sides!r}")
+        if isinstance(sides, bool) or not isinstance(sides, int) or not 3 <= sides <= MAX_VERTICES:
+            raise InvalidArgument("sides", f"must be an integer in 3..{MAX_VERTICES}, got {describe(sides)}")
         a = (np.arange(sides) + 0.5) * 2 * math.pi / sides
         return cls(r / math.cos(math.pi / sides) * (1 + 1e-12) * np.stack([np.cos(a), np.sin(a)], axis=1))
 
@@ -134,9 +138,9 @@ class Footprint:
         if footprint is not None and str(footprint).strip() not in ("", "[]"):
             try:
                 points = json.loads(str(footprint))
-            except ValueError:
+            except (ValueError, RecursionError):
                 raise InvalidArgument("footprint", f"must be Nav2's '[[x, y], ...]' string, got "
-                                                   f"{footprint!r}") from None
+                                                   f"{str(footprint)[:60]!r}") from None
             return cls(np.asarray(points, dtype=float) if _is_point_list(points) else points)
         if robot_radius is None:
             raise InvalidArgument("robot_radius", "give a Nav2 footprint string or a robot_radius (m)")
@@ -185,6 +189,55 @@ def _is_point_list(v: object) -> bool:
         return isinstance(x, (int, float)) and not isinstance(x, bool)
 
     return isinstance(v, list) and all(isinstance(p, list) and len(p) == 2 and all(map(number, p)) for p in v)
+
+
+def _without_collinear(F: list, v: np.ndarray) -> list[int]:
+    """Indices of the vertices to keep: each vertex strictly between its neighbours on their segment is
+    dropped (its removal leaves the polygon's region as it was); a collinear vertex outside that segment
+    (a spike) is refused."""
+    keep = list(range(len(F)))
+    k = 0
+    while k < len(keep) and len(keep) > 3:
+        a, b, c = (F[keep[(k + d) % len(keep)]] for d in (-1, 0, 1))
+        if _cross(a, b, c) != 0:
+            k += 1
+            continue
+        between = (b[0] - a[0]) * (c[0] - b[0]) + (b[1] - a[1]) * (c[1] - b[1]) > 0
+        if not between:
+            raise InvalidArgument("footprint", f"vertex {keep[k]} {v[keep[k]].tolist()} is a spike: collinear with "
+                                               "its neighbours but outside the segment between them")
+        del keep[k]
+        k = max(k - 1, 0)
+    return keep
+
+
+def _require_strictly_convex(F: list, v: np.ndarray) -> None:
+    """Strict convexity in O(n): every turn strictly left, and the edge directions wind exactly once.
+
+    A closed polygon whose every turn is strictly left (in (0, pi)) turns by 2 pi k in all, k the number of
+    times its edge direction passes the +x direction; it is a strictly convex simple polygon iff k = 1 (a
+    locally convex polygon of turning number one is convex).  Within one half-plane of directions a left
+    turn raises the angle, so a pass is exactly a turn from the half [pi, 2 pi) into [0, pi) (decided on
+    the exact edge vectors).
+    """
+    n = len(F)
+    edges = [(F[(i + 1) % n][0] - F[i][0], F[(i + 1) % n][1] - F[i][1]) for i in range(n)]
+    wraps = 0
+    for i in range(n):
+        d0, d1 = edges[i - 1], edges[i]
+        turn = d0[0] * d1[1] - d0[1] * d1[0]
+        if turn <= 0:
+            raise InvalidArgument("footprint", f"must be a strictly convex polygon; vertex {i} {v[i].tolist()} is "
+                                               "not a strict left turn (collinear, reflex or self-intersecting)")
+        wraps += _half(d0) > _half(d1)   # a turn in (0, pi) lowers the angle only from the upper half back
+    if wraps != 1:
+        raise InvalidArgument("footprint", f"must be a strictly convex polygon; it winds {wraps} times round "
+                                           "(self-intersecting)")
+
+
+def _half(d: tuple) -> int:
+    """0 for a direction angle in [0, pi), 1 for [pi, 2 pi)."""
+    return 0 if d[1] > 0 or (d[1] == 0 and d[0] > 0) else 1
 
 
 def _cross(a: tuple, b: tuple, c: tuple) -> Fraction:

@@ -67,9 +67,13 @@ class LineMotion:
         """Unit velocity direction (world frame) of every body point."""
         return self.gear * np.array([math.cos(self.start.theta), math.sin(self.start.theta)])
 
-    def pose_at(self, s: float) -> Pose:
+    def point_at(self, s: float) -> tuple[float, float, float]:
+        """(x, y, theta) after ``s`` metres, as floats (not validated: may lie just past the input domain)."""
         d = self.direction
-        return Pose(self.start.x + s * d[0], self.start.y + s * d[1], self.start.theta)
+        return (float(self.start.x + s * d[0]), float(self.start.y + s * d[1]), self.start.theta)
+
+    def pose_at(self, s: float) -> Pose:
+        return Pose(*self.point_at(s))
 
     @property
     def end(self) -> Pose:
@@ -137,13 +141,17 @@ class ArcMotion:
         """Unsigned rotation angle in radians."""
         return self.length / self.turning_radius
 
-    def pose_at(self, s: float) -> Pose:
+    def point_at(self, s: float) -> tuple[float, float, float]:
+        """(x, y, theta) after ``s`` metres, as floats (not validated: may lie just past the input domain)."""
         phi = self.sense * s / self.turning_radius
         c = self.centre
         rel = self.start.position - c
         cs, sn = math.cos(phi), math.sin(phi)
         p = c + np.array([cs * rel[0] - sn * rel[1], sn * rel[0] + cs * rel[1]])
-        return Pose(float(p[0]), float(p[1]), self.start.theta + phi)
+        return (float(p[0]), float(p[1]), self.start.theta + phi)
+
+    def pose_at(self, s: float) -> Pose:
+        return Pose(*self.point_at(s))
 
     @property
     def end(self) -> Pose:

@@ -215,13 +215,15 @@ def _motion_inside(e: Ellipse, geometries: Sequence[Geometry], decided_safe: fro
 
 def continuity_check(motions: Sequence[Motion]) -> Check:
     """``motion_continuous``: every segment starts where the previous one ends (within CONTINUITY_M)."""
-    gap = 0.0
-    for a, b in zip(motions[:-1], motions[1:], strict=True):
-        ea, sb = a.end, b.start
-        gap = max(gap, math.hypot(ea.x - sb.x, ea.y - sb.y), abs(math.remainder(ea.theta - sb.theta, 2 * math.pi)))
+    gap, where = 0.0, 0
+    for i, (a, b) in enumerate(zip(motions[:-1], motions[1:], strict=True), start=1):
+        (x, y, theta), sb = a.point_at(a.length), b.start    # the end may lie just past the domain's edge
+        here = max(math.hypot(x - sb.x, y - sb.y), abs(math.remainder(theta - sb.theta, 2 * math.pi)))
+        if not here <= gap:
+            gap, where = here, i
     ok = gap <= CONTINUITY_M
     return Check("motion_continuous", ok, CONTINUITY_M - gap, "m or rad", False,
-                 "" if ok else f"segments do not join: gap {gap:.3g}")
+                 "" if ok else f"segment {where} does not start where segment {where - 1} ends: gap {gap:.3g}")
 
 
 def check_motion(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Motion] | Motion) -> Verdict:
@@ -265,20 +267,46 @@ def safe_duration(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Moti
                   t_max: float = 1.0, speed: float = SPEED_M_PER_S) -> tuple[float, Verdict]:
     """Largest certified time T <= t_max (s, driving at ``speed`` m/s, default 1) for which driving ``motions``
     keeps the body in f <= 0, with the verdict (check f on the truncated motions) that certifies it.
-    The certified length is T * speed (m): the verdict's motions.
 
     Delta-T tuning of Lemmas 1–2.  A float root proposes the first crossing of f = 0; the motion
     truncated just before it is decided exactly, and when that fails (f pokes above 0 between the
     float samples) an exact bisection finds the certified prefix.  T never exceeds the true first
     crossing, and lies within PREFIX_REL_TOL (relative) of it whenever the crossing is transversal.
-    Returns (0.0, a failing verdict) when the body is already outside f <= 0 at the start.
+
+    **The returned time, exactly.**  The verdict certifies motions of total length L (m, the sum of the
+    recorded doubles).  T is the largest double with T <= t_max and T * speed <= L, both decided on the
+    exact rationals (not a rounded product), so driving T seconds at ``speed`` never passes the certified
+    length; the length budget given to the search is t_max * speed rounded down.
+
+    ``motions`` is a chain: each segment starts where the previous one ends (within CONTINUITY_M).
+    Returns (0.0, a failing verdict) when the body is already outside f <= 0 at the start; every other
+    returned time comes with a passing verdict.
+
+    Raises
+    ------
+    InvalidArgument
+        A bad argument, or a chain with a gap (naming the segment).
     """
     require_type(ellipse, Ellipse, "ellipse")
     require_type(footprint, Footprint, "footprint")
     v = as_scalar(speed, "speed", low=0.0, low_open=True, high=MAX_COORDINATE_M)
-    t_max = as_scalar(t_max, "t_max", low=0.0, high=MAX_COORDINATE_M) * v / SPEED_M_PER_S   # seconds at 1 m/s
-    length, verdict = _safe_length(ellipse, footprint, _as_motions(motions), t_max)
-    return length * SPEED_M_PER_S / v, verdict
+    t_max = as_scalar(t_max, "t_max", low=0.0, high=MAX_COORDINATE_M)
+    chain = _as_motions(motions)
+    joined = continuity_check(chain)
+    if not joined.passed:
+        raise InvalidArgument("motions", f"must be a chain: {joined.detail} (more than {CONTINUITY_M:g} m or rad)")
+    budget = _rounded_down(Fraction(t_max) * Fraction(v) / Fraction(SPEED_M_PER_S))   # metres
+    _, verdict = _safe_length(ellipse, footprint, chain, budget)
+    if not verdict.safe:
+        return 0.0, verdict
+    certified = sum((Fraction(m.length) for m in verdict.inputs["motions"]), Fraction(0))
+    return min(t_max, _rounded_down(certified * Fraction(SPEED_M_PER_S) / Fraction(v))), verdict
+
+
+def _rounded_down(x: Fraction) -> float:
+    """The largest double <= x (x >= 0 and below the double range)."""
+    y = float(x)                           # correctly rounded: at most one double above x
+    return math.nextafter(y, 0.0) if Fraction(y) > x else y
 
 
 def _safe_length(ellipse: Ellipse, footprint: Footprint, motions: list[Motion], t_max: float

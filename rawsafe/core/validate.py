@@ -15,8 +15,8 @@ def as_points(value: object, field: str, *, allow_empty: bool = True, unique: bo
     """Return ``value`` as a read-only float array of shape (n, 2), validated."""
     try:
         arr = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArgument(field, f"cannot be read as an (n, 2) array of numbers ({exc})") from None
+    except (TypeError, ValueError, OverflowError) as exc:   # OverflowError: an int or Fraction past the doubles
+        raise InvalidArgument(field, f"cannot be read as an (n, 2) array of doubles ({exc})") from None
     if arr.size == 0:
         arr = arr.reshape(0, 2)
     if arr.ndim == 1 and arr.shape[0] == 2:
@@ -62,8 +62,8 @@ def as_vector(value: object, field: str, length: int) -> np.ndarray:
     """Return ``value`` as a read-only finite float vector of the given length."""
     try:
         arr = np.array(value, dtype=float).reshape(-1)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArgument(field, f"cannot be read as numbers ({exc})") from None
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidArgument(field, f"cannot be read as doubles ({exc})") from None
     if arr.shape != (length,):
         raise InvalidArgument(field, f"must have {length} entries, got shape {np.shape(value)}")
     check_finite(arr, field)
@@ -76,7 +76,10 @@ def as_scalar(value: object, field: str, *, low: float = -math.inf, high: float 
     """Return ``value`` as a finite float in [low, high] (or (low, high] if ``low_open``)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise InvalidArgument(field, f"must be a number, got {type(value).__name__} {value!r}"[:200])
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:          # a Python int or Fraction beyond the double range
+        raise InvalidArgument(field, f"{describe(value)} lies beyond the double range (|x| < 1.8e308)") from None
     if not math.isfinite(x):
         raise InvalidArgument(field, f"must be finite, got {x!r}")
     if x > high or x < low or (low_open and x == low):
@@ -85,12 +88,21 @@ def as_scalar(value: object, field: str, *, low: float = -math.inf, high: float 
     return x
 
 
+def describe(value: object) -> str:
+    """A short description of a huge number (its repr may have hundreds of digits)."""
+    try:
+        digits = len(str(abs(int(value))))
+    except (TypeError, ValueError, OverflowError):
+        digits = 0
+    return f"a number of {digits} digits" if digits > 20 else repr(value)
+
+
 def as_coefficients(P: object, q: object, r: object) -> tuple[np.ndarray, np.ndarray, float]:
     """Validate ellipse coefficients: P (2, 2) exactly symmetric, q (2,), r scalar; all finite, bounded."""
     try:
         Pa = np.array(P, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidArgument("P", f"cannot be read as a 2x2 matrix ({exc})") from None
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidArgument("P", f"cannot be read as a 2x2 matrix of doubles ({exc})") from None
     if Pa.shape != (2, 2):
         raise InvalidArgument("P", f"must have shape (2, 2), got {Pa.shape}")
     check_finite(Pa, "P")
