@@ -87,7 +87,7 @@ def test_verify_cli_exit_codes(tmp_path, tilted, unit_square, capsys):
     assert "footprint" in capsys.readouterr().err
     log = "\n".join(json.dumps({"step": k, "certificates": [good]}) for k in range(3))
     (tmp_path / "log.jsonl").write_text(log)
-    assert main(["verify", str(tmp_path / "log.jsonl")]) == 0
+    assert main(["verify", str(tmp_path / "log.jsonl")]) == 2    # lines of steps without a header: no certificates
 
 
 def test_verify_command_runs_as_a_module(tmp_path, tilted, unit_square):
@@ -97,3 +97,26 @@ def test_verify_command_runs_as_a_module(tmp_path, tilted, unit_square):
                          capture_output=True, text=True)
     assert out.returncode == 0, out.stderr
     np.testing.assert_equal("all valid" in out.stdout, True)
+
+
+def test_a_certificate_is_decided_on_its_numbers_as_written(tmp_path):
+    """A JSON number that only rounds to a double (-8.9999999999999999999 -> -9.0, 1e-400 -> 0.0) is refused,
+    never decided as the double a parser makes of it."""
+    import json
+
+    from rawsafe import Ellipse, Footprint, Pose, certificate, check_step
+    from rawsafe.cli import main
+
+    v = check_step(Ellipse([[1.0, 0.0], [0.0, 1.0]], [0.0, 0.0], -9.0), Footprint.square(1.0), Pose(0, 0, 0),
+                   [[3.5, 0.0]])
+    text = json.dumps(certificate(v))
+    ok = tmp_path / "ok.json"
+    ok.write_text(text)
+    assert main(["verify", str(ok)]) == 0
+    for literal in ("-8.9999999999999999999", "-9.0000000000000000001", "1e-400", "-90e-0000000000000000000002"):
+        bad = tmp_path / "bad.json"
+        bad.write_text(text.replace('"r": "-9"', f'"r": {literal}', 1))
+        assert '"r": "-9"' in text and main(["verify", str(bad)]) == 2, literal
+    exact = tmp_path / "exact.json"
+    exact.write_text(text.replace('"r": "-9"', '"r": -9.0', 1))     # exactly a double: accepted as a number
+    assert main(["verify", str(exact)]) == 0

@@ -15,14 +15,14 @@ detail}], ``exact_checks`` [names], ``verdict`` ("safe" | "unsafe"); a step adds
 ``vertices``, ``obstacles``; a transition ``pose``, ``vertices``, ``next_ellipse``; a motion
 ``motions`` [{kind, start, length, gear[, steer, turning_radius]}] and ``geometries`` [{kind,
 vertices, direction, length} | {kind, vertices, centre, sense, pieces, half_tan}].  Numbers are
-decimal strings that denote a double exactly, or JSON numbers.
+decimal strings, or JSON numbers, whose decimal value is a double exactly (read as written:
+:mod:`rawsafe.core.strict_json`); the file is one JSON text (a certificate or a list of them).
 """
 
 from __future__ import annotations
 
-import json
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass
 from decimal import Decimal
 from pathlib import Path
@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidArgument
+from . import strict_json
 from .checks import Check, Verdict, step_checks, transition_checks
 from .ellipse import Ellipse
 from .footprint import Footprint
@@ -91,10 +92,14 @@ def certificate(verdict: Verdict) -> dict:
     if "motions" in inp:
         out["motions"] = [{k: _enc(v) for k, v in motion_to_dict(m).items()} for m in inp["motions"]]
         out["geometries"] = [_enc_geometry(g) for g in inp["geometries"]]
-    out["checks"] = [c.to_dict() for c in verdict.checks]
+    out["checks"] = [{**c.to_dict(), "margin": _enc_margin(c.margin)} for c in verdict.checks]
     out["exact_checks"] = list(verdict.exact_checks)
     out["verdict"] = "safe" if verdict.safe else "unsafe"
     return out
+
+
+def _enc_margin(x: float) -> str:
+    return exact_decimal(x) if math.isfinite(x) else repr(float(x))
 
 
 def _enc_geometry(g: LineGeometry | ArcGeometry) -> dict:
@@ -128,10 +133,8 @@ def _recorded_checks(value: Any) -> list[tuple[str, bool]]:
         f = f"checks[{i}]"
         d = json_object(c, f, {"name", "passed", "margin", "unit", "exact", "detail"})
         name, passed = typed(d["name"], f"{f}.name", str), typed(d["passed"], f"{f}.passed", bool)
-        margin = d["margin"]
-        if isinstance(margin, bool) or not isinstance(margin, (int, float, str)) or (
-                isinstance(margin, str) and margin not in ("inf", "-inf", "nan")):
-            raise InvalidArgument(f"{f}.margin", f"must be a number or 'inf' / '-inf' / 'nan', got {show(margin)}")
+        if d["margin"] not in ("inf", "-inf", "nan"):       # recorded, never decided: but a number as written
+            number(d["margin"], f"{f}.margin")
         typed(d["unit"], f"{f}.unit", str)
         typed(d["exact"], f"{f}.exact", bool)
         typed(d["detail"], f"{f}.detail", str)
@@ -262,48 +265,45 @@ def _geometry_mismatch(expected: LineGeometry | ArcGeometry, got: LineGeometry |
 
 # ----------------------------------------------------------------------------- files
 def read_json_documents(path: str | Path) -> list[Any]:
-    """The JSON documents of a file: one JSON value, or JSON lines.  Every failure (missing file, a
-    folder, not UTF-8, not JSON, nested too deeply, numbers too long) is an InvalidArgument naming the
-    file and the line."""
+    """The certificates of a file: one JSON value (a certificate or a list of them), read strictly
+    (:mod:`rawsafe.core.strict_json`: numbers as written, no duplicate keys, no NaN).  Every failure (missing
+    file, a folder, not UTF-8, not JSON) is an InvalidArgument naming the file and, for bytes that are not
+    UTF-8, the byte.  A leading UTF-8 byte-order mark is allowed."""
+    data = read_bytes(path)
+    text = _utf8(data.removeprefix(BOM), str(path))
+    doc = strict_json.decode(text, str(path))
+    return doc if isinstance(doc, list) else [doc]
+
+
+#: the UTF-8 byte-order mark some editors put first; it is not part of the document
+BOM = b"\xef\xbb\xbf"
+
+
+def read_bytes(path: str | Path) -> bytes:
+    """A file's bytes; a missing file, a folder or an unreadable one is an InvalidArgument naming it."""
     p = Path(path)
     try:
-        text = p.read_bytes().decode("utf-8")
+        return p.read_bytes()
     except IsADirectoryError:
         raise InvalidArgument(str(p), "is a folder, not a file") from None
     except OSError as exc:
         raise InvalidArgument(str(p), f"cannot be read ({exc.strerror or exc})") from None
-    except UnicodeDecodeError as exc:
-        raise InvalidArgument(str(p), f"is not UTF-8 text (byte {exc.start})") from None
-    parse: Callable[[str], Any] = json.loads
+
+
+def _utf8(data: bytes, where: str) -> str:
     try:
-        return [parse(text)]
-    except (ValueError, RecursionError):
-        pass
-    docs = []
-    for k, line in enumerate(text.splitlines(), 1):
-        if line.strip():
-            try:
-                docs.append(parse(line))
-            except RecursionError:
-                raise InvalidArgument(f"{p}: line {k}", "is nested too deeply") from None
-            except ValueError as exc:
-                raise InvalidArgument(f"{p}: line {k}", f"is not JSON ({str(exc)[:80]})") from None
-    return docs
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InvalidArgument(where, f"is not UTF-8 text (byte {exc.start}: {data[exc.start:exc.start + 1]!r})"
+                              ) from None
 
 
 def iter_certificates(path: str | Path) -> Iterator[tuple[str, Any]]:
-    """Yield (label, certificate) from a certificate JSON file, a JSON list, or a JSON-lines step log.
-
-    In a step log each line is an object whose ``certificates`` field (a list) holds the certificates
-    of that step.
-    """
-    docs = read_json_documents(path)
-    for k, doc in enumerate(docs if not (len(docs) == 1 and isinstance(docs[0], list)) else docs[0]):
-        if isinstance(doc, dict) and doc.get("format") != FORMAT and "certificates" in doc:
-            inner = doc["certificates"]
-            if not isinstance(inner, list):
-                raise InvalidArgument(f"record {k}.certificates", f"must be a list, got {show(inner)}")
-            for j, c in enumerate(inner):
-                yield f"record {k} certificate {j}", c
-        else:
-            yield f"certificate {k}", doc
+    """Yield (label, certificate) from a certificate JSON file or a JSON list of certificates.  An episode
+    record (an object with a ``record`` field) is refused: a log's records are verified only as a whole
+    episode, from its header (``rawsafe verify`` reads such a file as an episode log)."""
+    for k, doc in enumerate(read_json_documents(path)):
+        if isinstance(doc, dict) and "record" in doc:
+            raise InvalidArgument(f"{path}: document {k}", "is an episode record without its episode's header; "
+                                                           "an episode log must start with its header")
+        yield f"certificate {k}", doc

@@ -5,7 +5,8 @@ violation is InvalidArgument naming the field.  numpy and the standard library o
 from __future__ import annotations
 
 import math
-from decimal import Decimal, InvalidOperation
+import re
+from decimal import Decimal
 from typing import Any
 
 import numpy as np
@@ -14,28 +15,48 @@ from ..errors import InvalidArgument
 from .ellipse import Ellipse
 from .footprint import Pose
 from .motion import ArcMotion, LineMotion, Motion
+from .strict_json import Number
 
 
 def number(value: Any, field: str) -> float:
-    """One recorded number: a JSON number, or a decimal string that denotes a double exactly."""
-    if isinstance(value, bool) or not isinstance(value, (str, int, float)):
+    """One recorded number, decided on its exact decimal value: a JSON number as written
+    (:class:`~rawsafe.core.strict_json.Number`) or an int, or a decimal string of ASCII digits, that *is* a
+    finite double exactly; a Python float (a record built in memory) is one already.  Anything a parser would
+    have to round is refused: a rounded parse is never a decision."""
+    if isinstance(value, bool) or not isinstance(value, (str, int, float, Number)):
         raise InvalidArgument(field, f"must be a number or a decimal string, got {show(value)}")
-    if isinstance(value, float):  # a JSON number already denotes a double
+    if isinstance(value, float):
         if not math.isfinite(value):
             raise InvalidArgument(field, f"must be finite, got {value!r}")
         return value
-    if isinstance(value, str) and len(value) > 1100:   # the longest exact expansion of a double has ~1080
-        raise InvalidArgument(field, f"is a {len(value)}-character string, longer than any double's expansion")
+    if isinstance(value, int):
+        text = None
+        dec = Decimal(value)
+    else:
+        text = value.text if isinstance(value, Number) else value
+        if len(text) > MAX_NUMBER_CHARS:
+            raise InvalidArgument(field, f"is a {len(text)}-character number, longer than any double's expansion")
+        if not _DECIMAL.fullmatch(text):
+            raise InvalidArgument(field, f"is not a decimal number in ASCII digits: {show(value)}")
+        try:
+            dec = Decimal(text)
+        except ArithmeticError:                    # an exponent beyond Decimal's own range
+            raise InvalidArgument(field, f"{show(value)} lies far beyond the double range") from None
     try:
-        dec = Decimal(value)    # an int of any size, or a string
-    except (InvalidOperation, ValueError):
-        raise InvalidArgument(field, f"is not a decimal number: {show(value)}") from None
-    if not dec.is_finite():
-        raise InvalidArgument(field, f"must be finite, got {show(value)}")
-    x = float(dec)
+        x = float(dec)
+    except OverflowError:
+        x = math.inf
     if not math.isfinite(x) or Decimal(x) != dec:  # Decimal(float) is exact, so is the comparison
-        raise InvalidArgument(field, f"{show(value)} is not exactly a double")
+        raise InvalidArgument(field, f"{show(value)} is not exactly a double (the nearest one is {x!r}; write its "
+                                     "exact decimal expansion)")
     return x
+
+
+#: the JSON number grammar, ASCII digits only (Decimal() would also take Arabic-Indic and other digits)
+_DECIMAL = re.compile(r"-?(?:0|[1-9][0-9]*)(?:\.[0-9]+)?(?:[eE][-+]?[0-9]+)?")
+#: a double's exact expansion has at most 767 significant digits; with a sign, a point and an exponent
+#: (or up to 324 leading zeros in plain notation) it stays below this
+MAX_NUMBER_CHARS = 1100
 
 
 def show(value: Any) -> str:
@@ -79,6 +100,7 @@ def one_of(value: Any, field: str, allowed: tuple) -> Any:
 
 
 def typed(value: Any, field: str, kind: type) -> Any:
+    """``value`` if it is a ``kind`` (an int is never a bool)."""
     if not isinstance(value, kind) or (kind is int and isinstance(value, bool)):
         raise InvalidArgument(field, f"must be a {kind.__name__}, got {show(value)}")
     return value
