@@ -13,7 +13,6 @@ Every cycle goes to an episode log (:class:`rawsafe.EpisodeLog`) that ``rawsafe 
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -36,13 +35,13 @@ def main(out: str = "foreign-planner-log.jsonl") -> str:
     known = KnownFree((-2, -2, 22, 14), 0.1, SensorAssumption())
     region = (start.position, 0.6)             # stated: nothing within 0.6 m of the start
     known.add_disc(*region)
-    records: list[dict] = []
-    log = EpisodeLog(records.append)
-    log.header(mode="sound", policy="straight-or-turn", footprint=body, start=start, goal=goal, known=known,
-               start_region=region, ray_angles=RAY_ANGLES, max_range=MAX_RANGE)
+    lines: list[bytes] = []
+    log = EpisodeLog(lines.append)
+    log.header(mode="sound", policy="straight-or-turn", footprint=body, start=start, goal=goal, goal_tolerance=0.5,
+               known=known, start_region=region, ray_angles=RAY_ANGLES, max_range=MAX_RANGE)
     pose, status = start, "step-limit"
     for _ in range(60):
-        if np.hypot(*(goal - pose.position)) < 0.5:
+        if np.hypot(*(goal - pose.position)) <= 0.5:
             status = "reached"
             break
         ranges = LIDAR.ranges(world, pose)
@@ -64,9 +63,9 @@ def main(out: str = "foreign-planner-log.jsonl") -> str:
         end = driven[-1].end
         pose = Pose(end.x, end.y, math.remainder(end.theta, 2 * math.pi))
     log.final(pose, status, "")
-    Path(out).write_text("".join(json.dumps(r) + "\n" for r in records))
-    verdict = verify_episode(records)
-    print(f"{status} after {len(records) - 2} cycles; log {out}; rawsafe verify: {verdict}")
+    Path(out).write_bytes(b"".join(line + b"\n" for line in lines))
+    verdict = verify_episode(lines)
+    print(f"{status} after {len(lines) - 2} cycles; log {out}; rawsafe verify: {verdict}")
     return verdict.verdict
 
 

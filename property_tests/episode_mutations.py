@@ -1,19 +1,29 @@
 """Mutations of real episode logs, for prop_episode_mutations.py and episode_mutation_campaign.py.
 
-Each mutation edits a copy of a log.  *Raw* mutations leave the hash chain as it was (a log edited,
-cut or spliced after it was written): every one must be rejected.  *Resealed* mutations also recompute
-every index, ``prev`` and ``hash`` (someone rewrote the chain): the ones in ``HARMFUL`` change what the
-log claims about the robot's motion or its argument, and must be rejected by the checks themselves
-(continuity, the known-free replay, the certificates), not by the hashes.
+A log is handled as its records (``records(lines)``: plain JSON values; every double was written as its
+exact decimal, so it reads back bit for bit) and written back as lines (``as_lines``).  *Raw* mutations
+leave each record's recorded hash as it was (a log edited, cut or spliced after it was written): every
+one must be rejected.  *Resealed* mutations also recompute every index, ``prev`` and ``hash`` (someone
+rewrote the chain, as anyone without a signing key can): the ones in ``HARMFUL`` change what the log
+claims about the robot's motion, its argument or its outcome, and must be rejected by the checks
+themselves (continuity, the known-free replay, the contradiction check, the outcome, the certificates),
+not by the hashes.  ``BYTE_KINDS`` mutate the bytes of a resealed log (duplicate keys, inexact numbers,
+a missing header, a header asking for too much memory): each must be malformed (exit 2).
+``HONEST_ENCODINGS`` re-encode a correct log in ways the format allows (a byte-order mark, CRLF line ends,
+a raw U+2028 in a string): each must still verify.
 """
 
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
+import math
+import re
 
+from rawsafe.core import strict_json
 from rawsafe.core.certificate import exact_decimal
-from rawsafe.core.episode import record_hash, verify_episode
+from rawsafe.core.episode import encode_record, split_lines, verify_episode
 from rawsafe.errors import InvalidArgument
 
 #: every kind, applied raw
@@ -22,17 +32,38 @@ KINDS = ("delete", "duplicate", "reorder", "splice", "truncate", "edit_pose", "e
          "edit_start_region", "drop_known_free", "drop_certificate", "edit_info", "change_mode")
 #: kinds that must be rejected even with the chain resealed
 HARMFUL = ("delete", "duplicate", "reorder", "splice", "edit_pose", "edit_motion", "edit_final_pose",
-           "narrow_sensor", "drop_known_free", "drop_certificate", "edit_ellipse", "change_mode")
+           "narrow_sensor", "drop_known_free", "drop_certificate", "edit_ellipse", "change_mode",
+           "blank_later_scan", "grow_start_region", "fake_reached")
+#: byte-level attacks on a resealed log: each must be malformed
+BYTE_KINDS = ("duplicate_key", "inexact_number", "headless", "junk_before_header", "nan", "non_ascii_digit",
+              "tiny_cell", "huge_extent", "whitespace")
+#: re-encodings of a correct log that must still verify
+HONEST_ENCODINGS = ("bom", "crlf", "u2028")
 
 
-def reseal(records: list[dict]) -> list[dict]:
+def records(lines: list[bytes]) -> list[dict]:
+    """The records of a log's lines as plain JSON values (doubles read back exactly)."""
+    return [json.loads(line) for line in lines]
+
+
+def as_lines(recs: list[dict]) -> list[bytes]:
+    """The records as lines, each with its *recorded* hash (a record edited after it was sealed keeps a stale
+    one)."""
+    out = []
+    for r in recs:
+        body = strict_json.encode({k: v for k, v in r.items() if k != "hash"}).encode()
+        out.append(body[:-1] + b',"hash":"' + str(r.get("hash", "")).encode() + b'"}')
+    return out
+
+
+def reseal(recs: list[dict]) -> list[dict]:
     """Recompute every index, prev and hash, as a writer would have."""
     prev = None
-    for k, r in enumerate(records):
+    for k, r in enumerate(recs):
         r["index"], r["prev"] = k, prev
-        r["hash"] = record_hash(r)
+        r["hash"] = encode_record(r)[-66:-2].decode()
         prev = r["hash"]
-    return records
+    return recs
 
 
 def _steps(records: list[dict], executed: bool | None = None) -> list[int]:
@@ -145,19 +176,124 @@ def mutate(log: list[dict], other: list[dict], kind: str, pick: int, how: float)
         out[k]["info"]["note"] = out[k]["info"].get("note", "") + " edited"
     elif kind == "change_mode":
         out[0]["mode"] = {"sound": "paper", "paper": "sound", "awgs": "sound"}[mode]
+    elif kind == "blank_later_scan":     # a later scan rewritten to "nothing within range" after earlier returns
+        if mode != "sound":
+            return None
+        later = [k for k in steps if _seen_again(out, k, [j for j in steps if j < k])]
+        k = at(later)
+        if k is None:
+            return None
+        out[k]["ranges"] = [None] * len(out[k]["ranges"])
+    elif kind == "grow_start_region":    # the assumed start disc grown over returns the first scan recorded
+        if mode != "sound" or not steps or not _returns(out[steps[0]]):
+            return None
+        nearest = min(_returns(out[steps[0]]))
+        out[0]["assumptions"]["start_region"]["radius"] = nearest + 0.1 + abs(how)
+    elif kind == "fake_reached":         # "reached" though the last pose is far from the goal
+        goal, pose = out[0]["goal"], out[-1]["pose"]
+        near = math.hypot(goal[0] - pose[0], goal[1] - pose[1]) <= out[0]["goal_tolerance"]
+        if out[-1]["status"] == "reached" or near:
+            return None
+        out[-1]["status"] = "reached"
     else:
         raise ValueError(kind)
     return out
 
 
-def outcome(records: list[dict]) -> str:
-    """What ``rawsafe verify`` would make of a log: "accepted" (certified or conditional), "rejected"
-    (violated or uncertified: exit 1) or "malformed" (exit 2)."""
+def _seen_again(recs: list[dict], k: int, earlier: list[int]) -> bool:
+    """Whether a return recorded at an earlier step lies well inside step k's field of view (so that step k's
+    scan, blanked, would show its cell free)."""
+    sensor = recs[0]["sensor"]
+    a0, a1, reach = sensor["ray_angles"][0] + 0.1, sensor["ray_angles"][-1] - 0.1, sensor["max_range"] - 0.5
+    x, y, th = recs[k]["pose"]
+    for j in earlier:
+        px, py, pth = recs[j]["pose"]
+        for a, r in zip(sensor["ray_angles"], recs[j]["ranges"], strict=True):
+            if r is None or r <= 0:
+                continue
+            hx, hy = px + r * math.cos(pth + a), py + r * math.sin(pth + a)
+            bearing = math.remainder(math.atan2(hy - y, hx - x) - th, 2 * math.pi)
+            if math.hypot(hx - x, hy - y) < reach and (sensor["full_circle"] or a0 < bearing < a1):
+                return True
+    return False
+
+
+def _returns(step: dict) -> list[float]:
+    return [r for r in step.get("ranges", []) if r is not None and r > 0]
+
+
+def byte_mutation(lines: list[bytes], kind: str, pick: int) -> bytes | None:
+    """The file of a correct log's ``lines`` with one byte-level attack (see BYTE_KINDS); None when the log
+    has no place for it."""
+    lines = list(lines)
+    k = 1 + pick % (len(lines) - 1)
+    number = rb'(?<=[\[,:])-?\d+\.\d+(?:E[-+]\d+)?(?=[,\]])'
+    if kind == "duplicate_key":        # a first "pose" that a last-value-wins parser would drop
+        lines[k] = lines[k].replace(b'"pose":', b'"pose":[0.0,0.0,0.0],"pose":', 1)
+    elif kind == "inexact_number":     # a number that only rounds to a double
+        lines[k] = re.sub(number, lambda m: m.group(0) + b"000000000000000000001", lines[k], count=1)
+    elif kind == "headless":
+        lines = lines[1:]
+    elif kind == "junk_before_header":
+        lines.insert(0, b'{"record":"note","verdict":"certified"}')
+    elif kind == "nan":
+        lines[k] = re.sub(number, b"NaN", lines[k], count=1)
+    elif kind == "non_ascii_digit":    # Arabic-Indic digits, which Decimal() would take
+        at = lines[k].rfind(b'"pose":[') + len(b'"pose":[')       # the record's own pose (keys are sorted)
+        end = lines[k].index(b",", at)
+        lines[k] = lines[k][:at] + '"\u0661\u0662"'.encode() + lines[k][end:]
+    elif kind in ("tiny_cell", "huge_extent"):
+        recs = records(lines)
+        if "known_free_grid" not in recs[0]:
+            return None
+        if kind == "tiny_cell":
+            recs[0]["known_free_grid"]["cell"] = 1e-5
+        else:
+            recs[0]["known_free_grid"]["extent"] = [-1e6, -1e6, 1e6, 1e6]
+        lines = as_lines(reseal(recs))
+    elif kind == "whitespace":
+        lines[k] = lines[k].replace(b'":', b'": ', 1)
+    else:
+        raise ValueError(kind)
+    if kind not in ("headless", "junk_before_header", "tiny_cell", "huge_extent"):
+        lines = _reseal_bytes(lines, k)
+    return b"".join(line + b"\n" for line in lines)
+
+
+def _reseal_bytes(lines: list[bytes], k: int) -> list[bytes]:
+    """The chain resealed over line k's edited bytes (its hash recomputed on them, every later prev and hash
+    with it), as a forger would: only the byte format and the schema can refuse the edit then."""
+    out = list(lines)
+    body = re.sub(rb',"hash":"[0-9a-f]{64}"\}$', b"}", out[k])
+    digest = hashlib.sha256(body).hexdigest()
+    out[k] = body[:-1] + b',"hash":"' + digest.encode() + b'"}'
+    for j in range(k + 1, len(out)):
+        rec = json.loads(out[j])
+        rec["prev"] = digest
+        out[j] = encode_record(rec)
+        digest = out[j][-66:-2].decode()
+    return out
+
+
+def honest_encoding(lines: list[bytes], kind: str) -> bytes:
+    """A correct log re-encoded as the format allows (HONEST_ENCODINGS)."""
+    if kind == "u2028":
+        recs = records(lines)
+        recs[-1]["reason"] = recs[-1]["reason"] + "\u2028(line separator inside a string)"
+        lines = as_lines(reseal(recs))
+    data = b"".join(line + (b"\r\n" if kind == "crlf" else b"\n") for line in lines)
+    return b"\xef\xbb\xbf" + data if kind == "bom" else data
+
+
+def outcome(log: list[dict] | bytes) -> str:
+    """What ``rawsafe verify`` would make of a log (its records, or a file's bytes): "accepted" (certified
+    or conditional), "rejected" (violated or uncertified: exit 1) or "malformed" (exit 2)."""
     try:
-        v = verify_episode(json.loads(json.dumps(records)))
+        lines = split_lines(log) if isinstance(log, bytes) else as_lines(log)
+        v = verify_episode(lines)
     except InvalidArgument:
         return "malformed"
-    except (TypeError, ValueError, KeyError, IndexError):
+    except Exception:  # noqa: BLE001 - anything else is a crash, which the campaign counts
         return "crashed"
     return "accepted" if v.verdict in ("certified", "conditional") else "rejected"
 

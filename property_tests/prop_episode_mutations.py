@@ -17,7 +17,7 @@ except ImportError:
 
 
 @functools.cache
-def logs() -> dict[str, list[dict]]:
+def logs() -> dict[str, list[dict]]:  # records (em.records), as read back from the lines
     """Short real logs: sound and paper mode on the default world (two starts each, for splicing), and a
     sound episode that stops (its last step not executed)."""
     from rawsafe import Pose
@@ -29,19 +29,19 @@ def logs() -> dict[str, list[dict]]:
     out = {}
     for mode, policy in (("sound", "memory"), ("paper", "paper")):
         for tag, start in (("a", sc.start), ("b", Pose(sc.start.x + 1.0, sc.start.y + 2.0, 0.3))):
-            recs: list[dict] = []
+            lines: list[bytes] = []
             cfg = PlannerConfig.from_scenario(sc, mode, policy)
-            run_episode(sc.world, start, sc.goal, type(cfg)(**{**cfg.__dict__, "max_steps": 5}), log=recs.append)
-            out[f"{mode}-{tag}"] = recs
+            run_episode(sc.world, start, sc.goal, type(cfg)(**{**cfg.__dict__, "max_steps": 5}), log=lines.append)
+            out[f"{mode}-{tag}"] = em.records(lines)
     h, t = 1.3, 0.2           # a closed 2.6 m box: the paper's agent finds no certified motion after two
     walls = ([[5 - h - t, 5 - h - t], [5 + h + t, 5 - h - t], [5 + h + t, 5 - h], [5 - h - t, 5 - h]],
              [[5 - h - t, 5 + h], [5 + h + t, 5 + h], [5 + h + t, 5 + h + t], [5 - h - t, 5 + h + t]],
              [[5 - h - t, 5 - h], [5 - h, 5 - h], [5 - h, 5 + h], [5 - h - t, 5 + h]],
              [[5 + h, 5 - h], [5 + h + t, 5 - h], [5 + h + t, 5 + h], [5 + h, 5 + h]])
-    recs = []
+    lines = []
     run_episode(World((0, 0, 10, 10), tuple(Polygon(v) for v in walls)), Pose(5, 5, 0.3), [9, 9],
-                PlannerConfig(max_steps=12, policy="paper", initial_free_radius=h - 0.05), log=recs.append)
-    out["sound-stops"] = recs
+                PlannerConfig(max_steps=12, policy="paper", initial_free_radius=h - 0.05), log=lines.append)
+    out["sound-stops"] = em.records(lines)
     return out
 
 
@@ -71,3 +71,16 @@ def test_no_raw_mutation_verifies(case):
 @given(_cases(em.HARMFUL))
 def test_no_resealed_harmful_mutation_verifies(case):
     assert em.outcome(em.reseal(_mutated(*case))) in ("rejected", "malformed"), case
+
+
+@given(st.sampled_from(["sound-a", "paper-a", "sound-stops"]), st.sampled_from(em.BYTE_KINDS), st.integers(0, 10**6))
+def test_every_byte_level_attack_is_malformed(name, kind, pick):
+    data = em.byte_mutation(em.as_lines(logs()[name]), kind, pick)
+    assume(data is not None)
+    assert em.outcome(data) == "malformed", (name, kind, pick)
+
+
+def test_honest_encodings_still_verify():
+    for name in ("sound-a", "paper-a"):
+        for kind in em.HONEST_ENCODINGS:
+            assert em.outcome(em.honest_encoding(em.as_lines(logs()[name]), kind)) == "accepted", (name, kind)

@@ -1,13 +1,13 @@
 """Episode logs: the chain, the mode's argument, what rawsafe verify prints and exits with."""
 
 import copy
-import json
 
 import pytest
 
-from property_tests.episode_mutations import reseal as _reseal
+from property_tests.episode_mutations import as_lines, records
+from property_tests.episode_mutations import reseal as _reseal_records
 from rawsafe.cli import main
-from rawsafe.core.episode import verify_episode
+from rawsafe.core.episode import verify_episode as _verify
 from rawsafe.errors import InvalidArgument
 from rawsafe.io import default_scenario_path, load_scenario
 from rawsafe.planning import PlannerConfig, run_episode
@@ -16,9 +16,21 @@ from rawsafe.planning import PlannerConfig, run_episode
 def _log(mode, policy, steps=6):
     sc = load_scenario(default_scenario_path())
     cfg = PlannerConfig.from_scenario(sc, mode, policy)
-    records = []
-    run_episode(sc.world, sc.start, sc.goal, type(cfg)(**{**cfg.__dict__, "max_steps": steps}), log=records.append)
-    return json.loads(json.dumps(records))       # as read back from the file
+    lines = []
+    run_episode(sc.world, sc.start, sc.goal, type(cfg)(**{**cfg.__dict__, "max_steps": steps}), log=lines.append)
+    return records(lines)       # as read back from the file
+
+
+def verify_episode(recs):
+    return _verify(as_lines(recs))
+
+
+def _reseal(recs):
+    return _reseal_records(recs)
+
+
+def _file(recs):
+    return b"".join(line + b"\n" for line in as_lines(recs))
 
 
 @pytest.fixture(scope="module")
@@ -98,17 +110,137 @@ def test_malformed_logs_name_the_record_and_field(sound):
 
 def test_verify_prints_one_verdict_per_episode_and_exits_by_it(tmp_path, sound, paper, capsys):
     both = tmp_path / "two.jsonl"
-    both.write_text("".join(json.dumps(r) + "\n" for r in sound + paper))
+    both.write_bytes(_file(sound) + _file(paper))
     assert main(["verify", str(both)]) == 0
     out = capsys.readouterr().out
     assert "episode 0: CERTIFIED" in out and "episode 1: CONDITIONAL" in out
     assert main(["verify", str(both), "--require", "sound"]) == 1
     edited = tmp_path / "edited.jsonl"
-    records = copy.deepcopy(sound)
-    records[2]["pose"][1] += 0.5
-    edited.write_text("".join(json.dumps(r) + "\n" for r in records))
+    recs = copy.deepcopy(sound)
+    recs[2]["pose"][1] += 0.5
+    edited.write_bytes(_file(recs))
     assert main(["verify", str(edited)]) == 1
     assert "VIOLATED" in capsys.readouterr().out
     cut = tmp_path / "cut.jsonl"
-    cut.write_text("".join(json.dumps(r) + "\n" for r in sound[:-1]))
+    cut.write_bytes(_file(sound[:-1]))
     assert main(["verify", str(cut)]) == 2
+
+
+# ----------------------------------------------------------------------------- trust, round three
+def test_a_later_scan_blanked_over_an_earlier_return_is_a_contradiction(sound):
+    """An earlier scan recorded an obstacle that a later scan, rewritten to "nothing within range", shows free."""
+    from property_tests.episode_mutations import mutate
+
+    bad = mutate(sound, sound, "blank_later_scan", 0, 0.0)
+    assert bad is not None
+    v = verify_episode(_reseal(bad))
+    assert v.verdict == "violated" and any("contradictory evidence" in p or "motion_in_known_free" in p
+                                           for p in v.problems)
+
+
+def test_a_start_region_grown_over_recorded_returns_is_a_contradiction(sound):
+    import math
+
+    angles, region = sound[0]["sensor"]["ray_angles"], sound[0]["assumptions"]["start_region"]
+    hits = [(x + r * math.cos(t + a), y + r * math.sin(t + a)) for s in sound[1:-1]
+            for (x, y, t) in [s["pose"]] for a, r in zip(angles, s["ranges"], strict=True) if r]
+    bad = copy.deepcopy(sound)
+    bad[0]["assumptions"]["start_region"]["radius"] = min(math.dist(h, region["centre"]) for h in hits) + 0.5
+    v = verify_episode(_reseal(bad))
+    assert v.verdict == "violated" and any("inside the stated start region" in p for p in v.problems), v.problems
+
+
+def test_the_final_status_is_checked_against_the_goal(sound):
+    bad = copy.deepcopy(sound)
+    assert bad[-1]["status"] == "step-limit"
+    bad[-1]["status"] = "reached"                                   # 6 steps in: far from the goal
+    v = verify_episode(_reseal(bad))
+    assert v.verdict == "violated" and "from the goal" in v.problems[0]
+    bad[-1]["status"] = "collided"
+    assert "contradicts" in verify_episode(_reseal(bad)).problems[0]
+    bad[-1]["status"] = "teleported"
+    with pytest.raises(InvalidArgument, match=r"record 7\.status"):
+        verify_episode(_reseal(bad))
+
+
+def test_a_heading_written_plus_two_pi_still_joins(sound):
+    import math
+
+    ok = copy.deepcopy(sound)
+    ok[2]["pose"][2] += 2 * math.pi
+    ok[2]["motions"][0]["start"][2] += 2 * math.pi
+    assert verify_episode(_reseal(ok)).verdict == "certified"
+    bad = copy.deepcopy(sound)
+    bad[2]["pose"][2] += 1e-9                                        # a real turn, however small
+    assert verify_episode(_reseal(bad)).verdict == "violated"
+
+
+def test_the_verdict_states_every_claim_exactly(sound, tmp_path, capsys):
+    v = verify_episode(sound)
+    claims = dict(v.claims)
+    assert claims["footprint (m, body frame)"] == repr(sound[0]["footprint"])
+    assert claims["start pose (x m, y m, theta rad)"] == repr(tuple(sound[0]["start"]))
+    assert repr(sound[0]["sensor"]["max_range"]) in claims["sensor"] and "241 rays" in claims["sensor"]
+    assert repr(sound[0]["known_free_grid"]["cell"]) in claims["known-free grid"]
+    assert claims["policy"] == "'memory'" and claims["mode"] == "sound" and claims["steps"] == "6 (6 executed)"
+    assert len(v.header_digest) == 64
+    path = tmp_path / "log.jsonl"
+    path.write_bytes(_file(sound))
+    assert main(["verify", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert f"header sha256: {v.header_digest}" in out and "signature: unsigned" in out and "0.05 m wide" in out
+
+
+def _exit(tmp_path, data: bytes, *extra) -> int:
+    path = tmp_path / "log.jsonl"
+    path.write_bytes(data)
+    return main(["verify", str(path), *extra])
+
+
+def test_records_without_their_header_are_never_certificates(tmp_path, paper, sound, capsys):
+    body = _file(paper).split(b"\n", 1)[1]
+    body = body.rsplit(b"\n", 2)[0] + b"\n"                         # header and final record deleted
+    assert _exit(tmp_path, body, "--require", "sound") == 2
+    assert "header" in capsys.readouterr().err
+    assert _exit(tmp_path, b'{"record":"note","verdict":"certified"}\n' + _file(sound)) == 2    # junk first
+    certs = [c for r in paper[1:-1] for c in r["certificates"]]
+    import json
+
+    assert _exit(tmp_path, json.dumps(certs).encode()) == 0          # a certificate list is one ...
+    assert _exit(tmp_path, json.dumps(certs).encode(), "--require", "sound") == 1    # ... that never is sound
+
+
+def test_duplicate_keys_unicode_digits_and_nan_are_malformed(tmp_path, sound):
+    data = _file(sound)
+    assert _exit(tmp_path, data.replace(b'"motions":', b'"motions":[],"motions":', 1)) == 2
+    assert _exit(tmp_path, data.replace(b'"status":', b'"status":"collided","status":', 1)) == 2
+    line = data.split(b"\n")[3]
+    at = line.rfind(b'"pose":[') + 8
+    arabic = line[:at] + '"\u0663"'.encode() + line[line.index(b",", at):]
+    assert _exit(tmp_path, data.replace(line, arabic)) == 2
+    assert _exit(tmp_path, data.replace(b'"goal_tolerance":0.5', b'"goal_tolerance":NaN')) == 2
+
+
+def test_a_wrong_record_kind_and_greedy_grids_exit_2_quickly(tmp_path, sound, capsys):
+    assert _exit(tmp_path, _file(sound).replace(b'"record":"header"', b'"record":"Header"', 1)) == 2
+    for cell in (1e-5, 0.002):
+        bad = copy.deepcopy(sound)
+        bad[0]["known_free_grid"]["cell"] = cell
+        assert _exit(tmp_path, _file(_reseal(bad))) == 2
+        assert "known_free_grid" in capsys.readouterr().err
+
+
+def test_honest_encodings_are_accepted(tmp_path, sound):
+    data = _file(sound)
+    assert _exit(tmp_path, b"\xef\xbb\xbf" + data) == 0
+    assert _exit(tmp_path, data.replace(b"\n", b"\r\n")) == 0
+    recs = copy.deepcopy(sound)
+    recs[-1]["reason"] += "\u2028 and \u2029 inside a string"
+    assert _exit(tmp_path, _file(_reseal(recs))) == 0
+
+
+def test_a_version_1_log_is_refused_by_name(sound):
+    old = copy.deepcopy(sound)
+    old[0]["version"] = 1
+    with pytest.raises(InvalidArgument, match=r"record 0\.version.*version 1"):
+        verify_episode(_reseal(old))

@@ -1,12 +1,21 @@
-"""Episode logs: the records of one episode as a hash-linked chain, verified as a whole.
+"""Episode logs: the records of one episode as a hash-linked (and optionally signed) chain of byte lines,
+verified as a whole.
 
-Format ``rawsafe-episode``, version 1: JSON lines, one record each; lengths in metres, angles in
-radians, times in seconds.  Every record has ``record`` (its kind), ``index`` (0, 1, 2, ...), ``prev``
-(the previous record's ``hash``; null in the header) and ``hash``, the SHA-256 of its canonical form
-without ``hash`` (:func:`canonical`).
+**Byte format** ``rawsafe-episode``, version 2.  A log is UTF-8 text (a leading byte-order mark is allowed
+and ignored), one record per line, lines ended by ``\n`` (a ``\r`` before it is ignored; a raw U+2028 inside
+a string is text, not a line break).  Each line is the record's canonical JSON text
+(:mod:`rawsafe.core.strict_json`: sorted keys, no white space, every double as its exact decimal) followed by
+its hash: ``{...,"hash":"<64 hex digits>"}``, where the hash is the SHA-256 of the line's own bytes with the
+``,"hash":"…"`` member removed -- the bytes, not a re-encoding of what a parser made of them.  A line that
+is not canonical (other white space or key order, a duplicate key, a number that is not exactly a double,
+NaN) is malformed.  Lengths in metres, angles in radians, times in seconds.
 
-* **header**: ``format``, ``version``, ``mode`` ("sound" | "paper" | "awgs"), ``policy`` (a name),
-  ``units``, ``footprint`` [[x, y], ...], ``start`` [x, y, theta], ``goal`` [x, y]; in sound mode also
+Every record has ``record`` (its kind), ``index`` (0, 1, 2, ...), ``prev`` (the previous record's hash;
+null in the header) and ``hash``.
+
+* **header** (line 1 of an episode): ``format``, ``version``, ``mode`` ("sound" | "paper" | "awgs"),
+  ``policy`` (a name), ``units``, ``footprint`` [[x, y], ...], ``start`` [x, y, theta], ``goal`` [x, y],
+  ``goal_tolerance`` (m), ``signing_key`` (the key id of a signed log, else null); in sound mode also
   ``assumptions`` {``start_region`` {``centre`` [x, y], ``radius``}, ``sensor`` {``min_corner_angle``,
   ``min_width``}}, ``sensor`` {``ray_angles`` [...], ``max_range``, ``full_circle``} and
   ``known_free_grid`` {``extent`` [x0, y0, x1, y1], ``cell``}.
@@ -16,63 +25,129 @@ without ``hash`` (:func:`canonical`).
   for a ray that showed nothing, all 0 for a scan the planner refused), ``certificates`` (paper mode:
   the step, transition and motion certificates of rawsafe.core.certificate) and ``info`` (anything:
   recorded, never verified).
-* **final**: ``pose`` (after the last executed motion), ``status``, ``reason`` and ``info`` (recorded).
+* **final**: ``pose`` (after the last executed motion), ``status`` (one of :data:`STATUSES`), ``reason``
+  and ``info`` (recorded).
+* **signature** (signed logs): ``key_id`` and ``signature``, the hex Ed25519 signature of
+  :data:`SIGNATURE_CONTEXT` followed by ``prev`` (the hash of the record before it, which chains every
+  record before).  A signed log has one after the final record and may have checkpoints after steps.
+  The signature itself is checked outside the trusted core (``rawsafe.signing``, the ``sign`` extra),
+  through the ``signature_check`` callback of :func:`verify_episode`.
 
-:func:`verify_episode` decides, from the records alone:
+:func:`verify_episode` decides, from the lines alone:
 
-1. the chain: header first, final last, steps between, indices consecutive, every ``prev`` the previous
-   record's hash and every ``hash`` the record's own;
-2. continuity: each step starts where the robot is, each executed motion exactly where the one before
-   it ended (positions exactly, headings modulo 2 pi), the final pose where the last one ended;
-3. the mode's argument.  **sound**: the known-free map is rebuilt from the stated start region and every
+1. the chain: header first, final last (then its signature, if signed), steps between, indices
+   consecutive, every ``prev`` the previous record's hash and every ``hash`` the hash of its line's bytes;
+2. continuity: each step starts where the robot is, each executed motion where the one before it ended
+   (positions exactly, headings modulo 2 pi within :func:`heading_tolerance`), the final pose where the
+   last one ended;
+3. the outcome: a final status "reached" needs the final pose within ``goal_tolerance`` of the goal; a
+   final status "collided" contradicts any argument the log makes (sound or paper);
+4. the mode's argument.  **sound**: the known-free map is rebuilt from the stated start region and every
    recorded scan, in order, by the trusted :class:`~rawsafe.core.known_free.KnownFree` (which refuses
    rays farther apart than the sensor assumption's width), and every executed motion's swept body must
-   lie in it (``motion_in_known_free``) -- certified under the stated assumptions.  **paper**: every
-   executed step has a valid step certificate at its pose, a valid motion certificate of exactly its
-   motions in the same ellipse and, after the first, a valid transition certificate from the ellipse
-   recorded in the previous executed step -- conditional on H1 (every obstacle inside each ellipse was
-   sensed).  **awgs**: nothing to certify.
+   lie in it (``motion_in_known_free``); and the evidence must not contradict itself: no recorded return
+   (a range in (0, max_range]) may lie inside the stated start region or in a cell any scan showed free
+   (by more than HIT_TOLERANCE_M) -- certified under the stated assumptions.  **paper**: every executed
+   step has a valid step certificate at its pose, a valid motion certificate of exactly its motions in
+   the same ellipse and, after the first, a valid transition certificate from the ellipse recorded in the
+   previous executed step -- conditional on H1 (every obstacle inside each ellipse was sensed).
+   **awgs**: nothing to certify.
 
-A step that was not executed is not a violation, whatever its certificates say.  numpy and the
-standard library only.
+A step that was not executed is not a violation, whatever its certificates say.  The header may not ask
+for more than MAX_GRID_CELLS cells, MAX_SCAN_BOX_CELLS cells in one scan's box or MAX_RAYS rays (about
+0.6 GiB of working memory at most); a larger one is malformed.  numpy and the standard library only.
 """
 
 from __future__ import annotations
 
 import hashlib
-import json
 import math
-from collections.abc import Sequence
+import re
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
 from ..errors import InvalidArgument
+from . import strict_json
 from .certificate import verify_certificate
 from .footprint import Footprint, Pose
 from .known_free import KnownFree, SensorAssumption
+from .motion_check import POSE_ROUNDING_M
 from .schema import array, ellipse_field, json_object, motion_field, number, one_of, pose_field, show, typed
 
 FORMAT = "rawsafe-episode"
-VERSION = 1
+VERSION = 2
 MODES = ("sound", "paper", "awgs")
+KINDS = ("header", "step", "final", "signature")
+STATUSES = ("reached", "stopped-safe", "step-limit", "oscillation", "collided")
 UNITS = {"length": "m", "angle": "rad", "time": "s"}
+#: the bytes a signature record signs come after this
+SIGNATURE_CONTEXT = b"rawsafe-episode-v2 chain head "
 #: problems reported per episode before the rest are counted only
 MAX_PROBLEMS = 20
+#: a recorded return this far (m) inside the start region or a known cell is a contradiction: an honest
+#: return lies on an obstacle, and cells are known only MARGIN_M (1e-6 m) inside space shown free, so honest
+#: returns stay MARGIN_M away from known cells (their float rounding is ~1e-11 m)
+HIT_TOLERANCE_M = 1e-7
+#: what a header may ask the verifier to build (memory: a bool per cell, ~300 bytes per box cell)
+MAX_GRID_CELLS = 2 ** 26
+MAX_SCAN_BOX_CELLS = 2 ** 21
+MAX_RAYS = 2 ** 16
+#: a heading matches another modulo 2 pi within this (rad) at most; see heading_tolerance
+HEADING_TOL_RAD = 1e-12
 _LINK = {"record", "index", "prev", "hash"}
+_HASH_SUFFIX = re.compile(rb',"hash":"([0-9a-f]{64})"\}$')
+
+SignatureCheck = Callable[[bytes, bytes], bool]
 
 
-def canonical(record: dict) -> bytes:
-    """The canonical form of a record: JSON with sorted keys, no spaces, ASCII, without its ``hash`` field;
-    floats as Python writes them (the shortest decimal that reads back as the same double)."""
-    body = {k: v for k, v in record.items() if k != "hash"}
-    return json.dumps(body, sort_keys=True, separators=(",", ":"), ensure_ascii=True, allow_nan=False).encode()
+def encode_record(record: dict) -> bytes:
+    """One record's line (without its ``\n``): the canonical text of ``record`` without ``hash``, then the
+    SHA-256 of those bytes as its last member."""
+    body = strict_json.encode({k: v for k, v in record.items() if k != "hash"}).encode("utf-8")
+    return body[:-1] + b',"hash":"' + hashlib.sha256(body).hexdigest().encode() + b'"}'
 
 
-def record_hash(record: dict) -> str:
-    """SHA-256 (hex) of the record's canonical form."""
-    return hashlib.sha256(canonical(record)).hexdigest()
+def split_lines(data: bytes) -> list[bytes]:
+    """The lines of a log file's bytes: a leading UTF-8 byte-order mark dropped, split at ``\n`` only (a
+    ``\r`` before it dropped), the empty piece after a final ``\n`` dropped."""
+    lines = data.removeprefix(b"\xef\xbb\xbf").split(b"\n")
+    if lines and lines[-1] == b"":
+        lines.pop()
+    return [ln.removesuffix(b"\r") for ln in lines]
+
+
+def decode_line(line: bytes | str, where: str) -> tuple[dict, str]:
+    """A line's record (``hash`` included, as recorded) and the SHA-256 of its bytes without the ``hash``
+    member.  InvalidArgument (naming ``where``) for a line that is not one canonical record text."""
+    raw = line.encode("utf-8") if isinstance(line, str) else bytes(line)
+    if not raw.strip():
+        raise InvalidArgument(where, "is blank (one record per line, nothing between them)")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InvalidArgument(where, f"is not UTF-8 (byte {exc.start}: {raw[exc.start:exc.start + 1]!r})") from None
+    record = strict_json.decode(text, where)
+    if not isinstance(record, dict):
+        raise InvalidArgument(where, f"must be a JSON object (a record), got {show(record)}")
+    m = _HASH_SUFFIX.search(raw)
+    if m is None:
+        raise InvalidArgument(f"{where}.hash", 'must be the last member, written ,"hash":"<64 lowercase hex digits>"}')
+    body = raw[:m.start()] + b"}"
+    canon = strict_json.encode({k: v for k, v in record.items() if k != "hash"}).encode("utf-8")
+    if body != canon:
+        at = next((i for i, (a, b) in enumerate(zip(body, canon, strict=False)) if a != b), min(len(body), len(canon)))
+        raise InvalidArgument(where, f"is not in canonical form (it differs from the canonical text at byte {at}: "
+                                     "sorted keys, no white space, numbers as exact decimals)")
+    return record, hashlib.sha256(body).hexdigest()
+
+
+def heading_tolerance(footprint: Footprint) -> float:
+    """How far (rad) two headings may differ modulo 2 pi and still count as one: the rotation moves no
+    vertex more than POSE_ROUNDING_M (the pose rounding every verdict already allows), and never more than
+    HEADING_TOL_RAD -- enough for a heading written as theta + 2 pi (a few ulps of 2 pi)."""
+    return min(HEADING_TOL_RAD, POSE_ROUNDING_M / footprint.circumradius)
 
 
 @dataclass(frozen=True)
@@ -81,7 +156,11 @@ class EpisodeVerdict:
 
     ``verdict``: "certified" (sound argument, under ``assumptions``), "conditional" (paper argument: holds
     only if H1 does), "uncertified" (AWGS: nothing to certify) or "violated" (``problems`` name the record
-    and the check).  ``steps`` counts the step records, ``executed`` the executed ones.
+    and the check).  ``steps`` counts the step records, ``executed`` the executed ones.  ``claims`` are
+    what the argument rests on, each value written exactly (floats as their shortest round-trip decimal);
+    ``header_digest`` is the header line's hash, so two verdicts can be compared.  ``signed_by``: the
+    header's key id (None: unsigned); ``signatures_checked``: whether every signature was checked against
+    a key with that id.
     """
 
     verdict: str
@@ -90,6 +169,10 @@ class EpisodeVerdict:
     steps: int
     executed: int
     problems: tuple[str, ...]
+    claims: tuple[tuple[str, str], ...] = ()
+    header_digest: str = ""
+    signed_by: str | None = None
+    signatures_checked: bool = False
 
     @property
     def ok(self) -> bool:
@@ -99,36 +182,74 @@ class EpisodeVerdict:
         head = f"{self.verdict.upper()} ({self.mode} mode, {self.steps} steps, {self.executed} executed)"
         if self.problems:
             return head + "\n" + "\n".join(f"  {p}" for p in self.problems)
-        return head + "".join(f"\n  assumes: {a}" for a in self.assumptions)
+        sig = ("unsigned" if self.signed_by is None else f"signed by key {self.signed_by}, " +
+               ("every signature checked" if self.signatures_checked else "signatures NOT checked (give --key)"))
+        lines = [f"  assumes: {a}" for a in self.assumptions]
+        lines += [f"  {name}: {value}" for name, value in self.claims]
+        lines += [f"  header sha256: {self.header_digest}", f"  signature: {sig}"]
+        return head + "\n" + "\n".join(lines)
 
 
-def verify_episode(records: Sequence[Any]) -> EpisodeVerdict:
-    """Verify one episode log (its records in file order) as a whole; see the module docstring.
+def verify_log(data: bytes, *, signature_check: SignatureCheck | None = None, key_id: str | None = None
+               ) -> list[EpisodeVerdict]:
+    """Every episode of a log file's bytes (each starts at a header), verified as a whole.  The first line
+    must be a header: a file of records without one is malformed, never a list of certificates."""
+    lines = split_lines(data)
+    if not lines:
+        raise InvalidArgument("line 1", "the log is empty")
+    decoded = [decode_line(line, f"line {n}") for n, line in enumerate(lines, 1)]
+    starts = [n for n, (r, _) in enumerate(decoded) if r.get("record") == "header"]
+    if not starts or starts[0] != 0:
+        raise InvalidArgument("line 1", f"must be the header of a {FORMAT} log (record \"header\"), got "
+                                        f"{show(decoded[0][0].get('record'))}: records without their header "
+                                        "certify nothing")
+    out = []
+    for n, (a, b) in enumerate(zip(starts, starts[1:] + [len(lines)], strict=True)):
+        try:
+            out.append(_verify(decoded[a:b], signature_check, key_id))
+        except InvalidArgument as exc:
+            raise InvalidArgument(f"episode {n} (line {a + 1} on): {exc.field}", str(exc).split(": ", 1)[-1]
+                                  ) from None
+    return out
+
+
+def verify_episode(lines: Sequence[bytes | str], *, signature_check: SignatureCheck | None = None,
+                   key_id: str | None = None) -> EpisodeVerdict:
+    """Verify one episode log (its lines in file order, as :class:`rawsafe.EpisodeLog` hands them to its sink)
+    as a whole; see the module docstring.
+
+    ``signature_check(message, signature) -> bool`` checks one Ed25519 signature with the public key whose
+    id is ``key_id`` (:func:`rawsafe.signing.signature_check` makes both); given, the log must be signed by
+    that key and every signature must pass.
 
     Raises
     ------
     InvalidArgument
-        A record is malformed (not the schema); the message names the record and the field.
+        A line is malformed (not the byte format or not the schema); the message names the record and the
+        field.
     """
-    if not isinstance(records, (list, tuple)) or len(records) < 2:
+    if not isinstance(lines, (list, tuple)) or len(lines) < 2:
         raise InvalidArgument("episode", "must be a header, steps and a final record")
+    return _verify([decode_line(line, f"record {k}") for k, line in enumerate(lines)], signature_check, key_id)
+
+
+def _verify(decoded: list[tuple[dict, str]], signature_check: SignatureCheck | None, key_id: str | None
+            ) -> EpisodeVerdict:
+    records, own = [r for r, _ in decoded], [h for _, h in decoded]
+    if len(records) < 2:
+        raise InvalidArgument("episode", "must be a header, steps and a final record")
+    for k, r in enumerate(records):
+        one_of(r.get("record"), f"record {k}.record", KINDS)
     header = _header(records[0])
-    mode = header["mode"]
-    fp = header["footprint"]
-    steps = [_step(r, f"record {k}", mode, header) for k, r in enumerate(records[1:-1], start=1)]
-    final = _final(records[-1], f"record {len(records) - 1}")
-    problems = _chain_problems(records)
-    here = header["start"]
-    for k, s in enumerate(steps, start=1):
-        if not _same_pose(s["pose"], here):
-            problems.append(f"record {k}: the step starts at {_tuple(s['pose'])}, the robot is at {_tuple(here)}")
-        for i, m in enumerate(s["motions"]):
-            if not _same_pose(m.start, here):
-                problems.append(f"record {k}: motion {i} starts at {_tuple(m.start)}, the robot is at {_tuple(here)}")
-            here = m.end
-    if not _same_pose(final["pose"], here):
-        problems.append(f"record {len(records) - 1}: the final pose {_tuple(final['pose'])} is not where the last "
-                        f"motion ended, {_tuple(here)}")
+    mode, fp, signer = header["mode"], header["footprint"], header["signing_key"]
+    body, signatures = _split_signatures(records, signer)
+    steps = [_step(r, f"record {k}", mode, header) for k, r in enumerate(body[1:-1], start=1)]
+    last = len(body) - 1
+    final = _final(body[-1], f"record {last}")
+    problems = _chain_problems(records, own)
+    problems += _signature_problems(signatures, signer, signature_check, key_id)
+    problems += _continuity_problems(header, steps, final, last)
+    problems += _outcome_problems(header, final, last)
     assumptions: tuple[str, ...] = ()
     if not problems:        # a broken chain certifies nothing: the argument is replayed only on a whole one
         argument, assumptions = _argument(mode, header, steps, fp)
@@ -140,55 +261,90 @@ def verify_episode(records: Sequence[Any]) -> EpisodeVerdict:
         verdict = {"sound": "certified", "paper": "conditional", "awgs": "uncertified"}[mode]
     if len(problems) > MAX_PROBLEMS:
         problems = problems[:MAX_PROBLEMS] + [f"... and {len(problems) - MAX_PROBLEMS} more"]
-    return EpisodeVerdict(verdict, mode, assumptions, len(steps), executed, tuple(problems))
+    return EpisodeVerdict(verdict, mode, assumptions, len(steps), executed, tuple(problems),
+                          _claims(header, len(steps), executed), own[0], signer,
+                          signature_check is not None and signer is not None and not problems)
 
 
 # ----------------------------------------------------------------------------- records
-def _header(r: Any) -> dict:
-    base = _LINK | {"format", "version", "mode", "policy", "units", "footprint", "start", "goal"}
+def _header(r: dict) -> dict:
+    base = _LINK | {"format", "version", "mode", "policy", "units", "footprint", "start", "goal", "goal_tolerance",
+                    "signing_key"}
     sound = {"assumptions", "sensor", "known_free_grid"}
-    if not isinstance(r, dict) or r.get("format") != FORMAT:
+    if r.get("record") != "header" or r.get("format") != FORMAT:
         raise InvalidArgument("record 0", f"must be a {FORMAT} header, got {show(r)}")
+    if r.get("version") != VERSION:
+        raise InvalidArgument("record 0.version", f"must be {VERSION}, got {show(r.get('version'))} (version 1 logs "
+                                                  "hashed a re-encoding of their parsed values and are not verified "
+                                                  "any more: record the episode again)")
     mode = one_of(r.get("mode"), "record 0.mode", MODES)
     d = json_object(r, "record 0", base | (sound if mode == "sound" else set()))
-    one_of(d["record"], "record 0.record", ("header",))
-    if typed(d["version"], "record 0.version", int) != VERSION:
-        raise InvalidArgument("record 0.version", f"must be {VERSION}, got {show(d['version'])}")
     if d["units"] != UNITS:
         raise InvalidArgument("record 0.units", f"must be {UNITS}, got {show(d['units'])}")
     typed(d["policy"], "record 0.policy", str)
+    signer = d["signing_key"]
+    if signer is not None and not (isinstance(signer, str) and re.fullmatch(r"[0-9a-f]{16}", signer)):
+        raise InvalidArgument("record 0.signing_key", f"must be null or a 16-hex-digit key id, got {show(signer)}")
     try:
         fp = Footprint(array(d["footprint"], "record 0.footprint", (None, 2)))
     except InvalidArgument as exc:
         raise InvalidArgument("record 0.footprint", str(exc).split(": ", 1)[-1]) from None
-    out = {"mode": mode, "footprint": fp, "start": pose_field(d["start"], "record 0.start"),
-           "goal": array(d["goal"], "record 0.goal", (2,))}
+    tol = number(d["goal_tolerance"], "record 0.goal_tolerance")
+    if not tol > 0:
+        raise InvalidArgument("record 0.goal_tolerance", f"must be > 0 m, got {tol!r}")
+    out = {"mode": mode, "policy": d["policy"], "footprint": fp, "start": pose_field(d["start"], "record 0.start"),
+           "goal": array(d["goal"], "record 0.goal", (2,)), "goal_tolerance": tol, "signing_key": signer}
     if mode == "sound":
-        a = json_object(d["assumptions"], "record 0.assumptions", {"start_region", "sensor"})
-        reg = json_object(a["start_region"], "record 0.assumptions.start_region", {"centre", "radius"})
-        sen = json_object(a["sensor"], "record 0.assumptions.sensor", {"min_corner_angle", "min_width"})
-        radius = number(reg["radius"], "record 0.assumptions.start_region.radius")
-        alpha = number(sen["min_corner_angle"], "record 0.assumptions.sensor.min_corner_angle")
-        width = number(sen["min_width"], "record 0.assumptions.sensor.min_width")
-        if not (radius >= 0 and 0 < alpha < math.pi and width > 0):
-            raise InvalidArgument("record 0.assumptions", "need radius >= 0, 0 < min_corner_angle < pi, min_width > 0")
-        s = json_object(d["sensor"], "record 0.sensor", {"ray_angles", "max_range", "full_circle"})
-        g = json_object(d["known_free_grid"], "record 0.known_free_grid", {"extent", "cell"})
-        out["assumptions"] = {"start_region": {"centre": array(reg["centre"], "record 0.assumptions.start_region"
-                                                                              ".centre", (2,)), "radius": radius},
-                              "sensor": SensorAssumption(alpha, width)}
-        out["sensor"] = {"ray_angles": array(s["ray_angles"], "record 0.sensor.ray_angles", (None,)),
-                         "max_range": number(s["max_range"], "record 0.sensor.max_range"),
-                         "full_circle": typed(s["full_circle"], "record 0.sensor.full_circle", bool)}
-        out["grid"] = {"extent": array(g["extent"], "record 0.known_free_grid.extent", (4,)),
-                       "cell": number(g["cell"], "record 0.known_free_grid.cell")}
+        out.update(_sound_header(d))
     return out
 
 
-def _step(r: Any, field: str, mode: str, header: dict) -> dict:
+def _sound_header(d: dict) -> dict:
+    a = json_object(d["assumptions"], "record 0.assumptions", {"start_region", "sensor"})
+    reg = json_object(a["start_region"], "record 0.assumptions.start_region", {"centre", "radius"})
+    sen = json_object(a["sensor"], "record 0.assumptions.sensor", {"min_corner_angle", "min_width"})
+    radius = number(reg["radius"], "record 0.assumptions.start_region.radius")
+    alpha = number(sen["min_corner_angle"], "record 0.assumptions.sensor.min_corner_angle")
+    width = number(sen["min_width"], "record 0.assumptions.sensor.min_width")
+    if not (radius >= 0 and 0 < alpha < math.pi and width > 0):
+        raise InvalidArgument("record 0.assumptions", "need radius >= 0, 0 < min_corner_angle < pi, min_width > 0")
+    s = json_object(d["sensor"], "record 0.sensor", {"ray_angles", "max_range", "full_circle"})
+    g = json_object(d["known_free_grid"], "record 0.known_free_grid", {"extent", "cell"})
+    angles = array(s["ray_angles"], "record 0.sensor.ray_angles", (None,))
+    if not 2 <= len(angles) <= MAX_RAYS:
+        raise InvalidArgument("record 0.sensor.ray_angles", f"must have 2..{MAX_RAYS} rays, got {len(angles)}")
+    max_range = number(s["max_range"], "record 0.sensor.max_range")
+    extent = array(g["extent"], "record 0.known_free_grid.extent", (4,))
+    cell = number(g["cell"], "record 0.known_free_grid.cell")
+    if not (max_range > 0 and cell > 0 and extent[2] > extent[0] and extent[3] > extent[1]):
+        raise InvalidArgument("record 0", "needs sensor.max_range > 0, known_free_grid.cell > 0 and an extent "
+                                          "(x0, y0, x1, y1) with x0 < x1, y0 < y1")
+    with np.errstate(all="ignore"):
+        cells = float((np.ceil((extent[2] - extent[0]) / cell) + 1) * (np.ceil((extent[3] - extent[1]) / cell) + 1))
+    if not cells <= MAX_GRID_CELLS:
+        raise InvalidArgument("record 0.known_free_grid", f"asks for {cells:.3g} cells, more than the "
+                                                          f"{MAX_GRID_CELLS} a log may ask for (extent "
+                                                          f"{extent.tolist()}, cell {cell!r})")
+    with np.errstate(all="ignore"):
+        box = float((2 * np.float64(max_range) / cell + 2) ** 2)
+    if not box <= MAX_SCAN_BOX_CELLS:
+        raise InvalidArgument("record 0.known_free_grid.cell", f"{cell!r} m leaves {box:.3g} cells in one scan's box "
+                                                               f"at max_range {max_range!r} m, more than "
+                                                               f"{MAX_SCAN_BOX_CELLS}")
+    return {"assumptions": {"start_region": {"centre": array(reg["centre"], "record 0.assumptions.start_region.centre",
+                                                             (2,)), "radius": radius},
+                            "sensor": SensorAssumption(alpha, width)},
+            "sensor": {"ray_angles": angles, "max_range": max_range,
+                       "full_circle": typed(s["full_circle"], "record 0.sensor.full_circle", bool)},
+            "grid": {"extent": extent, "cell": cell}}
+
+
+def _step(r: dict, field: str, mode: str, header: dict) -> dict:
+    if r["record"] != "step":
+        raise InvalidArgument(f"{field}.record", f"must be \"step\" (between the header and the final record), "
+                                                 f"got {show(r['record'])}")
     keys = _LINK | {"pose", "executed", "motions", "certificates", "info"} | ({"ranges"} if mode == "sound" else set())
     d = json_object(r, field, keys)
-    one_of(d["record"], f"{field}.record", ("step",))
     executed = typed(d["executed"], f"{field}.executed", bool)
     raw = d["motions"]
     if not isinstance(raw, list) or bool(raw) != executed:
@@ -212,33 +368,46 @@ def _step(r: Any, field: str, mode: str, header: dict) -> dict:
     return out
 
 
-def _final(r: Any, field: str) -> dict:
+def _final(r: dict, field: str) -> dict:
+    if r["record"] != "final":
+        raise InvalidArgument(f"{field}.record", f"must be \"final\" (a log cut short certifies nothing), got "
+                                                 f"{show(r['record'])}")
     d = json_object(r, field, _LINK | {"pose", "status", "reason", "info"})
     if not isinstance(d["info"], dict):
         raise InvalidArgument(f"{field}.info", f"must be a JSON object, got {show(d['info'])}")
-    one_of(d["record"], f"{field}.record", ("final",))
-    typed(d["status"], f"{field}.status", str)
     typed(d["reason"], f"{field}.reason", str)
-    return {"pose": pose_field(d["pose"], f"{field}.pose")}
+    return {"pose": pose_field(d["pose"], f"{field}.pose"), "status": one_of(d["status"], f"{field}.status", STATUSES)}
+
+
+def _split_signatures(records: list[dict], signer: str | None) -> tuple[list[dict], list[tuple[int, dict]]]:
+    """The records without the signature records (header, steps, final), and the signature records with their
+    index.  Unsigned logs have none; a signed log ends with one, right after the final record."""
+    signatures = [(k, r) for k, r in enumerate(records) if r["record"] == "signature"]
+    for k, r in signatures:
+        json_object(r, f"record {k}", _LINK | {"key_id", "signature"})
+        typed(r["key_id"], f"record {k}.key_id", str)
+        if not (isinstance(r["signature"], str) and re.fullmatch(r"[0-9a-f]{128}", r["signature"])):
+            raise InvalidArgument(f"record {k}.signature", "must be 128 lowercase hex digits (an Ed25519 signature)")
+    if signer is None and signatures:
+        raise InvalidArgument(f"record {signatures[0][0]}", "is a signature, but the header names no signing_key")
+    body = [r for r in records if r["record"] != "signature"]
+    if signer is not None and records[-1]["record"] != "signature":
+        raise InvalidArgument(f"record {len(records) - 1}", "must be the signature of the final record: the header "
+                                                            f"says the log is signed by {signer}")
+    if signer is not None and records[-2]["record"] != "final":
+        raise InvalidArgument(f"record {len(records) - 2}", "must be the final record, signed by the record after it")
+    if body[-1]["record"] != "final" or len(body) < 2:
+        raise InvalidArgument(f"record {len(records) - 1}", "must be the final record (a log cut short certifies "
+                                                            "nothing)")
+    if signer is not None:
+        tail = [k for k, r in signatures if k > 0 and records[k - 1]["record"] == "signature"]
+        if tail:
+            raise InvalidArgument(f"record {tail[0]}", "follows another signature (one signature per checkpoint)")
+    return body, signatures
 
 
 # ----------------------------------------------------------------------------- the checks
-def _argument(mode: str, header: dict, steps: list[dict], fp: Footprint) -> tuple[list[str], tuple[str, ...]]:
-    """The mode's argument on a whole chain: its problems and the assumptions it rests on."""
-    if mode == "sound":
-        region, sensor = header["assumptions"]["start_region"], header["assumptions"]["sensor"]
-        return _sound_problems(header, steps, fp), (
-            f"the disc of radius {region['radius']:g} m about ({region['centre'][0]:g}, {region['centre'][1]:g}) "
-            "was free at the start",
-            f"obstacles are convex pieces with corner angles >= {math.degrees(sensor.min_corner_angle):g} deg, "
-            f"each at least {sensor.min_width * 100:g} cm wide (sensor assumption S)")
-    if mode == "paper":
-        return _paper_problems(steps, fp), ("H1: every obstacle inside each ellipse was sensed (not checked; the "
-                                            "paper's argument needs it)",)
-    return [], ()
-
-
-def _chain_problems(records: Sequence[dict]) -> list[str]:
+def _chain_problems(records: list[dict], own: list[str]) -> list[str]:
     out = []
     prev = None
     for k, r in enumerate(records):
@@ -246,14 +415,73 @@ def _chain_problems(records: Sequence[dict]) -> list[str]:
             out.append(f"record {k}: index {show(r['index'])}, expected {k} (a record is missing, repeated or moved)")
         if r["prev"] != prev:
             out.append(f"record {k}: prev is not the hash of record {k - 1}" if k else "record 0: prev must be null")
-        try:
-            own = record_hash(r)
-        except (TypeError, ValueError):
-            raise InvalidArgument(f"record {k}", "cannot be put in canonical form (a non-finite number?)") from None
-        if r["hash"] != own:
-            out.append(f"record {k}: hash does not match its content (edited after it was written)")
+        if r["hash"] != own[k]:
+            out.append(f"record {k}: hash does not match its bytes (edited after it was written)")
         prev = r["hash"]
     return out
+
+
+def _signature_problems(signatures: list[tuple[int, dict]], signer: str | None,
+                        signature_check: SignatureCheck | None, key_id: str | None) -> list[str]:
+    if signature_check is None:
+        return []
+    if signer is None:
+        return [f"record 0: the log is not signed (a key {key_id} was given)"]
+    out = [f"record 0: signed by key {signer}, not by the key given ({key_id})"] if signer != key_id else []
+    for k, r in signatures:
+        if r["key_id"] != signer:
+            out.append(f"record {k}: signed by key {r['key_id']}, the header says {signer}")
+        elif not signature_check(SIGNATURE_CONTEXT + r["prev"].encode("ascii"), bytes.fromhex(r["signature"])):
+            out.append(f"record {k}: the signature does not verify with key {key_id} (the records before it were "
+                       "changed, or another key signed them)")
+    return out
+
+
+def _continuity_problems(header: dict, steps: list[dict], final: dict, last: int) -> list[str]:
+    out = []
+    tol = heading_tolerance(header["footprint"])
+    here = header["start"]
+    for s in steps:
+        if not _same_pose(s["pose"], here, tol):
+            out.append(f"{s['field']}: the step starts at {_tuple(s['pose'])}, the robot is at {_tuple(here)}")
+        for i, m in enumerate(s["motions"]):
+            if not _same_pose(m.start, here, tol):
+                out.append(f"{s['field']}: motion {i} starts at {_tuple(m.start)}, the robot is at {_tuple(here)}")
+            here = m.end
+    if not _same_pose(final["pose"], here, tol):
+        out.append(f"record {last}: the final pose {_tuple(final['pose'])} is not where the last motion ended, "
+                   f"{_tuple(here)}")
+    return out
+
+
+def _outcome_problems(header: dict, final: dict, last: int) -> list[str]:
+    pose, goal = final["pose"], header["goal"]
+    if final["status"] == "reached":
+        d = math.hypot(pose.x - goal[0], pose.y - goal[1])
+        if not d <= header["goal_tolerance"]:
+            return [f"record {last}: status \"reached\", but the final pose is {d!r} m from the goal "
+                    f"(goal_tolerance {header['goal_tolerance']!r} m)"]
+    if final["status"] == "collided" and header["mode"] != "awgs":
+        return [f"record {last}: status \"collided\" contradicts the log's own {header['mode']} argument (the "
+                "evidence or its assumptions were false)"]
+    return []
+
+
+def _argument(mode: str, header: dict, steps: list[dict], fp: Footprint) -> tuple[list[str], tuple[str, ...]]:
+    """The mode's argument on a whole chain: its problems and the assumptions it rests on."""
+    if mode == "sound":
+        region, sensor = header["assumptions"]["start_region"], header["assumptions"]["sensor"]
+        return _sound_problems(header, steps, fp), (
+            f"the disc of radius {region['radius']!r} m about {tuple(region['centre'].tolist())!r} "
+            "was free at the start",
+            f"obstacles are convex pieces with corner angles >= {sensor.min_corner_angle!r} rad "
+            f"({math.degrees(sensor.min_corner_angle):.6g} deg), each at least {sensor.min_width!r} m wide "
+            "(sensor assumption S)",
+            "each scan was taken at its step's pose, from the robot's reference point, and its ranges are exact")
+    if mode == "paper":
+        return _paper_problems(steps, fp), ("H1: every obstacle inside each ellipse was sensed (not checked; the "
+                                            "paper's argument needs it)",)
+    return [], ()
 
 
 def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> list[str]:
@@ -277,7 +505,66 @@ def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> list[str]
             if not check.passed:
                 why = check.detail or f"margin {check.margin:g} m"
                 out.append(f"{s['field']}: motion_in_known_free failed ({why})")
+    return out + _contradictions(header, steps, known)
+
+
+def _contradictions(header: dict, steps: list[dict], known: KnownFree) -> list[str]:
+    """Recorded returns (0 < range <= max_range) inside the stated start region, or within HIT_TOLERANCE_M of a
+    cell some scan showed free: the evidence contradicts itself or the sensor assumption.  An honest return lies
+    on an obstacle, which every known cell keeps MARGIN_M away from."""
+    sensor, region = header["sensor"], header["assumptions"]["start_region"]
+    out: list[str] = []
+    h, (x0, y0) = known.cell, known.origin
+    for s in steps:
+        rho = s["ranges"]
+        hit = (rho > 0) & (rho <= sensor["max_range"])
+        if not hit.any():
+            continue
+        pose = s["pose"]
+        bearing = pose.theta + sensor["ray_angles"][hit]
+        p = pose.position + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
+        in_disc = np.hypot(*(p - region["centre"]).T) < region["radius"] - HIT_TOLERANCE_M
+        in_known = np.zeros(len(p), dtype=bool)
+        ij = np.floor((p - (x0, y0)) / h).astype(np.int64)
+        for dx in (-HIT_TOLERANCE_M, HIT_TOLERANCE_M):       # every cell within the tolerance of the return
+            for dy in (-HIT_TOLERANCE_M, HIT_TOLERANCE_M):
+                c = np.floor((p + (dx, dy) - (x0, y0)) / h).astype(np.int64)
+                ok = (c >= 0).all(axis=1) & (c < known.known.shape).all(axis=1)
+                near = np.zeros(len(p), dtype=bool)
+                near[ok] = known.known[c[ok, 0], c[ok, 1]]
+                ij[near & ~in_known] = c[near & ~in_known]
+                in_known |= near
+        rays = np.flatnonzero(hit)
+        for k in np.flatnonzero(in_disc | in_known)[:3]:
+            where = "inside the stated start region" if in_disc[k] else f"in cell {tuple(ij[k].tolist())}, which " \
+                                                                         "a scan showed free"
+            out.append(f"{s['field']}: ray {int(rays[k])} records a return at {tuple(p[k].tolist())}, {where} "
+                       "(contradictory evidence)")
     return out
+
+
+def _claims(header: dict, steps: int, executed: int) -> tuple[tuple[str, str], ...]:
+    """Everything the verdict rests on, written exactly (repr: the shortest decimal that reads back as the
+    double)."""
+    fp, start = header["footprint"], header["start"]
+    claims = [("mode", header["mode"]), ("policy", repr(header["policy"])),
+              ("footprint (m, body frame)", repr(fp.vertices.tolist())),
+              ("start pose (x m, y m, theta rad)", repr(_tuple(start))),
+              ("goal (m)", repr(header["goal"].tolist())), ("goal tolerance (m)", repr(header["goal_tolerance"])),
+              ("steps", f"{steps} ({executed} executed)")]
+    if header["mode"] == "sound":
+        region, a = header["assumptions"]["start_region"], header["assumptions"]["sensor"]
+        sensor, grid = header["sensor"], header["grid"]
+        angles = sensor["ray_angles"].tolist()
+        gaps = np.diff(sensor["ray_angles"])
+        claims += [("start region", f"disc, centre {region['centre'].tolist()!r} m, radius {region['radius']!r} m"),
+                   ("sensor assumption S", f"min_corner_angle {a.min_corner_angle!r} rad, min_width {a.min_width!r} m"),
+                   ("sensor", f"{len(angles)} rays from {angles[0]!r} to {angles[-1]!r} rad about the heading"
+                              + f", {float(gaps.min())!r} to {float(gaps.max())!r} rad apart"
+                              + f", range limit {sensor['max_range']!r} m, full circle {sensor['full_circle']}, "
+                                "at the reference point"),
+                   ("known-free grid", f"extent {grid['extent'].tolist()!r} m, cell {grid['cell']!r} m")]
+    return tuple(claims)
 
 
 def _paper_problems(steps: list[dict], fp: Footprint) -> list[str]:
@@ -337,9 +624,9 @@ def _same_footprint(cert: dict, fp: Footprint) -> bool:
     return got.shape == fp.vertices.shape and bool((got == fp.vertices).all())
 
 
-def _same_pose(a: Pose, b: Pose) -> bool:
-    """The same position exactly and the same heading modulo 2 pi."""
-    return a.x == b.x and a.y == b.y and math.remainder(a.theta, 2 * math.pi) == math.remainder(b.theta, 2 * math.pi)
+def _same_pose(a: Pose, b: Pose, heading_tol: float = 0.0) -> bool:
+    """The same position exactly and the same heading modulo 2 pi, within ``heading_tol`` (rad)."""
+    return a.x == b.x and a.y == b.y and abs(math.remainder(a.theta - b.theta, 2 * math.pi)) <= heading_tol
 
 
 def _tuple(p: Pose) -> tuple[float, float, float]:

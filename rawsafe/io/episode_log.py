@@ -1,76 +1,124 @@
-"""Writing an episode log (the format of :mod:`rawsafe.core.episode`), for rawsafe's planner or any other.
+"""Writing an episode log (the byte format of :mod:`rawsafe.core.episode`), for rawsafe's planner or any other.
 
 >>> from rawsafe import Footprint, LineMotion, Pose, verify_episode
->>> records = []
->>> log = EpisodeLog(records.append)
->>> log.header(mode="awgs", policy="straight", footprint=Footprint.square(1.0), start=Pose(0, 0, 0), goal=[5, 0])
+>>> lines = []
+>>> log = EpisodeLog(lines.append)
+>>> log.header(mode="awgs", policy="straight", footprint=Footprint.square(1.0), start=Pose(0, 0, 0), goal=[5, 0],
+...            goal_tolerance=0.5)
 >>> log.step(Pose(0, 0, 0), [LineMotion(Pose(0, 0, 0), 1.0)])
 >>> log.final(Pose(1, 0, 0), "step-limit", "one step")
->>> [r["record"] for r in records], verify_episode(records).verdict
-(['header', 'step', 'final'], 'uncertified')
+>>> len(lines), verify_episode(lines).verdict
+(3, 'uncertified')
 
-Each record is sealed (index, previous hash, own hash) and handed to ``sink`` at once, so a log
-written line by line verifies up to where a crash cut it.  Untrusted: ``rawsafe verify`` re-derives
-everything it certifies from the records.
+Each record is sealed (index, previous hash, own hash) into its canonical line (bytes, without the ``\\n``) and
+handed to ``sink`` at once, so a log written line by line verifies up to where a crash cut it.  With a
+``signer`` (:class:`rawsafe.signing.Signer`, the ``sign`` extra) the header names its key and a signature
+record follows every ``sign_every`` steps and always the final record, so a log cut short or resealed by
+someone without the private key is detected.  Untrusted: ``rawsafe verify`` re-derives everything it
+certifies from the lines.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 
-from ..core.episode import FORMAT, UNITS, VERSION, record_hash
+from ..core.episode import FORMAT, SIGNATURE_CONTEXT, UNITS, VERSION, encode_record
 from ..core.footprint import Footprint, Pose
 from ..core.known_free import KnownFree
 from ..core.motion import Motion, motion_to_dict
 
 
-class EpisodeLog:
-    """Seals records into a hash chain and hands each to ``sink`` (e.g. a line writer)."""
+class Signer(Protocol):
+    """What signs a log: a key id (16 hex digits) and Ed25519 signatures of messages."""
 
-    def __init__(self, sink: Callable[[dict], None]) -> None:
+    key_id: str
+
+    def sign(self, message: bytes) -> bytes: ...
+
+
+class EpisodeLog:
+    """Seals records into a hash chain of canonical lines and hands each line (bytes) to ``sink``."""
+
+    def __init__(self, sink: Callable[[bytes], None], *, signer: Signer | None = None, sign_every: int = 10) -> None:
+        if not (isinstance(sign_every, int) and sign_every >= 1):
+            raise ValueError(f"sign_every must be an integer >= 1, got {sign_every!r}")
         self.sink, self.prev, self.index = sink, None, 0
+        self.signer, self.sign_every, self._unsigned_steps = signer, sign_every, 0
 
     def _seal(self, record: dict) -> None:
-        record = {**record, "index": self.index, "prev": self.prev}
-        record["hash"] = record_hash(record)
-        self.prev, self.index = record["hash"], self.index + 1
-        self.sink(record)
+        line = encode_record({**record, "index": self.index, "prev": self.prev})
+        self.prev, self.index = line[-66:-2].decode("ascii"), self.index + 1    # the hash is the last member
+        self.sink(line)
+
+    def _signature(self) -> None:
+        sig = self.signer.sign(SIGNATURE_CONTEXT + self.prev.encode("ascii"))
+        self._seal({"record": "signature", "key_id": self.signer.key_id, "signature": sig.hex()})
+        self._unsigned_steps = 0
 
     def header(self, *, mode: str, policy: str, footprint: Footprint, start: Pose, goal: Sequence[float],
-               known: KnownFree | None = None, start_region: tuple[Sequence[float], float] | None = None,
-               ray_angles: Sequence[float] | None = None, max_range: float | None = None,
-               full_circle: bool = False) -> None:
-        """The header.  Mode "sound" needs the known-free map as it was before the first scan (its grid and
-        sensor assumption), the ``start_region`` (centre, radius in m) assumed free, and the sensor's
-        ``ray_angles`` (rad about the heading), ``max_range`` (m) and ``full_circle``."""
+               goal_tolerance: float, known: KnownFree | None = None,
+               start_region: tuple[Sequence[float], float] | None = None, ray_angles: Sequence[float] | None = None,
+               max_range: float | None = None, full_circle: bool = False) -> None:
+        """The header.  ``goal_tolerance`` (m): how near the goal "reached" means.  Mode "sound" needs the
+        known-free map as it was before the first scan (its grid and sensor assumption), the ``start_region``
+        (centre, radius in m) assumed free, and the sensor's ``ray_angles`` (rad about the heading),
+        ``max_range`` (m) and ``full_circle``."""
         rec = {"record": "header", "format": FORMAT, "version": VERSION, "mode": mode, "policy": policy,
-               "units": dict(UNITS), "footprint": np.asarray(footprint.vertices, float).tolist(),
-               "start": list(start.as_tuple()), "goal": [float(v) for v in goal]}
+               "units": dict(UNITS), "footprint": _plain(footprint.vertices), "start": _plain(start.as_tuple()),
+               "goal": _plain(goal), "goal_tolerance": float(goal_tolerance),
+               "signing_key": None if self.signer is None else self.signer.key_id}
         if mode == "sound":
             centre, radius = start_region
-            rec["assumptions"] = {"start_region": {"centre": [float(v) for v in centre], "radius": float(radius)},
-                                  "sensor": {"min_corner_angle": known.assumption.min_corner_angle,
-                                             "min_width": known.assumption.min_width}}
-            rec["sensor"] = {"ray_angles": [float(a) for a in ray_angles], "max_range": float(max_range),
+            rec["assumptions"] = {"start_region": {"centre": _plain(centre), "radius": float(radius)},
+                                  "sensor": {"min_corner_angle": float(known.assumption.min_corner_angle),
+                                             "min_width": float(known.assumption.min_width)}}
+            rec["sensor"] = {"ray_angles": _plain(ray_angles), "max_range": float(max_range),
                              "full_circle": bool(full_circle)}
-            rec["known_free_grid"] = {"extent": list(known.extent), "cell": known.cell}
+            rec["known_free_grid"] = {"extent": _plain(known.extent), "cell": float(known.cell)}
         self._seal(rec)
 
     def step(self, pose: Pose, motions: Sequence[Motion], *, ranges: Sequence[float] | None = None,
              certificates: Sequence[dict] = (), info: dict | None = None) -> None:
         """One cycle from ``pose``: the executed ``motions`` (none: the robot did not move), the scan's
-        ``ranges`` (sound mode; m, inf for nothing within range), the mode's certificates, and ``info``."""
-        rec = {"record": "step", "pose": list(pose.as_tuple()), "executed": bool(motions),
-               "motions": [motion_to_dict(m) for m in motions], "certificates": list(certificates),
-               "info": dict(info or {})}
+        ``ranges`` (sound mode; m, inf for nothing within range), the mode's certificates, and ``info``
+        (recorded, never verified: numpy values become plain numbers, non-finite ones strings)."""
+        rec = {"record": "step", "pose": _plain(pose.as_tuple()), "executed": bool(motions),
+               "motions": [_plain(motion_to_dict(m)) for m in motions], "certificates": _plain(list(certificates)),
+               "info": _plain(dict(info or {}))}
         if ranges is not None:
             rec["ranges"] = [None if math.isinf(r) else float(r) for r in ranges]
         self._seal(rec)
+        self._unsigned_steps += 1
+        if self.signer is not None and self._unsigned_steps >= self.sign_every:
+            self._signature()
 
     def final(self, pose: Pose, status: str, reason: str, info: dict | None = None) -> None:
-        """The final record: ``pose`` where the last executed motion ended, the outcome."""
-        self._seal({"record": "final", "pose": list(pose.as_tuple()), "status": status, "reason": reason,
-                    "info": dict(info or {})})
+        """The final record: ``pose`` where the last executed motion ended, the outcome (then, signed, its
+        signature)."""
+        self._seal({"record": "final", "pose": _plain(pose.as_tuple()), "status": status, "reason": reason,
+                    "info": _plain(dict(info or {}))})
+        if self.signer is not None:
+            self._signature()
+
+
+def _plain(value: Any) -> Any:
+    """``value`` as the plain JSON values the canonical writer takes: numpy arrays and scalars as lists, floats
+    and ints; tuples as lists; a non-finite float as its repr string ("inf", "nan")."""
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        x = float(value)
+        return x if math.isfinite(x) else repr(x)
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value

@@ -38,7 +38,7 @@ from ..filter.certify import scale_until_accepted
 from ..filter.grid import FieldOfView
 from ..filter.result import FilterResult
 from ..filter.scene import LocalScene
-from ..io.episode_log import EpisodeLog
+from ..io.episode_log import EpisodeLog, Signer
 from ..modes import Mode
 from ..world import World, motion_collides, obstacle_distance, validate_start_goal
 from ..world.assumption import sensor_assumption_violations
@@ -403,18 +403,20 @@ class Planner:
 
 def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig | None = None,
                 policy: LinearPolicy | None = None, on_step: Callable[[StepRecord], None] | None = None,
-                log: Callable[[dict], None] | None = None) -> EpisodeResult:
+                log: Callable[[bytes], None] | None = None, signer: Signer | None = None) -> EpisodeResult:
     """Run one RAW (or AWGS) episode from ``start`` to ``goal`` (world frame, metres).  ``on_step`` receives
-    each cycle's record, ``log`` each record of the episode log (rawsafe.core.episode) as it is sealed."""
+    each cycle's record, ``log`` each line (bytes, without its newline) of the episode log
+    (rawsafe.core.episode) as it is sealed; a ``signer`` (rawsafe.signing) signs the log."""
     planner = Planner(world, start, goal, config, policy)
     cfg = planner.config
     pose, traj, steps, length = start, [start], [], 0.0
     previous: Ellipse | None = None
     assumptions = cfg.assumptions(start)
-    chain = EpisodeLog(log) if log is not None else None
+    chain = EpisodeLog(log, signer=signer) if log is not None else None
     if chain:
         chain.header(mode=cfg.mode.value, policy=cfg.policy.value, footprint=cfg.footprint, start=start,
-                     goal=planner.goal, known=planner.known, start_region=(start.position, cfg.start_region_radius),
+                     goal=planner.goal, goal_tolerance=cfg.goal_tolerance, known=planner.known,
+                     start_region=(start.position, cfg.start_region_radius),
                      ray_angles=planner.sensor.ray_angles, max_range=cfg.fov.radius, full_circle=cfg.fov.full_circle)
 
     def end(status: EpisodeStatus, reason: str, hit: Pose | None = None) -> EpisodeResult:

@@ -124,13 +124,13 @@ def faults_property(sc: Scenario, schedule: Mapping[int, str], mode: str | None 
     its violations (empty: it holds) and the episode's summary."""
     cfg = PlannerConfig.from_scenario(sc, mode, policy)
     cfg, agent = faulty_config(sc, cfg, schedule)
-    records: list[dict] = []
+    lines: list[bytes] = []
     try:
-        res = run_episode(sc.world, sc.start, sc.goal, cfg, policy=agent, log=records.append)
+        res = run_episode(sc.world, sc.start, sc.goal, cfg, policy=agent, log=lines.append)
     except Exception as exc:  # the property: nothing escapes
         return [f"an exception escaped run_episode: {type(exc).__name__}: {exc}"], {"status": "raised"}
     out = []
-    verdict = verify_episode(json.loads(json.dumps(records)))
+    verdict = verify_episode(lines)
     expected = {Mode.SOUND: "certified", Mode.PAPER: "conditional", Mode.AWGS: "uncertified"}[cfg.mode]
     if verdict.verdict != expected:
         out.append(f"the episode log verifies {verdict.verdict}, not {expected}: {'; '.join(verdict.problems)}")
