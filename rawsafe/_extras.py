@@ -14,6 +14,7 @@ EXTRAS = {
     "experiments": ("ompl", "the RRT baselines of the paper's experiments (rawsafe reproduce)"),
     "ros": ("yaml", "ROS maps and bags (rawsafe.io.load_ros_map)"),
     "shapely": ("shapely", "worlds to and from shapely geometries (rawsafe.world.shapely_io)"),
+    "sign": ("cryptography", "signed episode logs (rawsafe keygen, run --sign, verify --key)"),
 }
 
 

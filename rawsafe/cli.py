@@ -68,12 +68,20 @@ def _cmd_filter(args: argparse.Namespace) -> int:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from .core.certificate import iter_certificates, read_json_documents, verify_certificate
-    from .core.episode import FORMAT as EPISODE_FORMAT
+    from .core.certificate import iter_certificates, read_bytes, verify_certificate
+    from .core.episode import split_lines
+    from .core.strict_json import decode
 
-    docs = read_json_documents(args.file)
-    if docs and isinstance(docs[0], dict) and docs[0].get("format") == EPISODE_FORMAT:
-        return _verify_episodes(args.file, docs, args.require)
+    data = read_bytes(args.file)
+    lines = split_lines(data)
+    try:
+        first = decode(lines[0].decode("utf-8"), "line 1") if lines else None
+    except (InvalidArgument, UnicodeDecodeError):
+        first = None                                  # not one record per line: a certificate file
+    if isinstance(first, dict) and "record" in first:
+        return _verify_episodes(args, data)
+    if args.key:
+        raise InvalidArgument("--key", f"{args.file} holds certificates, not an episode log: only logs are signed")
     worst = EXIT_OK
     count = 0
     for label, cert in iter_certificates(args.file):
@@ -95,27 +103,43 @@ def _cmd_verify(args: argparse.Namespace) -> int:
                                                          "certify safety only if every obstacle inside each "
                                                          "ellipse was sensed)" if worst == EXIT_OK
                                                          else "VIOLATION found"))
+    if args.require == "sound":
+        print("rawsafe verify: --require sound: certificates never certify the sound argument; that takes an "
+              "episode log (rawsafe-episode, with its header)")
+        return EXIT_VIOLATION
     return worst
 
 
-def _verify_episodes(path: str, docs: list, require: str | None) -> int:
+def _verify_episodes(args: argparse.Namespace, data: bytes) -> int:
     """Each episode of a log (a header starts one) verified as a whole; exit 0 when every one is certified
-    (or conditional, unless ``require`` is "sound"), 1 otherwise."""
-    from .core.episode import verify_episode
+    (or conditional, unless --require sound), 1 otherwise (also for a bad or missing signature with --key)."""
+    from .core.episode import verify_log
 
-    starts = [k for k, d in enumerate(docs) if isinstance(d, dict) and d.get("record") == "header"]
+    check, key_id = None, None
+    if args.key:
+        from .signing import signature_check
+
+        check, key_id = signature_check(args.key)
+    try:
+        verdicts = verify_log(data, signature_check=check, key_id=key_id)
+    except InvalidArgument as exc:
+        raise InvalidArgument(f"{args.file}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     worst = EXIT_OK
-    for n, (a, b) in enumerate(zip(starts, starts[1:] + [len(docs)], strict=True)):
-        try:
-            v = verify_episode(docs[a:b])
-        except InvalidArgument as exc:
-            raise InvalidArgument(f"{path}: episode {n}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
-        except (TypeError, ValueError, KeyError, IndexError, RecursionError, OverflowError) as exc:
-            raise InvalidArgument(f"{path}: episode {n}", f"malformed ({type(exc).__name__}: {exc})") from None
-        print(f"{path}: episode {n}: {v}")
-        if v.verdict in ("violated", "uncertified") or (require == "sound" and v.verdict != "certified"):
+    for n, v in enumerate(verdicts):
+        print(f"{args.file}: episode {n}: {v}")
+        if v.verdict in ("violated", "uncertified") or (args.require == "sound" and v.verdict != "certified"):
             worst = EXIT_VIOLATION
     return worst
+
+
+def _cmd_keygen(args: argparse.Namespace) -> int:
+    from .signing import Signer, generate_key_pair
+
+    private, public = generate_key_pair(args.out)
+    print(f"rawsafe keygen: key {Signer.from_file(private).key_id}")
+    print(f"  private  {private} (keep it secret: it signs logs; rawsafe run --sign {private})")
+    print(f"  public   {public} (give it to whoever verifies: rawsafe verify LOG --key {public})")
+    return EXIT_OK
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -159,18 +183,23 @@ def _cmd_run(args: argparse.Namespace) -> int:
             cfg = replace(cfg, check_sensor_assumption=False)
     except InvalidArgument as exc:
         raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
+    signer = None
+    if args.sign:
+        from .signing import Signer
+
+        signer = Signer.from_file(args.sign)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "steps.jsonl"
-    with log_path.open("w") as log, tqdm(total=cfg.max_steps, desc=f"{cfg.mode} {sc.name}"[:40], unit="step",
+    with log_path.open("wb") as log, tqdm(total=cfg.max_steps, desc=f"{cfg.mode} {sc.name}"[:40], unit="step",
                                          leave=False, disable=args.quiet) as bar:
-        def write(record: dict) -> None:
-            log.write(json.dumps(record) + "\n")
+        def write(line: bytes) -> None:
+            log.write(line + b"\n")
             log.flush()
 
         try:
             result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=lambda _: bar.update(), log=write,
-                                 policy=weights)
+                                 policy=weights, signer=signer)
         except InvalidArgument as exc:   # the world or the start breaks what the mode assumes
             raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy),
@@ -327,7 +356,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("file", help="an episode log (rawsafe run's steps.jsonl), a certificate, or a JSON list of them")
     p.add_argument("--require", choices=["sound"], default=None,
                    help="exit 1 unless every episode is certified by the sound argument (not conditional)")
+    p.add_argument("--key", default=None, help="public key (PEM): exit 1 unless the log is signed by it, unchanged "
+                                               "(needs the sign extra)")
     p.set_defaults(func=_cmd_verify)
+    p = sub.add_parser("keygen", help="make an Ed25519 key pair for signed episode logs (needs the sign extra)")
+    p.add_argument("--out", required=True, help="folder for the two PEM files (created if missing)")
+    p.set_defaults(func=_cmd_keygen)
     p = sub.add_parser("bench", help="time the filter and the monitor against baselines")
     p.add_argument("--repeats", type=int, default=10, help="scenes per size (default 10)")
     p.add_argument("--seed", type=int, default=7)
@@ -354,6 +388,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="ROS map cells of unknown occupancy (default: occupied)")
     p.add_argument("--weights", default=None, help="the paper agent's weights (a rawsafe train output); implies "
                                                     "--policy paper")
+    p.add_argument("--sign", default=None, metavar="PRIVATE_KEY",
+                   help="sign the episode log with this Ed25519 private key (rawsafe keygen; needs the sign extra)")
     p.add_argument("--ignore-sensor-assumption", action="store_true",
                    help="sound mode: drive in a world whose obstacles break the sensor assumption S (no guarantee)")
     p.set_defaults(func=_cmd_run)
