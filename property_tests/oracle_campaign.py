@@ -2,7 +2,7 @@
 
     python3 property_tests/oracle_campaign.py --examples 20000 --workers 2 --seed 0 --out docs/campaigns
 
-Each worker runs hypothesis over the five case strategies (step, transition, motion, chain, sweep) with
+Each worker runs hypothesis over the six case strategies (step, transition, motion, chain, sweep, edge) with
 its own seed; the tallies are summed and printed (checks, point/matrix flags, motion checks,
 safe_duration calls, certificates verified and mutated, swept-region and clear_duration checks, and
 every kind of violation) and written to
@@ -23,7 +23,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 VIOLATIONS = ("false safe", "false unsafe", "accepted unsafe certificate", "honest certificate misjudged",
               "safe_duration above the first crossing", "safe_duration short of the first crossing",
-              "continuity misjudged", "arc cover short", "crashed")
+              "continuity misjudged", "arc cover short", "crashed", "safe_duration past t_max or the certified length",
+              "inexact literal accepted", "untyped refusal", "from_axes below I")
 
 
 def run(kind: str, examples: int, seed: int) -> dict:
@@ -36,7 +37,8 @@ def run(kind: str, examples: int, seed: int) -> dict:
                       "transition": (p.transition_cases(), p.run_transition_case),
                       "motion": (p.motion_cases(), p.run_motion_case),
                       "chain": (p.chain_cases(), p.run_chain_case),
-                      "sweep": (p.sweep_cases(), p.run_sweep_case)}[kind]
+                      "sweep": (p.sweep_cases(), p.run_sweep_case),
+                      "edge": (p.edge_cases(), p.run_edge_case)}[kind]
     tally: Counter = Counter()
 
     @settings(max_examples=examples, database=None, deadline=None, phases=[Phase.generate],
@@ -65,8 +67,9 @@ def main(argv: list[str] | None = None) -> int:
 
     from rawsafe.parallel import process_pool
 
-    kinds = ("step", "transition", "motion", "chain", "sweep")
-    shares = {"step": 4, "transition": 2, "motion": 1, "chain": 1, "sweep": 1}   # motions cost ~40 x a step case
+    kinds = ("step", "transition", "motion", "chain", "sweep", "edge")
+    # motions cost ~40 x a step case
+    shares = {"step": 4, "transition": 2, "motion": 1, "chain": 1, "sweep": 1, "edge": 2}
     tasks = [(k, max(1, args.examples * shares[k] // 2), args.seed + 1000 * i + w)
              for i, k in enumerate(kinds) for w in range(args.workers)]
     t0 = time.time()
@@ -78,7 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     seconds = time.time() - t0
     total["all checks"] = total["point and matrix flags"] + total["motion checks"] + \
         total["safe_duration calls"] + total["certificates verified"] + total["mutated certificates"] + \
-        total["swept-region checks"] + total["clear_duration calls"]
+        total["swept-region checks"] + total["clear_duration calls"] + total["inexact literals"] + \
+        total["edge cases"]
     summary = {"command": " ".join(["python3 property_tests/oracle_campaign.py", *(argv or sys.argv[1:])]),
                "seconds": round(seconds, 1), "tally": dict(sorted(total.items()))}
     out = Path(args.out)

@@ -318,6 +318,80 @@ def _safe_duration_case(tally: Counter, e: Ellipse, fp: Footprint, m) -> None:
         beyond = [m.truncated(longer)]
         if all(oracle.motion_truth(e, fp, k) is True for k in beyond):
             tally["safe_duration short of the first crossing"] += 1
+    # another speed and budget: T <= t_max and T * speed <= the certified length, on the exact rationals
+    rng = np.random.default_rng(int(abs(m.length) * 1e6) % 2**32)
+    speed = float(rng.choice([7.0, 0.3, 1.0 / 3.0, 5e-324, 1e-300, 1e4, float(10 ** rng.uniform(-8, 4))]))
+    t_fast = float(rng.choice([t_max / speed if speed > 1e-300 else 1.0, rng.uniform(0, 10), 12.285714285714285]))
+    t_fast = min(t_fast, 1e4)
+    T, v = safe_duration(e, fp, [m], t_max=t_fast, speed=speed)
+    tally["safe_duration calls"] += 1
+    certified = sum((Fraction(k.length) for k in v.inputs["motions"]), Fraction(0))
+    if T > t_fast or Fraction(T) * Fraction(speed) > certified or (T > 0 and not v.safe):
+        tally["safe_duration past t_max or the certified length"] += 1
+
+
+# ----------------------------------------------------------------------------------------- edges
+_HUGE = (10**400, -(10**400), Fraction(10**400, 3), Fraction(1, 10**400) * 10**800, 2**1024)
+
+
+@st.composite
+def edge_cases(draw):
+    """Numbers beyond the doubles (Python ints and Fractions) in every constructor and argument, semi-axes
+    down to the smallest subnormal, and chains ending a hair past the domain's edge."""
+    kind = draw(st.sampled_from(["huge", "axes", "edge"]))
+    if kind == "huge":
+        return kind, (draw(st.sampled_from(_HUGE)), draw(st.integers(0, 11)))
+    if kind == "axes":
+        tiny = st.sampled_from([5e-324, 1e-320, 1e-300, 1e-200, 1e-170, 1e-160, 1e-6])
+        return kind, (draw(tiny), draw(st.one_of(tiny, st.floats(1e-3, 1e3))), draw(st.floats(-4, 4)))
+    over = draw(st.sampled_from([0.0, 1e-13, 2e-12, 1e-10, 5e-10, 2e-9]))
+    return kind, (draw(st.sampled_from([1.0, -1.0])), draw(st.floats(0.1, 50.0)), over)
+
+
+def run_edge_case(case) -> Counter:
+    """Every such input gives an InvalidArgument or a well-formed answer, never another exception or a hang;
+    continuity past the edge is judged on the real gap."""
+    kind, args = case
+    tally = Counter({"edge cases": 1})
+    if kind == "huge":
+        big, which = args
+        e, sq = Ellipse(np.eye(2), [0.0, 0.0], -4.0), Footprint.square(1.0)
+        makers = [lambda: Pose(big, 0.0, 0.0), lambda: Pose(0.0, 0.0, big),
+                  lambda: Ellipse([[big, 0], [0, 1]], [0, 0], -1), lambda: Ellipse(np.eye(2), [big, 0], -1),
+                  lambda: Footprint([[big, 0], [0, 1], [1, 1]]),
+                  lambda: LineMotion(Pose(0, 0, 0), big), lambda: ArcMotion(Pose(0, 0, 0), 1.0, 1, 1, big),
+                  lambda: Footprint.square(big), lambda: Ellipse.from_axes([0, 0], [big, 1.0]),
+                  lambda: Footprint.circle(1.0, sides=big) if isinstance(big, int) else Footprint.circle(big),
+                  lambda: safe_duration(e, sq, LineMotion(Pose(0, 0, 0), 1.0), t_max=big),
+                  lambda: safe_duration(e, sq, LineMotion(Pose(0, 0, 0), 1.0), speed=big)]
+        try:
+            makers[which]()
+            tally["untyped refusal"] += 1          # accepted a number beyond the doubles
+        except InvalidArgument:
+            tally["typed refusals"] += 1
+        return tally
+    if kind == "axes":
+        a, b, angle = args
+        try:
+            el = Ellipse.from_axes([0.0, 0.0], [a, b], angle)
+        except InvalidArgument:
+            tally["typed refusals"] += 1
+            return tally
+        ok = all(float(x) >= 1.0 for x in np.linalg.eigvalsh(el.P)) or el.eigenvalues.min() >= 1 - 1e-9
+        tally["from_axes answers"] += 1
+        tally["from_axes below I"] += not ok
+        return tally
+    sign, length, over = args
+    start = Pose(sign * (1e4 - length), 0.0, 0.0 if sign > 0 else math.pi)
+    a = LineMotion(start, length + over)
+    x_end = Fraction(start.x) + Fraction(sign) * Fraction(a.length)        # exact for these lines (theta 0 or pi)
+    b = LineMotion(Pose(sign * 1e4, 0.0, start.theta), 0.0)
+    v = check_motion(Ellipse(np.eye(2), [-2e4 * sign, 0.0], 1e8 - 1e6), Footprint.square(1.0), [a, b])
+    tally["motion checks"] += 1
+    gap = abs(float(x_end - Fraction(sign * 1e4)))
+    if gap > 1e-12 * 1e4 + CONTINUITY_M or gap < CONTINUITY_M - 1e-12 * 1e4:     # decidable within rounding
+        tally["continuity misjudged"] += v.check("motion_continuous").passed != (gap <= CONTINUITY_M)
+    return tally
 
 
 # ----------------------------------------------------------------------------------------- certificates
@@ -389,6 +463,40 @@ def _certificate_cases(tally: Counter, verdict, claim_holds, mutations: int = 4)
                 tally["accepted unsafe certificate"] += 1
         else:
             tally["mutated: rejected"] += 1
+    _inexact_literal_case(tally, cert, paths, rng)
+
+
+def _inexact_literal_case(tally: Counter, cert: dict, paths: list, rng) -> None:
+    """One number of the certificate's JSON text written as a literal that only rounds to its double (digits
+    past the exact expansion, an underflowing or overflowing exponent): the strict reader must refuse it."""
+    from rawsafe.core.strict_json import decode
+
+    path = paths[int(rng.integers(len(paths)))]
+    old = _get(cert, path)
+    if not isinstance(old, str):
+        return
+    literal = str(rng.choice([old + ("" if "." in old or "E" in old else ".") + "0000000000000000000001",
+                              old + "e-400" if "E" not in old else "1e-400", "1e400", "-0.1",
+                              "8.9999999999999999999"]))
+    from decimal import Decimal
+
+    try:
+        if math.isfinite(float(literal)) and Decimal(float(literal)) == Decimal(literal):
+            return                                 # that literal is a double after all ("-0e-400")
+    except ArithmeticError:
+        pass                                       # an exponent beyond Decimal's range: no double
+    marker = "\u0000MARK\u0000"
+    bad = copy.deepcopy(cert)
+    _set(bad, path, marker)
+    text = json.dumps(bad).replace(json.dumps(marker), literal)
+    tally["inexact literals"] += 1
+    try:
+        verify_certificate(decode(text, "certificate"))
+    except InvalidArgument:
+        tally["inexact literals: refused"] += 1
+        return
+    tally["accepted unsafe certificate"] += 1      # a literal that is no double decided as one
+    tally["inexact literal accepted"] += 1
 
 
 def _rebuilt(cert):
@@ -427,8 +535,14 @@ def _motion_claim_holds(cert) -> bool:
 def _no_violation(tally: Counter) -> None:
     for bad in ("false safe", "false unsafe", "accepted unsafe certificate", "honest certificate misjudged",
                 "safe_duration above the first crossing", "safe_duration short of the first crossing",
-                "continuity misjudged", "arc cover short"):
+                "continuity misjudged", "arc cover short", "safe_duration past t_max or the certified length",
+                "inexact literal accepted", "untyped refusal", "from_axes below I"):
         assert tally[bad] == 0, (bad, dict(tally))
+
+
+@given(edge_cases())
+def test_edges_of_the_input_domain_are_refused_by_type_or_decided(case):
+    _no_violation(run_edge_case(case))
 
 
 @given(step_cases())
