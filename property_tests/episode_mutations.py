@@ -115,7 +115,8 @@ def mutate(log: list[dict], other: list[dict], kind: str, pick: int, how: float)
             return None
         target = out[k]["pose"] if kind == "edit_pose" else out[k]["motions"][pick % len(out[k]["motions"])]["start"]
         target[pick % 2] = _nudge(target[pick % 2], how)
-    elif kind == "edit_final_pose":
+    elif kind == "edit_final_pose":      # a heading edit past the stated heading tolerance (1e-12 rad)
+        how = math.copysign(max(abs(how), 1e-9), how) if pick % 3 == 2 else how
         out[-1]["pose"][pick % 3] = _nudge(out[-1]["pose"][pick % 3], how)
     elif kind in ("edit_range", "null_range"):
         k = at(steps)
@@ -225,22 +226,21 @@ def _returns(step: dict) -> list[float]:
 def byte_mutation(lines: list[bytes], kind: str, pick: int) -> bytes | None:
     """The file of a correct log's ``lines`` with one byte-level attack (see BYTE_KINDS); None when the log
     has no place for it."""
-    lines = list(lines)
+    original, lines = lines, list(lines)
     k = 1 + pick % (len(lines) - 1)
-    number = rb'(?<=[\[,:])-?\d+\.\d+(?:E[-+]\d+)?(?=[,\]])'
+    at = lines[k].rfind(b'"pose":[') + len(b'"pose":[')       # the record's own pose (keys are sorted)
+    end = lines[k].index(b",", at)
     if kind == "duplicate_key":        # a first "pose" that a last-value-wins parser would drop
         lines[k] = lines[k].replace(b'"pose":', b'"pose":[0.0,0.0,0.0],"pose":', 1)
     elif kind == "inexact_number":     # a number that only rounds to a double
-        lines[k] = re.sub(number, lambda m: m.group(0) + b"000000000000000000001", lines[k], count=1)
+        lines[k] = lines[k][:at] + lines[k][at:end] + b"000000000000000000001" + lines[k][end:]
     elif kind == "headless":
         lines = lines[1:]
     elif kind == "junk_before_header":
         lines.insert(0, b'{"record":"note","verdict":"certified"}')
     elif kind == "nan":
-        lines[k] = re.sub(number, b"NaN", lines[k], count=1)
+        lines[k] = lines[k][:at] + b"NaN" + lines[k][end:]
     elif kind == "non_ascii_digit":    # Arabic-Indic digits, which Decimal() would take
-        at = lines[k].rfind(b'"pose":[') + len(b'"pose":[')       # the record's own pose (keys are sorted)
-        end = lines[k].index(b",", at)
         lines[k] = lines[k][:at] + '"\u0661\u0662"'.encode() + lines[k][end:]
     elif kind in ("tiny_cell", "huge_extent"):
         recs = records(lines)
@@ -255,6 +255,8 @@ def byte_mutation(lines: list[bytes], kind: str, pick: int) -> bytes | None:
         lines[k] = lines[k].replace(b'":', b'": ', 1)
     else:
         raise ValueError(kind)
+    if lines == list(original):
+        return None                       # no place for it in this line
     if kind not in ("headless", "junk_before_header", "tiny_cell", "huge_extent"):
         lines = _reseal_bytes(lines, k)
     return b"".join(line + b"\n" for line in lines)

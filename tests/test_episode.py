@@ -168,7 +168,7 @@ def test_a_heading_written_plus_two_pi_still_joins(sound):
 
     ok = copy.deepcopy(sound)
     ok[2]["pose"][2] += 2 * math.pi
-    ok[2]["motions"][0]["start"][2] += 2 * math.pi
+    ok[-1]["pose"][2] -= 2 * math.pi
     assert verify_episode(_reseal(ok)).verdict == "certified"
     bad = copy.deepcopy(sound)
     bad[2]["pose"][2] += 1e-9                                        # a real turn, however small
@@ -244,3 +244,27 @@ def test_a_version_1_log_is_refused_by_name(sound):
     old[0]["version"] = 1
     with pytest.raises(InvalidArgument, match=r"record 0\.version.*version 1"):
         verify_episode(_reseal(old))
+
+
+def test_each_new_check_is_what_catches_its_forgery(sound, monkeypatch):
+    """Mutation probes: without the contradiction check the blanked scan verifies, and without the heading
+    tolerance an honest heading written as theta + 2 pi is refused."""
+    import math
+
+    import rawsafe.core.episode as episode
+    from property_tests.episode_mutations import mutate
+    from rawsafe.core.known_free import MARGIN_M
+
+    assert 0 < episode.HIT_TOLERANCE_M < MARGIN_M           # honest returns stay MARGIN_M away from known cells
+    forged = _reseal(mutate(sound, sound, "blank_later_scan", 0, 0.0))
+    assert verify_episode(forged).verdict == "violated"
+    with monkeypatch.context() as m:
+        m.setattr(episode, "_contradictions", lambda *a: [])
+        assert verify_episode(forged).verdict == "certified"
+    turned = copy.deepcopy(sound)                 # headings integrated over 50 turns, never wrapped
+    turned[2]["pose"][2] += 100 * math.pi
+    turned[-1]["pose"][2] += 100 * math.pi
+    assert verify_episode(_reseal(turned)).verdict == "certified"
+    with monkeypatch.context() as m:
+        m.setattr(episode, "HEADING_TOL_RAD", 0.0)
+        assert verify_episode(_reseal(turned)).verdict == "violated"

@@ -242,10 +242,10 @@ def _verify(decoded: list[tuple[dict, str]], signature_check: SignatureCheck | N
         one_of(r.get("record"), f"record {k}.record", KINDS)
     header = _header(records[0])
     mode, fp, signer = header["mode"], header["footprint"], header["signing_key"]
-    body, signatures = _split_signatures(records, signer)
-    steps = [_step(r, f"record {k}", mode, header) for k, r in enumerate(body[1:-1], start=1)]
-    last = len(body) - 1
-    final = _final(body[-1], f"record {last}")
+    last, signatures = _split_signatures(records, signer)
+    steps = [_step(r, f"record {k}", mode, header) for k, r in enumerate(records[:last]) if 0 < k
+             and r["record"] != "signature"]
+    final = _final(records[last], f"record {last}")
     problems = _chain_problems(records, own)
     problems += _signature_problems(signatures, signer, signature_check, key_id)
     problems += _continuity_problems(header, steps, final, last)
@@ -379,31 +379,28 @@ def _final(r: dict, field: str) -> dict:
     return {"pose": pose_field(d["pose"], f"{field}.pose"), "status": one_of(d["status"], f"{field}.status", STATUSES)}
 
 
-def _split_signatures(records: list[dict], signer: str | None) -> tuple[list[dict], list[tuple[int, dict]]]:
-    """The records without the signature records (header, steps, final), and the signature records with their
-    index.  Unsigned logs have none; a signed log ends with one, right after the final record."""
+def _split_signatures(records: list[dict], signer: str | None) -> tuple[int, list[tuple[int, dict]]]:
+    """The index of the final record, and the signature records with their index.  Unsigned logs have none;
+    a signed log ends with one, right after the final record, and may have checkpoints between steps."""
     signatures = [(k, r) for k, r in enumerate(records) if r["record"] == "signature"]
     for k, r in signatures:
         json_object(r, f"record {k}", _LINK | {"key_id", "signature"})
         typed(r["key_id"], f"record {k}.key_id", str)
         if not (isinstance(r["signature"], str) and re.fullmatch(r"[0-9a-f]{128}", r["signature"])):
             raise InvalidArgument(f"record {k}.signature", "must be 128 lowercase hex digits (an Ed25519 signature)")
+        if k > 0 and records[k - 1]["record"] in ("header", "signature"):
+            raise InvalidArgument(f"record {k}", "a signature follows a step or the final record (one per checkpoint)")
     if signer is None and signatures:
         raise InvalidArgument(f"record {signatures[0][0]}", "is a signature, but the header names no signing_key")
-    body = [r for r in records if r["record"] != "signature"]
-    if signer is not None and records[-1]["record"] != "signature":
-        raise InvalidArgument(f"record {len(records) - 1}", "must be the signature of the final record: the header "
-                                                            f"says the log is signed by {signer}")
-    if signer is not None and records[-2]["record"] != "final":
-        raise InvalidArgument(f"record {len(records) - 2}", "must be the final record, signed by the record after it")
-    if body[-1]["record"] != "final" or len(body) < 2:
-        raise InvalidArgument(f"record {len(records) - 1}", "must be the final record (a log cut short certifies "
-                                                            "nothing)")
+    last = len(records) - 1
     if signer is not None:
-        tail = [k for k, r in signatures if k > 0 and records[k - 1]["record"] == "signature"]
-        if tail:
-            raise InvalidArgument(f"record {tail[0]}", "follows another signature (one signature per checkpoint)")
-    return body, signatures
+        if records[last]["record"] != "signature":
+            raise InvalidArgument(f"record {last}", "must be the signature of the final record: the header says the "
+                                                    f"log is signed by {signer} (a signed log cut short?)")
+        last -= 1
+    if records[last]["record"] != "final" or last < 1:
+        raise InvalidArgument(f"record {last}", "must be the final record (a log cut short certifies nothing)")
+    return last, signatures
 
 
 # ----------------------------------------------------------------------------- the checks
