@@ -84,6 +84,47 @@ def test_a_rotated_negated_map_and_bad_map_files(tmp_path):
             load_ros_map(tmp_path / "b.yaml")
 
 
+def _map(tmp_path, name, **meta):
+    text = f"image: {name}\nresolution: 0.5\norigin: [0.0, 0.0, 0.0]\n" + "".join(f"{k}: {v}\n" for k, v in meta.items())
+    (tmp_path / "m.yaml").write_text(text)
+    return load_ros_map(tmp_path / "m.yaml")[0]
+
+
+def _cells(world):
+    return round(sum(float(np.ptp(o.vertices[:, 0]) * np.ptp(o.vertices[:, 1])) for o in world.obstacles) / 0.25)
+
+
+def test_maps_are_read_as_map_server_reads_them_never_with_walls_lost(tmp_path):
+    """16-bit images (grey walls once clipped to white: 0 obstacles), raw mode (its 0..100 values, not shades),
+    alpha (averaged in, trinary; not opaque is unknown, scale), and the refusal of what is not a map setting."""
+    from PIL import Image
+
+    wall = np.full((4, 6), 65535, np.uint16)
+    wall[1, :] = 10000                                   # grey: occupancy 0.85 > 0.65 -> occupied
+    (tmp_path / "m16.pgm").write_bytes(b"P5\n6 4\n65535\n" + wall.astype(">u2").tobytes())
+    assert _cells(_map(tmp_path, "m16.pgm")) == 6
+    raw = np.zeros((4, 6), np.uint8)
+    raw[2, :3] = 100                                     # occupancy 100 %
+    raw[3, 0] = 1                                        # 1 %: possibly occupied, not free
+    raw[0, 0] = 200                                      # above 100: unknown
+    Image.fromarray(raw).save(tmp_path / "raw.png")
+    assert _cells(_map(tmp_path, "raw.png", mode="raw")) == 5
+    assert _cells(_map(tmp_path, "raw.png")) == 24     # trinary: 0..100 are dark (occupied), 200 unknown
+    la = np.zeros((4, 6, 2), np.uint8)
+    la[..., 0], la[..., 1] = 255, 255                    # white and opaque: free
+    la[0, :2, 1] = 0                                     # white but transparent
+    Image.fromarray(la, "LA").save(tmp_path / "la.png")
+    assert _cells(_map(tmp_path, "la.png")) == 2                      # trinary: (3 + 0) / 4 -> unknown
+    assert _cells(_map(tmp_path, "la.png", mode="scale")) == 2        # scale: not opaque -> unknown
+    for meta, field in (({"negate": "yes_please"}, "negate"), ({"negate": 2}, "negate"),
+                        ({"mode": "probability"}, "mode")):
+        with pytest.raises(InvalidArgument, match=field):
+            _map(tmp_path, "la.png", **meta)
+    Image.fromarray(np.zeros((2, 2), np.float32), "F").save(tmp_path / "f.tiff")
+    with pytest.raises(InvalidArgument, match="image mode 'F'"):
+        _map(tmp_path, "f.tiff")
+
+
 def test_run_drives_in_a_gazebo_world_and_a_ros_map(tmp_path, capsys):
     assert main(["run", "--world", str(WORLDS / "warehouse.world"), "--start", "0", "0", "0", "--goal", "16", "2",
                  "--quiet", "--out", str(tmp_path / "sdf")]) == 0

@@ -8,9 +8,12 @@ was not imported, each with the reason -- nothing is dropped silently.
   ``<sphere>`` (a disc), at the composed pose model ∘ link ∘ collision (x y z roll pitch yaw).  Skipped
   and reported: non-static models, ``<include>`` (not resolved), planes, meshes, other geometry,
   collisions tilted out of the plane (roll or pitch not 0), poses relative to a named frame.
-* **ROS map** (``map.yaml`` + its image, read with PyYAML and Pillow): occupancy p = (255 - v) / 255
-  (v / 255 with ``negate: 1``); a cell is occupied when p > occupied_thresh, free when p < free_thresh,
-  unknown otherwise.  Occupied cells -- and unknown ones unless ``unknown="free"`` -- become rectangles (runs
+* **ROS map** (``map.yaml`` + its image, read with PyYAML and Pillow) as nav2's map_server reads it: the
+  shade s in [0, 1] (the mean of the colour channels, 8 or 16 bits, any PGM maxval), occupancy p = 1 - s (s
+  with ``negate: 1``), ``mode`` trinary (alpha averaged in), scale (a pixel not fully opaque is unknown) or
+  raw (0 free, 1..100 occupied, above unknown); a cell is occupied when p > occupied_thresh, free when
+  p < free_thresh, unknown otherwise.  Any other ``mode``, ``negate`` or image kind is refused, naming it.
+  Occupied cells -- and unknown ones unless ``unknown="free"`` -- become rectangles (runs
   of cells along each image row, merged with the same run of the rows below), placed by ``resolution`` and
   ``origin`` (x, y, yaw).
 
@@ -29,6 +32,8 @@ import numpy as np
 from ..errors import InvalidArgument
 from ..world.model import Circle, Obstacle, Polygon, World
 
+#: map_server's image modes
+MAP_MODES = ("trinary", "scale", "raw")
 #: SDF roll / pitch below this (rad) count as 0 (an upright model)
 TILT_TOLERANCE_RAD = 1e-9
 
@@ -90,11 +95,15 @@ def load_ros_map(path: str | Path, *, unknown: str = "occupied") -> tuple[World,
     free_t = _fraction(meta.get("free_thresh", 0.196), f"{p}: free_thresh")
     if not free_t < occ_t:
         raise InvalidArgument(f"{p}: free_thresh", f"must be below occupied_thresh ({occ_t}), got {free_t}")
-    pixels = read_map_image(p.parent / str(meta["image"]), f"{p}: image")
-    v = pixels.astype(float) / 255.0
-    occupancy = v if int(meta.get("negate", 0)) else 1.0 - v
-    occupied = occupancy > occ_t
-    unknown_cells = ~occupied & ~(occupancy < free_t)
+    mode = meta.get("mode", "trinary")
+    if mode not in MAP_MODES:
+        raise InvalidArgument(f"{p}: mode", f"must be one of {list(MAP_MODES)} (map_server's), got {mode!r}")
+    negate = meta.get("negate", 0)
+    if not (isinstance(negate, bool) or (isinstance(negate, int) and negate in (0, 1))):
+        raise InvalidArgument(f"{p}: negate", f"must be 0 or 1 (or false / true), got {negate!r}")
+    shade, alpha = read_map_image(p.parent / str(meta["image"]), f"{p}: image")
+    occupied, free = _classify(shade, alpha, mode, bool(negate), occ_t, free_t)
+    unknown_cells = ~occupied & ~free
     blocked = occupied | unknown_cells if unknown == "occupied" else occupied
     rows, cols = blocked.shape
     x0, y0, yaw = (float(o) for o in origin)
@@ -109,6 +118,30 @@ def load_ros_map(path: str | Path, *, unknown: str = "occupied") -> tuple[World,
         [f"{int(unknown_cells.sum())} unknown cells taken as free (unknown='free')"]
     lo, hi = corners.min(axis=0), corners.max(axis=0)
     return World((float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])), tuple(obstacles)), skipped
+
+
+def _classify(shade: np.ndarray, alpha: np.ndarray | None, mode: str, negate: bool, occ_t: float, free_t: float
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """(occupied, free) cell masks as nav2's map_server decides them (map_io.cpp), per ``mode``:
+
+    * trinary: the alpha channel (opacity) is averaged in with the colour channels; occupancy
+      p = 1 - shade (shade with ``negate``); occupied when p > occupied_thresh, free when p < free_thresh;
+    * scale: a pixel that is not fully opaque is unknown; else as trinary, and a p between the thresholds (a
+      probability to map_server) is neither free nor occupied here;
+    * raw: the value v = round(255 shade) is an occupancy in percent for 0..100, unknown above; rawsafe takes
+      0 as free and every value 1..100 as occupied (a cell anyone marked as possibly occupied is not free).
+    """
+    if mode == "raw":
+        v = np.rint(shade * 255.0)
+        return (v >= 1) & (v <= 100), v == 0
+    if mode == "trinary" and alpha is not None:
+        shade = (3 * shade + alpha) / 4                  # map_server: the mean of R, G, B and the alpha value
+    occupancy = shade if negate else 1.0 - shade
+    occupied, free = occupancy > occ_t, occupancy < free_t
+    if mode == "scale" and alpha is not None:
+        opaque = alpha >= 1.0
+        occupied, free = occupied & opaque, free & opaque
+    return occupied, free
 
 
 def _rectangles(blocked: np.ndarray) -> list[tuple[int, int, int, int]]:
