@@ -13,7 +13,12 @@ odometry step: did the recorded motion stay in space the recorded scans had show
   (within ARC_TOLERANCE_M and ARC_TOLERANCE_RAD).  The step is certified when its swept body lies in the
   cells known free from the scans stamped before it started (``motion_in_known_free``, exact).  A step that
   is no such arc (lateral slip, a jump), turns tighter than MIN_TURNING_RADIUS_M (on the spot) or leaves the
-  known cells is reported uncertified, with the reason.
+  known cells is reported uncertified, with the reason.  So is every step before which no scan could be used:
+  the start disc is an assumption, not evidence, and an audit never passes on it alone.
+* **Contradictions**: a return (0 < range <= range_max) that a used scan records inside the assumed start disc
+  contradicts the assumption the audit rests on; the report lists each, and is then not certified.
+* **Messages**: the scan topic must carry ``sensor_msgs/msg/LaserScan`` and the odometry topic
+  ``nav_msgs/msg/Odometry``; another type is refused naming the topic and its type.
 """
 
 from __future__ import annotations
@@ -28,9 +33,10 @@ from ._extras import require
 from .core.footprint import Footprint, Pose
 from .core.known_free import KnownFree, SensorAssumption
 from .core.motion import ArcMotion, LineMotion, Motion
+from .core.validate import as_scalar
 from .errors import InvalidArgument
 from .planning.sensing import NoReturn, scan_from_laserscan
-from .tolerances import MIN_TURNING_RADIUS_M
+from .tolerances import MAX_COORDINATE_M, MIN_TURNING_RADIUS_M
 
 #: a reconstructed constant-curvature step must end this close to the next odometry pose (m, rad)
 ARC_TOLERANCE_M = 1e-6
@@ -59,16 +65,18 @@ class AuditReport:
     steps: list[AuditStep]
     scans_used: int
     skipped: list[str] = field(default_factory=list)
+    contradictions: list[str] = field(default_factory=list)
 
     @property
     def certified(self) -> bool:
-        return bool(self.steps) and all(s.certified for s in self.steps)
+        return bool(self.steps) and all(s.certified for s in self.steps) and not self.contradictions
 
     def summary(self) -> dict:
         bad = [s for s in self.steps if not s.certified]
         return {"bag": self.bag, "steps": len(self.steps), "certified_steps": len(self.steps) - len(bad),
                 "scans_used": self.scans_used, "all_certified": self.certified,
-                "first_uncertified": asdict(bad[0]) if bad else None, "skipped": self.skipped}
+                "first_uncertified": asdict(bad[0]) if bad else None, "skipped": self.skipped,
+                "contradictions": self.contradictions}
 
 
 def audit_bag(path: str | Path, footprint: Footprint, *, scan_topic: str = "/scan", odom_topic: str = "/odom",
@@ -77,6 +85,9 @@ def audit_bag(path: str | Path, footprint: Footprint, *, scan_topic: str = "/sca
     """Audit a ROS 2 bag (module docstring); ``assumption`` defaults to S(20 deg, 5 cm)."""
     require("ros")
     assumption = assumption or SensorAssumption()
+    if start_free_radius is not None:
+        start_free_radius = as_scalar(start_free_radius, "start_free_radius", low=0.0, high=MAX_COORDINATE_M)
+    cell = as_scalar(cell, "cell", low=0.0, low_open=True, high=10.0)
     scans, odom = _read(Path(path), scan_topic, odom_topic)
     if len(odom) < 2:
         raise InvalidArgument(f"{path}: {odom_topic}", f"needs at least 2 odometry messages, got {len(odom)}")
@@ -89,9 +100,11 @@ def audit_bag(path: str | Path, footprint: Footprint, *, scan_topic: str = "/sca
     xy = np.array([[p.x, p.y] for _, p in odom])
     lo, hi = xy.min(axis=0) - reach, xy.max(axis=0) + reach
     known = KnownFree((lo[0], lo[1], hi[0], hi[1]), cell, assumption)
-    known.add_disc(odom[0][1].position, footprint.circumradius + 0.3 if start_free_radius is None
-                   else float(start_free_radius))
+    centre = odom[0][1].position
+    radius = footprint.circumradius + 0.3 if start_free_radius is None else start_free_radius
+    known.add_disc(centre, radius)
     skipped: list[str] = []
+    contradictions: list[str] = []
     steps: list[AuditStep] = []
     used, k = 0, 0
     for (t0, a), (t1, b) in zip(odom, odom[1:], strict=False):
@@ -110,13 +123,32 @@ def audit_bag(path: str | Path, footprint: Footprint, *, scan_topic: str = "/sca
                 used += 1
             except InvalidArgument as exc:
                 skipped.append(f"scan at {ts:.3f} s: {exc}")
+                continue
+            contradictions += _inside_start_disc(ts, pose, rays, scan.ranges, float(msg.range_max), centre, radius)
+        if used == 0:
+            steps.append(AuditStep(t0, t1, a.as_tuple(), b.as_tuple(), False,
+                                   "no usable scan before it: the assumed start disc alone is not evidence"))
+            continue
         motion = motion_between(a, b)
         if isinstance(motion, str):
             steps.append(AuditStep(t0, t1, a.as_tuple(), b.as_tuple(), False, motion))
             continue
         check = known.motion_clear(footprint, [motion])
         steps.append(AuditStep(t0, t1, a.as_tuple(), b.as_tuple(), check.passed, "" if check.passed else check.detail))
-    return AuditReport(str(path), steps, used, skipped)
+    return AuditReport(str(path), steps, used, skipped, contradictions)
+
+
+def _inside_start_disc(t: float, pose: Pose, rays: np.ndarray, ranges: np.ndarray, range_max: float,
+                       centre: np.ndarray, radius: float) -> list[str]:
+    hit = np.isfinite(ranges) & (ranges > 0) & (ranges <= range_max)
+    p = pose.position + ranges[hit, None] * np.stack([np.cos(pose.theta + rays[hit]), np.sin(pose.theta + rays[hit])],
+                                                     axis=1)
+    inside = np.hypot(*(p - centre).T) < radius
+    if not inside.any():
+        return []
+    d = float(np.min(ranges[hit][inside]))
+    return [f"scan at {t:.3f} s: {int(inside.sum())} returns inside the assumed start disc (radius {radius:.3g} m; "
+            f"the nearest {d:.3g} m from the laser) contradict it: state a smaller --start-free-radius"]
 
 
 def motion_between(a: Pose, b: Pose) -> Motion | str:
@@ -161,9 +193,11 @@ def _read(path: Path, scan_topic: str, odom_topic: str):
         raise InvalidArgument(str(path), f"is not a readable ROS 2 bag ({type(exc).__name__}: {exc})") from None
     try:
         topics = {c.topic: c for c in reader.connections}
-        for topic in (scan_topic, odom_topic):
+        for topic, kind in ((scan_topic, "sensor_msgs/msg/LaserScan"), (odom_topic, "nav_msgs/msg/Odometry")):
             if topic not in topics:
                 raise InvalidArgument(f"{path}: {topic}", f"is not a topic of the bag; it has {sorted(topics)}")
+            if topics[topic].msgtype != kind:
+                raise InvalidArgument(f"{path}: {topic}", f"carries {topics[topic].msgtype}, not {kind}")
         scans, odom = [], []
         for conn, _, raw in reader.messages(connections=[topics[scan_topic], topics[odom_topic]]):
             msg = store.deserialize_cdr(raw, conn.msgtype)

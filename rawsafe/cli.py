@@ -269,8 +269,12 @@ def _cmd_audit(args: argparse.Namespace) -> int:
           f"by {summary['scans_used']} scans")
     for s in [s for s in report.steps if not s.certified][:5]:
         print(f"  uncertified {s.t0:.3f}-{s.t1:.3f} s from ({s.start[0]:.2f}, {s.start[1]:.2f}): {s.reason}")
+    for item in report.contradictions[:5]:
+        print(f"  CONTRADICTION {item}")
     for item in report.skipped[:5]:
         print(f"  skipped {item}")
+    if report.skipped:
+        print(f"  skipped  {len(report.skipped)} scans in all (audit.json lists them)")
     print(f"  wrote    {out / 'audit.json'}")
     return EXIT_OK if report.certified else EXIT_VIOLATION
 

@@ -94,3 +94,40 @@ def test_audit_input_errors(tmp_path):
     with pytest.raises(InvalidArgument, match="/scan"):
         audit_bag(bag, Footprint.square(0.6))
     assert main(["audit", str(bag), "--robot-radius", "0.3"]) == 2
+
+
+def test_an_audit_never_passes_on_the_start_disc_alone_nor_on_a_contradicted_one(tmp_path, capsys):
+    coarse = RangeSensor(FieldOfView.from_degrees(radius=6.0, half_angle_deg=180.0), math.radians(1.0))   # 10 cm gaps
+    poses = [Pose(0.01 * k, 0.0, 0.0) for k in range(5)]                  # inside the start disc all along
+    odometry = [(float(k), _odometry(float(k), p)) for k, p in enumerate(poses)]
+    bag = tmp_path / "unusable"
+    _write_bag(bag, odometry, [(float(k), _scan(float(k), p, coarse)) for k, p in enumerate(poses)])
+    report = audit_bag(bag, Footprint.square(0.6), no_return="free")
+    assert report.scans_used == 0 and not report.certified
+    assert all("no usable scan" in s.reason for s in report.steps)
+    assert main(["audit", str(bag), "--robot-radius", "0.3", "--out", str(tmp_path / "o")]) == 1
+    fine = RangeSensor(FieldOfView.from_degrees(radius=6.0, half_angle_deg=180.0), math.radians(0.25))
+    near = Pose(3.9, 0.0, 0.0)                                             # 0.6 m from the wall at x = 4.5
+    odometry = [(0.0, _odometry(0.0, near)), (1.0, _odometry(1.0, Pose(3.95, 0.0, 0.0)))]
+    bag = tmp_path / "contradicted"
+    _write_bag(bag, odometry, [(0.0, _scan(0.0, near, fine))])
+    report = audit_bag(bag, Footprint.square(0.6), no_return="free", start_free_radius=1.0)
+    assert report.contradictions and "inside the assumed start disc" in report.contradictions[0]
+    assert not report.certified
+    assert audit_bag(bag, Footprint.square(0.6), no_return="free", start_free_radius=0.5).contradictions == []
+    capsys.readouterr()
+    assert main(["audit", str(bag), "--robot-radius", "0.3", "--start-free-radius", "1.0", "--out",
+                 str(tmp_path / "o")]) == 1
+    assert "CONTRADICTION" in capsys.readouterr().out
+
+
+def test_audit_refuses_wrong_topic_types_and_bad_arguments(tmp_path, capsys):
+    sensor = RangeSensor(FieldOfView.from_degrees(radius=6.0, half_angle_deg=180.0), math.radians(0.25))
+    bag = tmp_path / "run"
+    _write_bag(bag, [(0.0, _odometry(0.0, Pose(0, 0, 0))), (1.0, _odometry(1.0, Pose(0.5, 0, 0)))],
+               [(0.0, _scan(0.0, Pose(0, 0, 0), sensor))])
+    assert main(["audit", str(bag), "--robot-radius", "0.3", "--odom-topic", "/scan"]) == 2
+    assert "carries sensor_msgs/msg/LaserScan, not nav_msgs/msg/Odometry" in capsys.readouterr().err
+    assert main(["audit", str(bag), "--robot-radius", "0.3", "--scan-topic", "/odom"]) == 2
+    assert main(["audit", str(bag), "--robot-radius", "0.3", "--start-free-radius", "-1"]) == 2
+    assert "start_free_radius" in capsys.readouterr().err
