@@ -95,3 +95,19 @@ def test_the_trajectory_figure_thins_the_cycles_and_marks_the_stop(tmp_path):
     assert res.status != "reached"
     png = plot_episode(walled, res, tmp_path / "t.png", goal=[10, 6], fov=cfg.fov, footprint=cfg.footprint)
     assert png.stat().st_size > 20_000
+
+
+def test_nav2_footprints_as_nav2_reads_them():
+    """Numbers in any form a C++ stream reads; a non-convex footprint as its hull, said; the origin inside."""
+    assert Footprint.from_nav2("[[.5, .3], [.5, -.3], [-.5, -.3], [-.5, .3]]").circumradius == \
+        Footprint.from_nav2("[[0.5,0.3],[0.5,-0.3],[-0.5,-0.3],[-0.5,0.3]]").circumradius
+    assert len(Footprint.from_nav2("[[+5e-1, 3.], [5.e-1, -3.0], [-.5, -3], [-0.5, 3]]").vertices) == 4
+    notch = "[[0.5, 0.3], [0.1, 0.0], [0.5, -0.3], [-0.5, -0.3], [-0.5, 0.3]]"       # a notch at the front
+    with pytest.warns(UserWarning, match="not convex: rawsafe certifies its convex hull"):
+        hull = Footprint.from_nav2(notch)
+    assert sorted(map(tuple, hull.vertices.tolist())) == [(-0.5, -0.3), (-0.5, 0.3), (0.5, -0.3), (0.5, 0.3)]
+    with pytest.raises(InvalidArgument, match=r"does not contain the robot's reference point"):
+        Footprint.from_nav2("[[1.5, 0.3], [1.5, -0.3], [0.5, -0.3], [0.5, 0.3]]")
+    for bad in ("[[0, 0], [1, 0]]", "[[[0, 0]]]", "[[0, 0], [1, 0], [0, 1]", "[[a, 0]]"):
+        with pytest.raises(InvalidArgument, match="footprint"):
+            Footprint.from_nav2(bad)

@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import json
 import math
+import re
+import warnings
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -11,7 +12,7 @@ import numpy as np
 
 from ..errors import InvalidArgument
 from ..tolerances import MAX_COORDINATE_M
-from .geometry import convex_contains
+from .geometry import convex_contains, convex_hull_indices
 from .validate import as_points, as_scalar, describe
 
 #: Most vertices a footprint may have (Footprint.circle's sides included)
@@ -128,20 +129,41 @@ class Footprint:
     def from_nav2(cls, footprint: str | None = None, robot_radius: float | None = None, sides: int = 16
                   ) -> Footprint:
         """The body from a Nav2 costmap's parameters: ``footprint`` as Nav2 writes it, the string
-        "[[x1, y1], [x2, y2], ...]" (m, either orientation), or else ``robot_radius`` (m, see ``circle``).
+        "[[x1, y1], [x2, y2], ...]" (m, either orientation; numbers as C++ streams read them: "0.5", ".5",
+        "5.", "+1e-1"), or else ``robot_radius`` (m, see ``circle``).
+
+        A non-convex footprint (which Nav2 accepts) is replaced by its convex hull -- it contains the body, so
+        certifying the hull certifies the body -- with a :class:`NonConvexFootprint` warning that says so.
+        The robot's reference point (the body frame's origin, where the pose is) must lie strictly inside.
+
+        Raises
+        ------
+        InvalidArgument
+            Not Nav2's form, fewer than 3 points, or a footprint that does not contain the origin.
 
         Examples
         --------
         >>> Footprint.from_nav2("[[0.5, 0.3], [0.5, -0.3], [-0.5, -0.3], [-0.5, 0.3]]").vertices.tolist()
         [[-0.5, 0.3], [-0.5, -0.3], [0.5, -0.3], [0.5, 0.3]]
+        >>> Footprint.from_nav2("[[.5, .3], [.5, -.3], [-.5, -.3], [-.5, .3]]").circumradius
+        0.58309518948453
         """
         if footprint is not None and str(footprint).strip() not in ("", "[]"):
+            points = _parse_nav2(str(footprint))
             try:
-                points = json.loads(str(footprint))
-            except (ValueError, RecursionError):
-                raise InvalidArgument("footprint", f"must be Nav2's '[[x, y], ...]' string, got "
-                                                   f"{str(footprint)[:60]!r}") from None
-            return cls(np.asarray(points, dtype=float) if _is_point_list(points) else points)
+                body = cls(points)
+            except InvalidArgument:
+                hull = convex_hull_indices(points)
+                if len(hull) < 3:
+                    raise
+                body = cls(points[hull])
+                warnings.warn(NonConvexFootprint(
+                    f"the footprint {str(footprint)[:80]} is not convex: rawsafe certifies its convex hull "
+                    f"{body.vertices.tolist()}, which contains it"), stacklevel=2)
+            if not body.contains_origin():
+                raise InvalidArgument("footprint", f"{str(footprint)[:80]} does not contain the robot's reference "
+                                                   "point (0, 0), where the pose is: give it in the base frame")
+            return body
         if robot_radius is None:
             raise InvalidArgument("robot_radius", "give a Nav2 footprint string or a robot_radius (m)")
         return cls.circle(robot_radius, sides)
@@ -184,11 +206,50 @@ class Footprint:
         """Boolean mask: which body-frame points lie in the closed polygon (float test, for diagnostics)."""
         return convex_contains(self.vertices, points)
 
-def _is_point_list(v: object) -> bool:
-    def number(x: object) -> bool:
-        return isinstance(x, (int, float)) and not isinstance(x, bool)
+class NonConvexFootprint(UserWarning):
+    """A Nav2 footprint was not convex: its convex hull stands in for it (a larger body, never a smaller one)."""
 
-    return isinstance(v, list) and all(isinstance(p, list) and len(p) == 2 and all(map(number, p)) for p in v)
+
+#: a number as a C++ stream reads a float (Nav2's parseVVF), brackets, commas
+_NAV2_TOKEN = re.compile(r"\s*(?:(\[)|(\])|(,)|([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?))")
+
+
+def _parse_nav2(text: str) -> np.ndarray:
+    """Nav2's "[[x, y], ...]" (nav2_costmap_2d parseVVF) as an (n, 2) array; InvalidArgument otherwise."""
+    def refuse(why: str) -> InvalidArgument:
+        return InvalidArgument("footprint", f"must be Nav2's '[[x, y], ...]' string ({why}), got {text[:60]!r}")
+
+    points: list[list[float]] = []
+    depth, row, pos = 0, [], 0
+    text = text.strip()
+    while pos < len(text):
+        m = _NAV2_TOKEN.match(text, pos)
+        if m is None:
+            raise refuse(f"unexpected {text[pos:pos + 10]!r}")
+        pos = m.end()
+        if m.group(1):
+            depth += 1
+            if depth > 2:
+                raise refuse("nested more than two levels")
+            if depth == 2:
+                row = []
+        elif m.group(2):
+            if depth == 2:
+                if len(row) != 2:
+                    raise refuse(f"a point with {len(row)} numbers")
+                points.append(row)
+            depth -= 1
+            if depth < 0:
+                raise refuse("unbalanced brackets")
+        elif m.group(4):
+            if depth != 2:
+                raise refuse("a number outside a point")
+            row.append(float(m.group(4)))
+    if depth != 0:
+        raise refuse("unbalanced brackets")
+    if len(points) < 3:
+        raise refuse(f"{len(points)} points; a footprint needs at least 3")
+    return np.array(points, dtype=float)
 
 
 def _without_collinear(F: list, v: np.ndarray) -> list[int]:
