@@ -162,9 +162,11 @@ def arc_inside(c, vertices, centre, sense, angle: Fraction) -> bool | None:
 
 
 def motion_truth(ellipse, footprint, motion) -> bool | None:
-    """f <= 0 along the driven ``motion`` (a rawsafe LineMotion or ArcMotion) at every body vertex."""
+    """f <= 0 along the driven ``motion`` (a rawsafe LineMotion, ArcMotion or TurnMotion) at every body vertex."""
     c = coefficients(ellipse)
     vertices = footprint.at(motion.start)
+    if hasattr(motion, "turn"):           # a turn on the spot: a rotation about the start position
+        return arc_inside(c, vertices, motion.start.position, motion.turn, Fraction(float(motion.angle)))
     if hasattr(motion, "steer"):
         angle = Fraction(float(motion.length)) / Fraction(float(motion.turning_radius))
         return arc_inside(c, vertices, motion.centre, motion.sense, angle)
@@ -186,7 +188,9 @@ def _body_at(local: np.ndarray, motion, s: float) -> np.ndarray:
     """The body's vertices (k, 2) after driving ``s`` metres of ``motion``, from its recorded fields
     (start pose, gear, steer, radius) -- this module's own kinematics, not the motion's ``pose_at``."""
     x0, y0, th0 = motion.start.x, motion.start.y, motion.start.theta
-    if hasattr(motion, "steer"):
+    if hasattr(motion, "turn"):           # a turn on the spot by s rad
+        x, y, th = x0, y0, th0 + motion.turn * s
+    elif hasattr(motion, "steer"):
         rho = motion.turning_radius
         cx, cy = x0 - motion.steer * rho * np.sin(th0), y0 + motion.steer * rho * np.cos(th0)
         phi = motion.gear * motion.steer * s / rho

@@ -41,6 +41,7 @@ from rawsafe import (
     safe_duration,
     verify_certificate,
 )
+from rawsafe.core.motion import TurnMotion
 from rawsafe.core.motion_check import CONTINUITY_M
 
 try:
@@ -131,11 +132,17 @@ def transition_cases(draw):
 @st.composite
 def motions_at(draw, pose: Pose):
     """Lines, arcs (radius 1e-3 .. 5 m), arcs of 1-7 quarter turns give or take 1e-12, arcs of a full turn
-    or more; either gear and steering."""
+    or more, turns on the spot (any angle, 1-7 quarter turns +- 1e-12, a full turn or more); either gear and
+    steering."""
     gear, steer = draw(st.sampled_from([1, -1])), draw(st.sampled_from([1, -1]))
-    kind = draw(st.sampled_from(["line", "arc", "quarters", "quarters", "turns"]))
+    kind = draw(st.sampled_from(["line", "arc", "quarters", "quarters", "turns", "spin"]))
     if kind == "line":
         return LineMotion(pose, draw(st.floats(0, 4, **_finite)), gear)
+    if kind == "spin":
+        angle = draw(st.one_of(st.floats(0, 3, **_finite),
+                               st.integers(1, 7).map(lambda k: k * math.pi / 2 * (1 + 1e-12 * (k % 3 - 1))),
+                               st.floats(2 * math.pi, 40, **_finite)))
+        return TurnMotion(pose, angle, steer)
     radius = draw(st.one_of(st.sampled_from([1e-3, 1.0, 2.088606277895137]), st.floats(0.01, 5.0, **_finite)))
     if kind == "arc":
         length = draw(st.floats(0, 3, **_finite)) * radius
@@ -156,7 +163,7 @@ def motion_cases(draw):
     (relative), or exactly 0 along an arc (a vertex on a circle about the turning centre)."""
     fp, pose = draw(footprints_and_poses())
     m = draw(motions_at(pose))
-    if isinstance(m, ArcMotion) and draw(st.booleans()):
+    if isinstance(m, (ArcMotion, TurnMotion)) and draw(st.booleans()):
         # f = |x - c|^2 - R^2 with c the turning centre: a vertex keeps its distance, f = its constant value
         c = m.centre
         far = float(np.max(np.sum((fp.at(pose) - c) ** 2, axis=1)))
@@ -235,7 +242,7 @@ def run_motion_case(case) -> Counter:
     v = check_motion(e, fp, [m])
     truth = oracle.motion_truth(e, fp, m)
     tally["motion checks"] += 1
-    if isinstance(m, ArcMotion):
+    if isinstance(m, (ArcMotion, TurnMotion)):
         tally["arc covers checked"] += 1
         tally["arc cover short"] += not oracle.covers(v.inputs["geometries"][0], m.length, m.turning_radius)
     if truth is None:
@@ -243,7 +250,7 @@ def run_motion_case(case) -> Counter:
     elif v.safe and not truth:
         tally["false safe"] += 1
     elif not v.safe and truth:
-        tally["conservative (arc cover)" if isinstance(m, ArcMotion) else "false unsafe"] += 1
+        tally["conservative (arc cover)" if isinstance(m, (ArcMotion, TurnMotion)) else "false unsafe"] += 1
     _certificate_cases(tally, v, lambda cert: _motion_claim_holds(cert))
     _safe_duration_case(tally, e, fp, m)
     return tally
@@ -523,7 +530,8 @@ def _motion_claim_holds(cert) -> bool:
     motions = []
     for d in cert["motions"]:
         start = Pose(*(float(v) for v in d["start"]))
-        motions.append(LineMotion(start, float(d["length"]), d["gear"]) if d["kind"] == "line" else
+        motions.append(TurnMotion(start, float(d["angle"]), d["turn"]) if d["kind"] == "turn" else
+                       LineMotion(start, float(d["length"]), d["gear"]) if d["kind"] == "line" else
                        ArcMotion(start, float(d["length"]), d["gear"], d["steer"], float(d["turning_radius"])))
     joined = all(max(math.hypot(a.end.x - b.start.x, a.end.y - b.start.y),
                      abs(math.remainder(a.end.theta - b.start.theta, 2 * math.pi))) <= CONTINUITY_M

@@ -10,10 +10,11 @@ odometry step: did the recorded motion stay in space the recorded scans had show
   ``free``; the default ``unknown`` reads it as nothing).
 * **Steps**: between consecutive odometry poses the robot is taken to have driven at constant curvature
   (what odometry integration assumes): the line or arc from the first pose that ends at the second
-  (within ARC_TOLERANCE_M and ARC_TOLERANCE_RAD).  The step is certified when its swept body lies in the
-  cells known free from the scans stamped before it started (``motion_in_known_free``, exact).  A step that
-  is no such arc (lateral slip, a jump), turns tighter than MIN_TURNING_RADIUS_M (on the spot) or leaves the
-  known cells is reported uncertified, with the reason.  So is every step before which no scan could be used:
+  (within ARC_TOLERANCE_M and ARC_TOLERANCE_RAD), or a turn on the spot when the position stays put.  The step
+  is certified when its swept body lies in the cells known free from the scans stamped before it started
+  (``motion_in_known_free``, exact).  A step that is no such motion (lateral slip, a jump, a turn tighter than
+  MIN_TURNING_RADIUS_M about a point that moves) or leaves the known cells is reported uncertified, with the
+  reason.  So is every step before which no scan could be used:
   the start disc is an assumption, not evidence, and an audit never passes on it alone.
 * **Contradictions**: a return (0 < range <= range_max) that a used scan records inside the assumed start disc
   contradicts the assumption the audit rests on; the report lists each, and is then not certified.
@@ -32,7 +33,7 @@ import numpy as np
 from ._extras import require
 from .core.footprint import Footprint, Pose
 from .core.known_free import KnownFree, SensorAssumption
-from .core.motion import ArcMotion, LineMotion, Motion
+from .core.motion import ArcMotion, LineMotion, Motion, TurnMotion
 from .core.validate import as_scalar
 from .errors import InvalidArgument
 from .planning.sensing import NoReturn, scan_from_laserscan
@@ -158,12 +159,15 @@ def motion_between(a: Pose, b: Pose) -> Motion | str:
     chord = float(np.hypot(*d))
     if chord <= ARC_TOLERANCE_M and abs(turn) <= ARC_TOLERANCE_RAD:
         return LineMotion(a, 0.0)
+    if chord <= ARC_TOLERANCE_M:                     # a turn on the spot (a differential-drive base)
+        return TurnMotion(a, abs(turn), 1 if turn > 0 else -1)
     if abs(turn) <= ARC_TOLERANCE_RAD:
         candidates: list[Motion] = [LineMotion(a, chord, 1), LineMotion(a, chord, -1)]
     else:
         radius = chord / (2 * abs(math.sin(turn / 2)))
         if radius < MIN_TURNING_RADIUS_M:
-            return f"turns {turn:.3g} rad within {chord:.3g} m: tighter than {MIN_TURNING_RADIUS_M:g} m (on the spot)"
+            return f"turns {turn:.3g} rad within {chord:.3g} m: tighter than {MIN_TURNING_RADIUS_M:g} m, yet not on " \
+                   "the spot"
         candidates = [ArcMotion(a, radius * abs(turn), gear, steer, radius) for gear in (1, -1) for steer in (1, -1)]
     for m in candidates:
         e = m.end

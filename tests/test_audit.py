@@ -65,7 +65,7 @@ def test_the_audit_certifies_what_the_scans_showed_free_and_names_what_they_did_
     line_end = Pose(2.0, 0.0, 0.0)
     arc = motion_between(line_end, Pose(2.0 + math.sin(0.5) * 2, 2 * (1 - math.cos(0.5)), 0.5))
     poses = [start, line_end, arc.end,                        # a line, an arc: in the scanned free space
-             Pose(arc.end.x, arc.end.y, 1.5),                 # on the spot: no Reeds-Shepp motion
+             Pose(arc.end.x, arc.end.y, 1.5),                 # on the spot: a turn, in the scanned free space
              Pose(arc.end.x + 0.3, arc.end.y + 0.4, 1.5)]     # sideways: no constant-curvature step
     poses.append(Pose(poses[-1].x + 7 * math.cos(1.5), poses[-1].y + 7 * math.sin(1.5), 1.5))  # past the 6 m range
     odometry = [(float(k), _odometry(float(k), p)) for k, p in enumerate(poses)]
@@ -74,13 +74,13 @@ def test_the_audit_certifies_what_the_scans_showed_free_and_names_what_they_did_
     fp = Footprint.square(0.6)
     report = audit_bag(bag, fp, no_return="free")
     verdicts = [(s.certified, s.reason.split(":")[0][:24]) for s in report.steps]
-    assert [v[0] for v in verdicts] == [True, True, False, False, False]
-    assert "on the spot" in report.steps[2].reason and "not a constant-curvature" in report.steps[3].reason
+    assert [v[0] for v in verdicts] == [True, True, True, False, False]
+    assert "not a constant-curvature" in report.steps[3].reason
     assert "unknown cell" in report.steps[4].reason or "edge" in report.steps[4].reason
     assert report.scans_used == 1 and not report.certified
     # read cautiously (+inf says nothing) only the rays that hit the wall show free space: not enough here
     cautious = audit_bag(bag, fp)
-    assert not any(s.certified for s in cautious.steps) and "unknown cell" in cautious.steps[0].reason
+    assert not cautious.certified and "unknown cell" in cautious.steps[0].reason
     out = tmp_path / "out"
     assert main(["audit", str(bag), "--robot-radius", "0.3", "--no-return", "free", "--out", str(out)]) == 1
     assert (out / "audit.json").exists()

@@ -120,3 +120,22 @@ def test_a_certificate_is_decided_on_its_numbers_as_written(tmp_path):
     exact = tmp_path / "exact.json"
     exact.write_text(text.replace('"r": "-9"', '"r": -9.0', 1))     # exactly a double: accepted as a number
     assert main(["verify", str(exact)]) == 0
+
+
+def test_a_turn_on_the_spot_is_certified_and_re_decided():
+    import json
+    import math
+
+    from rawsafe import Ellipse, Footprint, Pose, certificate, check_motion, safe_duration, verify_certificate
+    from rawsafe.core.motion import TurnMotion
+
+    body = Footprint.rectangle(1.0, 0.4, 0.5)
+    e = Ellipse([[4.0, 0.0], [0.0, 9.0]], [0.0, 0.0], -1.45)       # long along x: turning takes it out
+    turn = TurnMotion(Pose(0.0, 0.0, 0.0), math.pi / 2, 1)
+    assert not check_motion(e, body, turn).safe
+    T, v = safe_duration(e, body, turn, t_max=10.0)
+    assert v.safe and 0 < T < math.pi / 2 and v.inputs["motions"][0].angle == T
+    cert = json.loads(json.dumps(certificate(v)))
+    assert cert["motions"][0]["kind"] == "turn" and verify_certificate(cert).valid
+    cert["motions"][0]["angle"] = "1.5"                               # a longer turn than the one decided
+    assert not verify_certificate(cert).valid

@@ -164,3 +164,42 @@ def test_motion_clear_decides_as_the_exact_test_alone(monkeypatch):
     assert [(t, c.passed, c.margin, c.detail) for t, _, c in filtered] == \
         [(t, c.passed, c.margin, c.detail) for t, _, c in alone]
     assert any(t < 4.0 for t, _, _ in filtered) and any(t > 0.5 for t, _, _ in filtered)
+
+
+def test_a_turn_on_the_spot_is_covered_and_decided_like_an_arc_about_the_reference_point(monkeypatch):
+    """The region a body sweeps turning about its reference point lies in the polygons (every sampled pose,
+    angles up to several turns), the float points stay within their bound of the exact ones, and with the
+    tangent points dropped (a mutant that covers only the chords) a turn's sweep misses the body."""
+    from rawsafe.core.motion import TurnMotion
+
+    rng = np.random.default_rng(5)
+    fp = Footprint.rectangle(1.4, 0.8, 0.3)                     # the reference point is off the body's centre
+    for _ in range(40):
+        start = Pose(*rng.uniform(-50, 50, 2), float(rng.uniform(-math.pi, math.pi)))
+        m = TurnMotion(start, float(rng.choice([rng.uniform(0, 1), rng.uniform(1, 7), 2 * math.pi])),
+                       int(rng.choice([-1, 1])))
+        polygons = sweep.swept_polygons(fp, m)
+        for s in np.linspace(0, m.angle, 80):
+            assert _inside_some(polygons, fp.at(m.pose_at(s))).all(), (m, s)
+        for exact_pts, float_pts in zip(polygons, sweep.swept_points_float(fp, m), strict=True):
+            ex = np.array([[float(x), float(y)] for x, y in exact_pts])
+            assert all(np.min(np.hypot(*(float_pts - p).T)) <= sweep.FLOAT_POINT_ERROR_M for p in ex)
+    m = TurnMotion(Pose(0.0, 0.0, 0.0), 1.0, 1)
+    monkeypatch.setattr(sweep, "tangent_point", lambda c, a, b, cos: a)
+    mutant = sweep.swept_polygons(fp, m)
+    assert not all(_inside_some(mutant, fp.at(m.pose_at(s)), tol=1e-12).all() for s in np.linspace(0, 1.0, 200))
+
+
+def test_motion_clear_knows_turns_on_the_spot():
+    from rawsafe.core.motion import TurnMotion
+
+    known = KnownFree((-5, -5, 5, 5), 0.1)
+    known.add_disc(np.array([0.0, 0.0]), 0.9)
+    fp = Footprint.rectangle(1.0, 0.4, 0.5)                     # circumradius 0.539 m: any turn stays in the disc
+    assert known.motion_clear(fp, [TurnMotion(Pose(0, 0, 0), 2 * math.pi, 1)]).passed
+    long_body = Footprint.rectangle(2.0, 0.4, 1.0)              # circumradius 1.02 m: a quarter turn leaves it
+    assert not known.motion_clear(long_body, [TurnMotion(Pose(0, 0, 0), math.pi / 2, 1)]).passed
+    assert known.motion_clear(long_body, [TurnMotion(Pose(0, 0, 0), 0.0, 1)]).passed is False   # the body alone
+    T, kept, check = known.clear_duration(fp, [TurnMotion(Pose(0, 0, 0), 1.0, -1), LineMotion(Pose(0, 0, -1.0), 2.0)],
+                                          t_max=3.0)
+    assert check.passed and 1.0 < T < 1.5 and kept[0].angle == 1.0

@@ -85,7 +85,8 @@ def test_a_rotated_negated_map_and_bad_map_files(tmp_path):
 
 
 def _map(tmp_path, name, **meta):
-    text = f"image: {name}\nresolution: 0.5\norigin: [0.0, 0.0, 0.0]\n" + "".join(f"{k}: {v}\n" for k, v in meta.items())
+    text = f"image: {name}\nresolution: 0.5\norigin: [0.0, 0.0, 0.0]\n"
+    text += "".join(f"{k}: {v}\n" for k, v in meta.items())
     (tmp_path / "m.yaml").write_text(text)
     return load_ros_map(tmp_path / "m.yaml")[0]
 

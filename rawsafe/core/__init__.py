@@ -14,9 +14,9 @@ from .ellipse import Ellipse
 from .episode import EpisodeVerdict, verify_episode
 from .footprint import Footprint, Pose
 from .known_free import KnownFree, SensorAssumption
-from .motion import ArcMotion, LineMotion, Motion
+from .motion import ArcMotion, LineMotion, Motion, TurnMotion
 from .motion_check import check_motion, safe_duration
 
 __all__ = ["ArcMotion", "BODY_LEVEL", "Check", "Ellipse", "EpisodeVerdict", "Footprint", "KnownFree", "LineMotion",
-           "Motion", "OBSTACLE_LEVEL", "Pose", "SAFE_LEVEL", "SensorAssumption", "Verdict", "certificate",
+           "Motion", "OBSTACLE_LEVEL", "Pose", "SAFE_LEVEL", "SensorAssumption", "TurnMotion", "Verdict", "certificate",
            "check_motion", "check_step", "check_transition", "safe_duration", "verify_certificate", "verify_episode"]

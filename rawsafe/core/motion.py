@@ -1,4 +1,5 @@
-"""Motion segments of a Reeds–Shepp car: straight lines and circular arcs, forward or reverse.
+"""Motion segments: straight lines and circular arcs, forward or reverse (a Reeds–Shepp car), and turns on the
+spot (a differential-drive base).
 
 Kinematics (paper eq. (RSModel)): x' = u cos(theta), y' = u sin(theta), theta' = v,
 ``|u| = 1`` m/s, so a segment of length L metres takes L seconds.  On an arc of the
@@ -21,6 +22,9 @@ from .footprint import Pose
 from .validate import as_scalar, require_type
 
 SPEED_M_PER_S = 1.0
+#: Largest turn on the spot (rad) one motion may record: 64 full turns (any turn of 2 pi or more sweeps the
+#: whole disc, and the checks cover it as such)
+MAX_TURN_RAD = 128 * math.pi
 
 
 def _sign(value: int, field: str) -> int:
@@ -61,6 +65,11 @@ class LineMotion:
     def duration(self) -> float:
         """Seconds at 1 m/s."""
         return self.length / SPEED_M_PER_S
+
+    @property
+    def distance(self) -> float:
+        """Metres the reference point moves."""
+        return self.length
 
     @property
     def direction(self) -> np.ndarray:
@@ -126,6 +135,11 @@ class ArcMotion:
         return self.length / SPEED_M_PER_S
 
     @property
+    def distance(self) -> float:
+        """Metres the reference point moves."""
+        return self.length
+
+    @property
     def centre(self) -> np.ndarray:
         """Turning centre in the world frame, metres."""
         th = self.start.theta
@@ -161,7 +175,73 @@ class ArcMotion:
         return replace(self, length=min(self.length, length))
 
 
-Motion = LineMotion | ArcMotion
+@dataclass(frozen=True)
+class TurnMotion:
+    """Turn on the spot: the body rotates rigidly about the reference point by ``angle`` rad, counter-clockwise
+    for ``turn`` +1, clockwise for -1 (a differential-drive base with opposite wheel speeds).
+
+    The checks treat it as a rotation about ``centre`` (the start position) parametrised by the angle, like an
+    arc of unit radius whose "length" is the angle: ``length`` is the angle (rad), ``turning_radius`` 1, and
+    ``duration`` the seconds at 1 rad/s.  The reference point does not move (``distance`` 0 m).
+
+    Examples
+    --------
+    >>> [round(v, 9) for v in TurnMotion(start=Pose(1.0, 2.0, 0.0), angle=math.pi / 2, turn=-1).end.as_tuple()]
+    [1.0, 2.0, -1.570796327]
+    """
+
+    start: Pose
+    angle: float
+    turn: int = 1
+
+    def __post_init__(self) -> None:
+        require_type(self.start, Pose, "start")
+        object.__setattr__(self, "angle", as_scalar(self.angle, "angle", low=0.0, high=MAX_TURN_RAD))
+        object.__setattr__(self, "turn", _sign(self.turn, "turn"))
+
+    #: the rotation is parametrised by its angle: rad per unit of ``length``
+    turning_radius = 1.0
+    gear = 1
+
+    @property
+    def length(self) -> float:
+        """The angle (rad): the parameter the checks truncate and bisect."""
+        return self.angle
+
+    @property
+    def distance(self) -> float:
+        """Metres the reference point moves: none."""
+        return 0.0
+
+    @property
+    def duration(self) -> float:
+        """Seconds at 1 rad/s."""
+        return self.angle
+
+    @property
+    def centre(self) -> np.ndarray:
+        return self.start.position
+
+    @property
+    def sense(self) -> int:
+        return self.turn
+
+    def point_at(self, s: float) -> tuple[float, float, float]:
+        """(x, y, theta) after turning ``s`` rad."""
+        return (self.start.x, self.start.y, self.start.theta + self.turn * s)
+
+    def pose_at(self, s: float) -> Pose:
+        return Pose(*self.point_at(s))
+
+    @property
+    def end(self) -> Pose:
+        return self.pose_at(self.angle)
+
+    def truncated(self, length: float) -> TurnMotion:
+        return replace(self, angle=min(self.angle, length))
+
+
+Motion = LineMotion | ArcMotion | TurnMotion
 
 
 def prefix(motions: Sequence[Motion], length: float) -> list[Motion]:
@@ -180,14 +260,18 @@ def prefix(motions: Sequence[Motion], length: float) -> list[Motion]:
 def motion_from_dict(d: dict) -> Motion:
     """The motion ``motion_to_dict`` wrote (floats: metres, radians)."""
     start = Pose(*d["start"])
+    if d["kind"] == "turn":
+        return TurnMotion(start, d["angle"], d["turn"])
     if d["kind"] == "line":
         return LineMotion(start, d["length"], d["gear"])
     return ArcMotion(start, d["length"], d["gear"], d["steer"], d["turning_radius"])
 
 
 def motion_to_dict(m: Motion) -> dict:
-    """A motion as JSON-ready numbers: kind, start pose (m, m, rad), length (m), gear, and for an arc steer
-    and turning radius (m)."""
+    """A motion as JSON-ready numbers: kind, start pose (m, m, rad), and length (m) and gear, and for an arc
+    steer and turning radius (m); for a turn on the spot its angle (rad) and turn (+1 counter-clockwise)."""
+    if isinstance(m, TurnMotion):
+        return {"kind": "turn", "start": list(m.start.as_tuple()), "angle": m.angle, "turn": m.turn}
     base = {"start": list(m.start.as_tuple()), "length": m.length, "gear": m.gear}
     if isinstance(m, LineMotion):
         return {"kind": "line", **base}

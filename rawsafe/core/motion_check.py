@@ -36,9 +36,10 @@ from . import exact
 from .checks import Check, Verdict
 from .ellipse import Ellipse
 from .footprint import Footprint
-from .motion import SPEED_M_PER_S, ArcMotion, LineMotion, Motion
+from .motion import SPEED_M_PER_S, ArcMotion, LineMotion, Motion, TurnMotion
 from .validate import as_scalar, require_type
 
+MOTION_TYPES = (LineMotion, ArcMotion, TurnMotion)
 #: An arc of this angle (rad) or more is checked as the whole circle.
 FULL_TURN_RAD = 2 * math.pi - 1e-9
 QUARTER_TURN_RAD = math.pi / 2
@@ -229,7 +230,9 @@ def continuity_check(motions: Sequence[Motion]) -> Check:
 def check_motion(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Motion] | Motion) -> Verdict:
     """Check f: along every segment every footprint vertex stays at f <= 0, decided exactly.
 
-    ``motions`` is one LineMotion/ArcMotion or a sequence of them, driven one after the other.
+    ``motions`` is one LineMotion/ArcMotion/TurnMotion or a sequence of them, driven one after the other.  A
+    turn on the spot is decided as the rotation of every vertex about the reference point (an arc's check
+    with the start position as its centre).
 
     Examples
     --------
@@ -250,16 +253,17 @@ def check_motion(ellipse: Ellipse, footprint: Footprint, motions: Sequence[Motio
 
 
 def _as_motions(motions: Sequence[Motion] | Motion) -> list[Motion]:
-    if isinstance(motions, (LineMotion, ArcMotion)):
+    if isinstance(motions, MOTION_TYPES):
         return [motions]
     if not isinstance(motions, (list, tuple)):
-        raise InvalidArgument("motions", f"must be a LineMotion, an ArcMotion or a list of them, got "
+        raise InvalidArgument("motions", f"must be a LineMotion, an ArcMotion, a TurnMotion or a list of them, got "
                               f"{type(motions).__name__}")
     if not motions:
         raise InvalidArgument("motions", "needs at least one segment")
     for i, m in enumerate(motions):
-        if not isinstance(m, (LineMotion, ArcMotion)):
-            raise InvalidArgument(f"motions[{i}]", f"must be a LineMotion or ArcMotion, got {type(m).__name__}")
+        if not isinstance(m, MOTION_TYPES):
+            raise InvalidArgument(f"motions[{i}]", f"must be a LineMotion, ArcMotion or TurnMotion, got "
+                                                   f"{type(m).__name__}")
     return list(motions)
 
 

@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import InvalidArgument
 from .ellipse import Ellipse
 from .footprint import Pose
-from .motion import ArcMotion, LineMotion, Motion
+from .motion import ArcMotion, LineMotion, Motion, TurnMotion
 from .strict_json import Number
 
 
@@ -124,7 +124,14 @@ def pose_field(value: Any, field: str) -> Pose:
 
 
 def motion_field(value: Any, field: str) -> Motion:
-    kind = one_of(value.get("kind") if isinstance(value, dict) else None, f"{field}.kind", ("line", "arc"))
+    kind = one_of(value.get("kind") if isinstance(value, dict) else None, f"{field}.kind", ("line", "arc", "turn"))
+    if kind == "turn":
+        d = json_object(value, field, {"kind", "start", "angle", "turn"})
+        pose = pose_field(d["start"], f"{field}.start")
+        try:
+            return TurnMotion(pose, number(d["angle"], f"{field}.angle"), one_of(d["turn"], f"{field}.turn", (1, -1)))
+        except InvalidArgument as exc:
+            raise InvalidArgument(f"{field}.{exc.field}", str(exc).split(": ", 1)[-1]) from None
     base = {"kind", "start", "length", "gear"}
     d = json_object(value, field, base | ({"steer", "turning_radius"} if kind == "arc" else set()))
     pose, length = pose_field(d["start"], f"{field}.start"), number(d["length"], f"{field}.length")
