@@ -159,6 +159,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from .io import default_scenario_path, is_suite_file, load_scenario, load_suite
+    from .io.scenario import with_params
     from .planning import PlannerConfig, run_episode
     from .viz import plot_episode
 
@@ -169,6 +170,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
         sc = load_suite(path).scenario(0 if args.pair is None else args.pair)
     else:
         sc = load_scenario(path)
+    if args.bounds is not None and not args.world:
+        raise InvalidArgument("--bounds", "goes with --world (a scenario file states its world's bounds)")
+    try:
+        sc = with_params(sc, footprint=args.footprint, robot_radius=args.robot_radius,
+                         turning_radius=args.turning_radius, kinematics=args.kinematics)
+    except InvalidArgument as exc:
+        raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     weights = None
     if args.weights:   # the paper's agent with trained weights
         from .planning.policy import LinearPolicy
@@ -203,11 +211,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         except InvalidArgument as exc:   # the world or the start breaks what the mode assumes
             raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy),
+               "robot": {"footprint_m": cfg.footprint.vertices.tolist(), "kinematics": str(cfg.kinematics),
+                         **({"turning_radius_m": cfg.turning_radius} if cfg.kinematics == "car" else {})},
                **({"weights": str(args.weights)} if args.weights else {}), **result.summary()}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     png = plot_episode(sc.world, result, out / "trajectory.png", goal=sc.goal, fov=cfg.fov, footprint=cfg.footprint,
                        title=f"{cfg.mode.upper()} {sc.name}: {result.status}, {result.path_length:.1f} m")
     print(f"rawsafe run: {path} ({cfg.mode} mode, {cfg.policy} policy)")
+    print(f"  robot    {_describe_robot(cfg)}")
     print(f"  status   {result.status} ({result.reason}) after {len(result.steps)} steps, "
           f"{result.path_length:.2f} m driven")
     print(f"  timing   {summary['step_ms_mean']:.0f} +- {summary['step_ms_sd']:.0f} ms per step")
@@ -215,27 +226,26 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK if result.status == "reached" else EXIT_VIOLATION
 
 
+def _describe_robot(cfg) -> str:
+    """The body and kinematics an episode used, in one line."""
+    fp = cfg.footprint
+    motion = "diff-drive (lines, turns on the spot)" if cfg.kinematics == "diff-drive" else \
+        f"car (lines and arcs, turning radius {cfg.turning_radius:g} m)"
+    return (f"{len(fp.vertices)}-gon footprint {np.round(fp.vertices, 4).tolist() if len(fp.vertices) <= 8 else ''}"
+            f" (circumradius {fp.circumradius:.3f} m), {motion}")
+
+
 def _world_scenario(args: argparse.Namespace):
     """A scenario from --world FILE (Gazebo .sdf / .world, ROS map .yaml, rawsafe world .json), --start, --goal."""
-    from .io import load_ros_map, load_sdf_world, scenario_from_dict
+    from .io import load_world_file, scenario_from_dict, skipped_summary
     from .world import world_to_dict
 
     if args.scenario or args.start is None or args.goal is None:
         raise InvalidArgument("--world", "takes --start X Y DEG and --goal X Y instead of a scenario file")
     world_path = Path(args.world)
-    suffix = world_path.suffix.lower()
-    if suffix in (".sdf", ".world"):
-        world, skipped = load_sdf_world(world_path)
-    elif suffix in (".yaml", ".yml"):
-        world, skipped = load_ros_map(world_path, unknown=args.unknown)
-    elif suffix == ".json":
-        from .world import world_from_dict
-
-        world, skipped = world_from_dict(_read_json(world_path), str(world_path)), []
-    else:
-        raise InvalidArgument(str(world_path), "must be a Gazebo world (.sdf, .world), a ROS map (.yaml) or a "
-                                               "rawsafe world (.json)")
-    for item in skipped:
+    world, skipped = load_world_file(world_path, bounds=args.bounds, unknown=args.unknown,
+                                     model_path=args.model_path or None)
+    for item in skipped_summary(skipped):
         print(f"rawsafe run: {world_path}: skipped {item}", file=sys.stderr)
     try:
         return scenario_from_dict({"name": world_path.stem, "world": world_to_dict(world), "start": args.start,
@@ -387,6 +397,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--world", default=None, help="a world file instead of a scenario: Gazebo .sdf/.world, ROS map "
                                                  ".yaml, rawsafe .json (with --start and --goal)")
     p.add_argument("--start", type=float, nargs=3, metavar=("X", "Y", "DEG"), default=None)
+    p.add_argument("--bounds", type=float, nargs=4, metavar=("X0", "Y0", "X1", "Y1"), default=None,
+                   help="with --world: the world's walls (m; default: a Gazebo world's obstacles grown by 5 m)")
+    p.add_argument("--model-path", action="append", default=[], metavar="DIR",
+                   help="with a Gazebo --world: a folder <include> resolves model://NAME in (repeatable; default the "
+                        "world's folder, its models folder and GAZEBO_MODEL_PATH)")
+    p.add_argument("--footprint", default=None, help="the body as a Nav2 footprint string '[[x, y], ...]' (m, base "
+                                                     "frame; default: the scenario's, else the 1 m square)")
+    p.add_argument("--robot-radius", type=float, default=None, help="or a round body of this radius (m; checked as "
+                                                                     "the 16-gon that contains it)")
+    p.add_argument("--kinematics", choices=["car", "diff-drive"], default=None,
+                   help="car (Reeds-Shepp: lines and arcs) or diff-drive (lines and turns on the spot); default: "
+                        "the scenario's, else car")
+    p.add_argument("--turning-radius", type=float, default=None, help="a car's turning radius (m; default 1)")
     p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), default=None)
     p.add_argument("--unknown", choices=["occupied", "free"], default="occupied",
                    help="ROS map cells of unknown occupancy (default: occupied)")

@@ -183,3 +183,35 @@ def test_the_planner_drives_on_laserscan_messages():
 
     res = run_episode(sc.world, sc.start, sc.goal, replace(base, sensor=lidar))
     assert res.status == "reached" and res.collision_pose is None
+
+
+def test_sdf_nesting_static_inheritance_includes_and_the_state_block(tmp_path, capsys):
+    """A nested model composes with its parent and inherits its static; <state> (what Gazebo saves) is not read
+    as models; <include> resolves model:// in the model path at the include's pose; what does not resolve is
+    reported; a world without walls runs with --bounds."""
+    box = "<collision name='c'><geometry><box><size>1 1 1</size></box></geometry></collision>"
+    (tmp_path / "models" / "crate").mkdir(parents=True)
+    (tmp_path / "models" / "crate" / "model.config").write_text("<model><name>crate</name><sdf>crate.sdf</sdf></model>")
+    (tmp_path / "models" / "crate" / "crate.sdf").write_text(
+        f"<sdf version='1.6'><model name='crate'><static>true</static><link name='l'>{box}</link></model></sdf>")
+    (tmp_path / "w.world").write_text(
+        "<sdf version='1.6'><world name='w'>"
+        f"<model name='shelf'><static>true</static><pose>9 1 0 0 0 0</pose>"
+        f"<model name='part'><pose>1 0 0 0 0 0</pose><link name='l'>{box}</link></model></model>"
+        "<include><uri>model://crate</uri><name>crate_1</name><pose>3 4 0 0 0 0</pose></include>"
+        "<include><uri>model://missing</uri></include>"
+        "<state world_name='w'><model name='shelf'><pose>0 0 0 0 0 0</pose></model>"
+        "<model name='ghost'><pose>1 1 0 0 0 0</pose></model></state>"
+        "</world></sdf>")
+    world, skipped = load_sdf_world(tmp_path / "w.world")
+    centres = sorted(tuple(np.round(o.vertices.mean(axis=0), 9).tolist()) for o in world.obstacles)
+    assert centres == [(3.0, 4.0), (10.0, 1.0)]                  # the child at parent (9, 1) + (1, 0)
+    assert skipped == [f"include model://missing: model 'missing' is not in the model path "
+                       f"({tmp_path}, {tmp_path / 'models'}, {tmp_path.parent / 'models'}; rawsafe run --model-path "
+                       "DIR or GAZEBO_MODEL_PATH)"]
+    (tmp_path / "empty.world").write_text("<sdf version='1.6'><world name='e'></world></sdf>")
+    assert main(["run", "--world", str(tmp_path / "empty.world"), "--start", "1", "1", "0", "--goal", "4", "1",
+                 "--quiet", "--out", str(tmp_path / "o")]) == 2
+    assert "--bounds" in capsys.readouterr().err
+    assert main(["run", "--world", str(tmp_path / "empty.world"), "--bounds", "0", "0", "6", "3", "--start", "1.5",
+                 "1.5", "0", "--goal", "4", "1.5", "--quiet", "--out", str(tmp_path / "o")]) == 0

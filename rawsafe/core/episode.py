@@ -262,7 +262,7 @@ def _verify(decoded: list[tuple[dict, str]], signature_check: SignatureCheck | N
     if len(problems) > MAX_PROBLEMS:
         problems = problems[:MAX_PROBLEMS] + [f"... and {len(problems) - MAX_PROBLEMS} more"]
     return EpisodeVerdict(verdict, mode, assumptions, len(steps), executed, tuple(problems),
-                          _claims(header, len(steps), executed), own[0], signer,
+                          _claims(header, steps, executed), own[0], signer,
                           signature_check is not None and signer is not None and not problems)
 
 
@@ -540,15 +540,23 @@ def _contradictions(header: dict, steps: list[dict], known: KnownFree) -> list[s
     return out
 
 
-def _claims(header: dict, steps: int, executed: int) -> tuple[tuple[str, str], ...]:
+def _motion_counts(steps: list[dict]) -> str:
+    """How the robot moved: executed motions by kind (a car's lines and arcs, a diff-drive base's turns)."""
+    kinds = [type(m).__name__ for s in steps for m in s["motions"]]
+    names = {"LineMotion": "lines", "ArcMotion": "arcs", "TurnMotion": "turns on the spot"}
+    return ", ".join(f"{kinds.count(k)} {n}" for k, n in names.items())
+
+
+def _claims(header: dict, header_steps: list[dict], executed: int) -> tuple[tuple[str, str], ...]:
     """Everything the verdict rests on, written exactly (repr: the shortest decimal that reads back as the
     double)."""
+    steps = len(header_steps)
     fp, start = header["footprint"], header["start"]
     claims = [("mode", header["mode"]), ("policy", repr(header["policy"])),
               ("footprint (m, body frame)", repr(fp.vertices.tolist())),
               ("start pose (x m, y m, theta rad)", repr(_tuple(start))),
               ("goal (m)", repr(header["goal"].tolist())), ("goal tolerance (m)", repr(header["goal_tolerance"])),
-              ("steps", f"{steps} ({executed} executed)")]
+              ("steps", f"{steps} ({executed} executed)"), ("motions", _motion_counts(header_steps))]
     if header["mode"] == "sound":
         region, a = header["assumptions"]["start_region"], header["assumptions"]["sensor"]
         sensor, grid = header["sensor"], header["grid"]

@@ -8,8 +8,12 @@ JSON::
      "start": [2, 9, 0], "goal": [26, 10],
      "params": {"max_steps": 200, "fov_radius": 5.0, "fov_half_angle_deg": 60, "dr": 0.2, "dtheta_deg": 1}}
 
-``start`` is (x m, y m, heading deg); ``params.footprint`` (optional) the body's vertices [[x, y], ...] in
-metres, robot frame (default the 1 m square).  Errors name the file, the field and the value.
+``start`` is (x m, y m, heading deg).  The robot: ``params.footprint`` (optional) the body's vertices
+[[x, y], ...] in metres, robot frame, or a Nav2 footprint string "[[x, y], ...]", or ``params.robot_radius``
+(m; default the 1 m square), ``params.kinematics`` ("car", the default, or "diff-drive") and
+``params.turning_radius`` (m, a car's).  ``world`` is the world itself or the path of a world file relative
+to the scenario file (a Gazebo .world / .sdf, a ROS map .yaml, a rawsafe world .json).  Errors name the
+file, the field and the value.
 
 A *suite file* holds one world and several start-goal pairs (``"pairs": [{"start": [x, y, deg], "goal":
 [x, y]}, ...]``, written by :func:`write_suite`); ``Suite.scenario(k)`` is pair k as a scenario.
@@ -35,8 +39,10 @@ from ..world import World, validate_start_goal, world_from_dict, world_to_dict
 
 _PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
            "sensor_resolution_deg", "mode", "backend", "initial_free_radius", "start_free_margin", "footprint",
-           "policy", "candidates", "min_step", "paper_min_step"}
+           "robot_radius", "turning_radius", "kinematics", "policy", "candidates", "min_step", "paper_min_step"}
 _INTEGER_PARAMS = {"max_steps", "candidates"}
+#: the planner's kinematics (rawsafe.planning.config.Kinematics)
+KINEMATICS = ("car", "diff-drive")
 #: top-level keys of a scenario file (name, description and found_by are free text)
 _KEYS = {"name", "description", "found_by", "world", "start", "goal", "params"}
 #: file name endings load_scenario reads
@@ -67,8 +73,9 @@ class Scenario:
                 "goal": self.goal.tolist(), "params": self.params}
 
 
-def scenario_from_dict(doc: object) -> Scenario:
-    """Build and validate a scenario (start collision-free, goal in free space) from a parsed document."""
+def scenario_from_dict(doc: object, base: Path | None = None) -> Scenario:
+    """Build and validate a scenario (start collision-free, goal in free space) from a parsed document; a world
+    given as a file name is read relative to ``base`` (the scenario file's folder)."""
     if not isinstance(doc, dict):
         raise InvalidArgument("scenario", f"must be an object, got {type(doc).__name__}")
     unknown = sorted(set(doc) - _KEYS)
@@ -77,7 +84,12 @@ def scenario_from_dict(doc: object) -> Scenario:
     for key in ("world", "start", "goal"):
         if key not in doc:
             raise InvalidArgument(key, "is missing")
-    world = world_from_dict(doc["world"])
+    if isinstance(doc["world"], str):
+        from .world_files import load_world_file
+
+        world, _ = load_world_file((base or Path.cwd()) / doc["world"])
+    else:
+        world = world_from_dict(doc["world"])
     start = doc["start"]
     if not (isinstance(start, list) and len(start) == 3):
         raise InvalidArgument("start", f"must be [x, y, heading_deg], got {start!r}")
@@ -104,13 +116,23 @@ def scenario_fov(params: dict) -> FieldOfView:
 
 
 def scenario_footprint(params: dict) -> Footprint:
-    """The body a scenario's parameters describe (default: the paper's 1 m square)."""
-    return Footprint(np.array(params["footprint"], dtype=float)) if "footprint" in params else Footprint.square(1.0)
+    """The body a scenario's parameters describe: ``footprint`` (vertices, or a Nav2 footprint string) or
+    ``robot_radius`` (default: the paper's 1 m square)."""
+    if "footprint" in params and "robot_radius" in params:
+        raise InvalidArgument("params.robot_radius", "give a footprint or a robot_radius, not both")
+    fp = params.get("footprint")
+    if isinstance(fp, str):
+        return Footprint.from_nav2(fp)
+    if fp is not None:
+        return Footprint(np.array(fp, dtype=float))
+    if "robot_radius" in params:
+        return Footprint.from_nav2(robot_radius=_number(params["robot_radius"], "params.robot_radius"))
+    return Footprint.square(1.0)
 
 
 def _check_params(params: dict) -> None:
     """Types of the parameter overrides (ranges are checked where the planner configuration is built)."""
-    for key in sorted(_PARAMS & set(params) - {"mode", "backend", "policy", "footprint"}):
+    for key in sorted(_PARAMS & set(params) - {"mode", "backend", "policy", "footprint", "kinematics"}):
         value = params[key]
         if key in _INTEGER_PARAMS:
             if isinstance(value, bool) or not isinstance(value, int):
@@ -119,6 +141,8 @@ def _check_params(params: dict) -> None:
             _number(value, f"params.{key}")
     scenario_fov(params)
     scenario_footprint(params)
+    if params.get("kinematics", "car") not in KINEMATICS:
+        raise InvalidArgument("params.kinematics", f"must be 'car' or 'diff-drive', got {params['kinematics']!r}")
     if "mode" in params:
         Mode.parse(params["mode"], "params.mode")
     if "backend" in params:
@@ -151,9 +175,26 @@ def load_scenario(path: str | Path) -> Scenario:
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as exc:
         raise InvalidArgument(str(p), f"is not valid {p.suffix.lstrip('.') or 'JSON'}: {exc}") from None
     try:
-        return scenario_from_dict(doc)
+        return scenario_from_dict(doc, p.parent)
     except InvalidArgument as exc:
         raise InvalidArgument(f"{p}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
+
+
+def with_params(sc: Scenario, **params) -> Scenario:
+    """``sc`` with parameters overridden (``None`` values left out), validated again: types, and the start and
+    goal for the body they describe."""
+    merged = {**sc.params, **{k: v for k, v in params.items() if v is not None}}
+    if params.get("robot_radius") is not None:
+        merged.pop("footprint", None)
+    if params.get("footprint") is not None:
+        merged.pop("robot_radius", None)
+    unknown = sorted(set(merged) - _PARAMS)
+    if unknown:
+        raise InvalidArgument(unknown[0], f"is not a scenario parameter; known: {sorted(_PARAMS)}")
+    _check_params(merged)
+    out = Scenario(sc.name, sc.world, sc.start, sc.goal, merged)
+    validate_start_goal(out.world, out.start, out.goal, scenario_footprint(merged))
+    return out
 
 
 def default_scenario_path() -> Path:

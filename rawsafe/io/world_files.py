@@ -5,9 +5,13 @@ was not imported, each with the reason -- nothing is dropped silently.
 
 * **SDF** (``.sdf`` / ``.world``, parsed with the standard library's XML parser): every ``<collision>``
   of every static ``<model>`` whose geometry is a ``<box>`` (a rotated rectangle), a ``<cylinder>`` or a
-  ``<sphere>`` (a disc), at the composed pose model ∘ link ∘ collision (x y z roll pitch yaw).  Skipped
-  and reported: non-static models, ``<include>`` (not resolved), planes, meshes, other geometry,
-  collisions tilted out of the plane (roll or pitch not 0), poses relative to a named frame.
+  ``<sphere>`` (a disc), at the composed pose parent model ∘ model ∘ link ∘ collision (x y z roll pitch
+  yaw); nested models compose with their parent and inherit its ``<static>`` unless they state their own;
+  ``<include>`` is resolved (``model://NAME`` in the model path, or a file path) and placed at its own pose
+  and name.  The ``<state>`` block Gazebo writes when it saves a world is not read (its models are the
+  world's, at the poses Gazebo saved).  Skipped and reported: non-static models, includes that do not
+  resolve, planes, meshes, other geometry, collisions tilted out of the plane (roll or pitch not 0), poses
+  relative to a named frame.
 * **ROS map** (``map.yaml`` + its image, read with PyYAML and Pillow) as nav2's map_server reads it: the
   shade s in [0, 1] (the mean of the colour channels, 8 or 16 bits, any PGM maxval), occupancy p = 1 - s (s
   with ``negate: 1``), ``mode`` trinary (alpha averaged in), scale (a pixel not fully opaque is unknown) or
@@ -23,8 +27,11 @@ The world's bounds (its outer walls) are the map's extent, or for SDF the obstac
 
 from __future__ import annotations
 
+import json
 import math
+import os
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -39,40 +46,174 @@ TILT_TOLERANCE_RAD = 1e-9
 
 
 def load_sdf_world(path: str | Path, *, bounds: tuple[float, float, float, float] | None = None,
-                   margin: float = 5.0) -> tuple[World, list[str]]:
+                   margin: float = 5.0, model_path: Sequence[str | Path] | None = None) -> tuple[World, list[str]]:
     """The static boxes, cylinders and spheres of a Gazebo SDF world, projected on the ground plane (module
-    docstring); returns the world and what was skipped, with why."""
+    docstring); returns the world and what was skipped, with why.  ``model_path``: the folders ``<include>``
+    resolves ``model://NAME`` in (default: the world's folder, its ``models`` folder and GAZEBO_MODEL_PATH)."""
     p = Path(path)
-    try:
-        root = ET.parse(p).getroot()
-    except OSError as exc:
-        raise InvalidArgument(str(p), f"cannot be read ({exc.strerror})") from None
-    except ET.ParseError as exc:
-        raise InvalidArgument(str(p), f"is not SDF (XML) ({exc})") from None
-    world = root.find("world") if root.tag == "sdf" else root if root.tag == "world" else None
+    world = _sdf_root(p).find("world")
     if world is None:
         raise InvalidArgument(str(p), "has no <world> element")
+    folders = [Path(f) for f in model_path] if model_path is not None else _model_path(p)
     obstacles: list[Obstacle] = []
     skipped: list[str] = []
-    for inc in world.iter("include"):
-        skipped.append(f"include {inc.findtext('uri', '?')}: not resolved (an included model is not imported)")
-    for model in world.iter("model"):
-        name = model.get("name", "?")
-        if (model.findtext("static", "false").strip().lower() not in ("true", "1")):
-            skipped.append(f"model {name}: not static (it may move)")
-            continue
-        model_pose = _pose(model, p, f"model {name}")
+    walk = _ModelWalk(p, folders, obstacles, skipped)
+    for element in world:         # <state> (poses Gazebo saved with the world) is not read: the models are
+        if element.tag == "model":
+            walk.model(element, np.zeros(6), False, "")
+        elif element.tag == "include":
+            walk.include(element, np.zeros(6), False, "")
+    return World(_bounds(obstacles, bounds, margin, p), tuple(obstacles)), skipped
+
+
+def _sdf_root(path: Path) -> ET.Element:
+    try:
+        root = ET.parse(path).getroot()
+    except OSError as exc:
+        raise InvalidArgument(str(path), f"cannot be read ({exc.strerror})") from None
+    except ET.ParseError as exc:
+        raise InvalidArgument(str(path), f"is not SDF (XML) ({exc})") from None
+    if root.tag == "world":
+        wrapper = ET.Element("sdf")
+        wrapper.append(root)
+        return wrapper
+    return root
+
+
+def _model_path(world: Path) -> list[Path]:
+    env = [Path(f) for f in os.environ.get("GAZEBO_MODEL_PATH", "").split(os.pathsep) if f]
+    return [world.parent, world.parent / "models", world.parent.parent / "models", *env]
+
+
+class _ModelWalk:
+    """Models, their nested models and included models, poses composed parent first, ``static`` inherited
+    (a model without its own ``<static>`` is as static as its parent)."""
+
+    def __init__(self, world: Path, folders: list[Path], obstacles: list[Obstacle], skipped: list[str]) -> None:
+        self.world, self.folders, self.obstacles, self.skipped = world, folders, obstacles, skipped
+        self.depth = 0
+
+    def model(self, model: ET.Element, parent: np.ndarray, parent_static: bool, prefix: str,
+              pose_override: np.ndarray | None = None, static_override: bool | None = None) -> None:
+        name = prefix + model.get("name", "?")
+        own = model.findtext("static")
+        static = static_override if static_override is not None else \
+            parent_static if own is None else own.strip().lower() in ("true", "1")
+        pose = _compose(parent, pose_override if pose_override is not None else _pose(model, self.world,
+                                                                                         f"model {name}"))
+        if not static:
+            self.skipped.append(f"model {name}: not static (it may move)")
+            return
         for link in model.findall("link"):
-            link_pose = _compose(model_pose, _pose(link, p, f"model {name} link {link.get('name', '?')}"))
+            link_pose = _compose(pose, _pose(link, self.world, f"model {name} link {link.get('name', '?')}"))
             for col in link.findall("collision"):
                 where = f"model {name} link {link.get('name', '?')} collision {col.get('name', '?')}"
-                pose = _compose(link_pose, _pose(col, p, where))
-                obstacle, why = _geometry(col.find("geometry"), pose, p, where)
+                obstacle, why = _geometry(col.find("geometry"), _compose(link_pose, _pose(col, self.world, where)),
+                                          self.world, where)
                 if obstacle is None:
-                    skipped.append(f"{where}: {why}")
+                    self.skipped.append(f"{where}: {why}")
                 else:
-                    obstacles.append(obstacle)
-    return World(_bounds(obstacles, bounds, margin, p), tuple(obstacles)), skipped
+                    self.obstacles.append(obstacle)
+        for child in model.findall("model"):
+            self.model(child, pose, static, name + "::")
+        for inc in model.findall("include"):
+            self.include(inc, pose, static, name + "::")
+
+    def include(self, inc: ET.Element, parent: np.ndarray, parent_static: bool, prefix: str) -> None:
+        uri = (inc.findtext("uri") or "").strip()
+        found = self._resolve(uri)
+        if isinstance(found, str):
+            self.skipped.append(f"include {uri or '?'}: {found}")
+            return
+        model = found.find("model")
+        if model is None:
+            self.skipped.append(f"include {uri}: its SDF has no <model>")
+            return
+        own = inc.findtext("static")
+        if inc.findtext("name"):
+            model.set("name", inc.findtext("name").strip())
+        self.depth += 1
+        if self.depth > 16:
+            raise InvalidArgument(f"{self.world}: include {uri}", "includes nest more than 16 deep (a cycle?)")
+        # an include's <pose> places the model (it replaces the pose in the model's own file)
+        placed = _pose(inc, self.world, f"include {uri}") if inc.find("pose") is not None else \
+            _pose(model, self.world, uri)
+        self.model(model, parent, parent_static, prefix, pose_override=placed,
+                   static_override=None if own is None else own.strip().lower() in ("true", "1"))
+        self.depth -= 1
+
+    def _resolve(self, uri: str) -> ET.Element | str:
+        """The root element of the model ``uri`` names (model://NAME, file://PATH or a folder), or why not."""
+        if uri.startswith("model://"):
+            name = uri[len("model://"):].split("/")[0]
+            folders = [f / name for f in self.folders if (f / name).is_dir()]
+            if not folders:
+                return f"model {name!r} is not in the model path ({', '.join(map(str, self.folders)) or 'empty'}; " \
+                       "rawsafe run --model-path DIR or GAZEBO_MODEL_PATH)"
+            folder = folders[0]
+        elif uri:
+            folder = Path(uri.removeprefix("file://"))
+            folder = folder if folder.is_absolute() else self.world.parent / folder
+        else:
+            return "no <uri>"
+        sdf = folder if folder.is_file() else folder / _model_sdf_name(folder)
+        if not sdf.is_file():
+            return f"{sdf} does not exist"
+        return _sdf_root(sdf)
+
+
+def _model_sdf_name(folder: Path) -> str:
+    """The SDF file a model folder's model.config names (its first <sdf>), else model.sdf."""
+    config = folder / "model.config"
+    if config.is_file():
+        try:
+            sdf = ET.parse(config).getroot().findtext("sdf")
+        except ET.ParseError:
+            sdf = None
+        if sdf:
+            return sdf.strip()
+    return "model.sdf"
+
+
+def load_world_file(path: str | Path, *, bounds: tuple[float, float, float, float] | None = None,
+                    unknown: str = "occupied", model_path: Sequence[str | Path] | None = None
+                    ) -> tuple[World, list[str]]:
+    """A world from a file, by its name: a Gazebo world (.sdf, .world; ``bounds`` its walls, default the
+    obstacles' extent grown by 5 m), a ROS map (.yaml; ``unknown`` cells as in :func:`load_ros_map`; ``bounds``
+    crop nothing: a map's walls are its extent) or a rawsafe world (.json).  Returns (world, skipped)."""
+    from ..world import world_from_dict
+
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if suffix in (".sdf", ".world"):
+        return load_sdf_world(p, bounds=bounds, model_path=model_path)
+    if suffix in (".yaml", ".yml"):
+        if bounds is not None:
+            raise InvalidArgument("bounds", f"a ROS map's bounds are its extent; {p} takes none")
+        return load_ros_map(p, unknown=unknown)
+    if suffix == ".json":
+        try:
+            doc = json.loads(p.read_text(encoding="utf-8"))
+        except OSError as exc:
+            raise InvalidArgument(str(p), f"cannot be read ({exc.strerror})") from None
+        except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise InvalidArgument(str(p), f"is not a JSON world ({type(exc).__name__})") from None
+        world = world_from_dict(doc if bounds is None or not isinstance(doc, dict) else {**doc, "bounds": list(bounds)},
+                                str(p))
+        return world, []
+    raise InvalidArgument(str(p), "must be a Gazebo world (.sdf, .world), a ROS map (.yaml) or a rawsafe world "
+                                  "(.json)")
+
+
+def skipped_summary(skipped: list[str]) -> list[str]:
+    """What was skipped, counted by reason (the text after the last ": "), most frequent first, with the first
+    thing skipped for each reason."""
+    by_reason: dict[str, list[str]] = {}
+    for item in skipped:
+        what, _, why = item.rpartition(": ")
+        by_reason.setdefault(why or item, []).append(what or item)
+    return [f"{len(items)} x {why} (e.g. {items[0]})" if len(items) > 1 else f"{items[0]}: {why}"
+            for why, items in sorted(by_reason.items(), key=lambda kv: -len(kv[1]))]
 
 
 def load_ros_map(path: str | Path, *, unknown: str = "occupied") -> tuple[World, list[str]]:
@@ -221,7 +362,8 @@ def _bounds(obstacles: list[Obstacle], bounds, margin: float, path: Path) -> tup
     pts = [o.vertices for o in obstacles if isinstance(o, Polygon)]
     pts += [np.array([o.centre - o.radius, o.centre + o.radius]) for o in obstacles if isinstance(o, Circle)]
     if not pts:
-        raise InvalidArgument(str(path), "has no obstacle to import; give the bounds")
+        raise InvalidArgument(str(path), "has no obstacle to import: give its bounds (rawsafe run --bounds X0 Y0 X1 "
+                                         "Y1)")
     allp = np.vstack(pts)
     lo, hi = allp.min(axis=0) - margin, allp.max(axis=0) + margin
     return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])

@@ -18,6 +18,15 @@ from .policy import GOAL_REACHED_M
 from .sensing import Sensor
 
 
+class Kinematics(StrEnum):
+    """How the robot moves: ``car`` (a Reeds–Shepp car: lines and arcs of at least ``turning_radius``, forward
+    and in reverse) or ``diff-drive`` (a differential-drive base: lines forward and in reverse, and turns on
+    the spot, at most 1 m/s and 1 rad/s)."""
+
+    CAR = "car"
+    DIFF_DRIVE = "diff-drive"
+
+
 class PolicyKind(StrEnum):
     """How waypoints are chosen: ``memory`` (cost-to-go over the map, rawsafe.planning.navigation) or
     ``paper`` (the paper's linear-Q agent, rawsafe.planning.policy)."""
@@ -52,6 +61,7 @@ class PlannerConfig:
     goal_tolerance: float = GOAL_REACHED_M
     max_steps: int = 400
     turning_radius: float = 1.0
+    kinematics: Kinematics = Kinematics.CAR
     oscillation_window: int = 40
     oscillation_radius: float = 1.0
     backend: Backend = DEFAULT_BACKEND
@@ -99,6 +109,15 @@ class PlannerConfig:
             raise InvalidArgument("max_steps", f"must be a positive integer, got {self.max_steps!r}")
         if not self.goal_tolerance > 0:
             raise InvalidArgument("goal_tolerance", f"must be > 0 m, got {self.goal_tolerance!r}")
+        try:
+            object.__setattr__(self, "kinematics", Kinematics(self.kinematics))
+        except ValueError:
+            raise InvalidArgument("kinematics", f"must be one of {[k.value for k in Kinematics]}, "
+                                  f"got {self.kinematics!r}") from None
+        if isinstance(self.turning_radius, bool) or not isinstance(self.turning_radius, (int, float)) or \
+                not 1e-3 <= self.turning_radius <= 1e3:
+            raise InvalidArgument("turning_radius", f"must be a number of metres in [0.001, 1000], got "
+                                  f"{self.turning_radius!r}")
         try:
             object.__setattr__(self, "policy", PolicyKind(self.policy))
         except ValueError:
@@ -152,7 +171,7 @@ class PlannerConfig:
         """The configuration a scenario's parameters describe; ``mode`` and ``policy`` override the
         scenario's (defaults: sound, memory)."""
         p = dict(scenario.params)
-        for key in ("fov_radius", "dr", "fov_half_angle_deg", "dtheta_deg", "footprint"):
+        for key in ("fov_radius", "dr", "fov_half_angle_deg", "dtheta_deg", "footprint", "robot_radius"):
             p.pop(key, None)
         res = math.radians(p.pop("sensor_resolution_deg", 0.5))
         chosen = mode or p.pop("mode", Mode.SOUND)

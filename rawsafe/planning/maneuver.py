@@ -17,7 +17,7 @@ import numpy as np
 
 from ..core.footprint import Footprint, Pose
 from ..core.known_free import KnownFree
-from ..core.motion import ArcMotion, LineMotion, Motion
+from ..core.motion import ArcMotion, LineMotion, Motion, TurnMotion
 from . import compiled
 from .navigation import NavigationMap
 
@@ -34,12 +34,17 @@ PROGRESS_M = 0.3
 LENGTH_COST = 0.3
 REVERSAL_COST = 0.5
 _PRIMITIVES = [(gear, steer) for gear in (1, -1) for steer in (0, 1, -1)]
+#: a differential-drive base: forward, reverse, and turns on the spot by PRIMITIVE_M rad either way
+_SPIN_PRIMITIVES = [(1, 0), (-1, 0), (1, 1), (1, -1)]
 
 
-def _propagate(poses: np.ndarray, gear: int, steer: int, length: float, radius: float) -> np.ndarray:
+def _propagate(poses: np.ndarray, gear: int, steer: int, length: float, radius: float | None) -> np.ndarray:
     """End poses (n, 3) after one primitive from ``poses`` (n, 3): x' = gear cos, y' = gear sin, theta' =
-    gear steer / radius (the car's kinematics, closed form)."""
+    gear steer / radius (the car's kinematics, closed form); with ``radius`` None, a turn on the spot by
+    ``length`` rad (steer +1 counter-clockwise)."""
     x, y, th = poses.T
+    if steer != 0 and radius is None:
+        return np.stack([x, y, th + steer * length], 1)
     if steer == 0:
         return np.stack([x + gear * length * np.cos(th), y + gear * length * np.sin(th), th], 1)
     dth = gear * steer * length / radius
@@ -51,8 +56,11 @@ def _propagate(poses: np.ndarray, gear: int, steer: int, length: float, radius: 
 class ManeuverSearch:
     """Beam search over primitives in the known-free map, valued by the navigation map."""
 
-    def __init__(self, known: KnownFree, nav: NavigationMap, footprint: Footprint, turning_radius: float) -> None:
+    def __init__(self, known: KnownFree, nav: NavigationMap, footprint: Footprint, turning_radius: float | None
+                 ) -> None:
+        """``turning_radius`` None: a differential-drive base (turns on the spot instead of arcs)."""
         self.known, self.nav, self.radius = known, nav, turning_radius
+        self.primitives = _SPIN_PRIMITIVES if turning_radius is None else _PRIMITIVES
         v = footprint.vertices
         edges = np.roll(v, -1, axis=0) - v
         per_edge = np.maximum(1, np.ceil(np.hypot(edges[:, 0], edges[:, 1]) / (0.5 * known.cell))).astype(int)
@@ -91,9 +99,9 @@ class ManeuverSearch:
         for _ in range(DEPTH):
             ends, costs, gears, hist = [], [], [], []
             samples = [_propagate(beam, gear, steer, PRIMITIVE_M * k / SAMPLES, self.radius)
-                       for gear, steer in _PRIMITIVES for k in range(1, SAMPLES + 1)]
-            free_all = self._free(np.vstack(samples)).reshape(len(_PRIMITIVES), SAMPLES, len(beam)).all(axis=1)
-            for (gear, steer), free in zip(_PRIMITIVES, free_all, strict=True):
+                       for gear, steer in self.primitives for k in range(1, SAMPLES + 1)]
+            free_all = self._free(np.vstack(samples)).reshape(len(self.primitives), SAMPLES, len(beam)).all(axis=1)
+            for (gear, steer), free in zip(self.primitives, free_all, strict=True):
                 end = _propagate(beam, gear, steer, PRIMITIVE_M, self.radius)
                 step = cost + LENGTH_COST * PRIMITIVE_M + REVERSAL_COST * ((last_gear != 0) & (last_gear != gear))
                 for i in np.flatnonzero(free):
@@ -123,7 +131,8 @@ class ManeuverSearch:
         motions: list[Motion] = []
         p = pose
         for gear, steer in best:
-            m = LineMotion(p, PRIMITIVE_M, gear) if steer == 0 else ArcMotion(p, PRIMITIVE_M, gear, steer, self.radius)
+            m = LineMotion(p, PRIMITIVE_M, gear) if steer == 0 else TurnMotion(p, PRIMITIVE_M, steer) \
+                if self.radius is None else ArcMotion(p, PRIMITIVE_M, gear, steer, self.radius)
             motions.append(m)
             p = m.end
         return motions

@@ -30,7 +30,7 @@ from ..core.checks import Verdict, check_step, check_transition
 from ..core.ellipse import Ellipse
 from ..core.footprint import Pose
 from ..core.known_free import KnownFree, SensorAssumption
-from ..core.motion import ArcMotion, LineMotion, Motion, motion_to_dict, prefix
+from ..core.motion import ArcMotion, LineMotion, Motion, TurnMotion, motion_to_dict, prefix
 from ..core.motion_check import safe_duration
 from ..errors import InfeasibleScene, InvalidArgument, SolverFailed
 from ..filter.api import safety_filter
@@ -42,7 +42,7 @@ from ..io.episode_log import EpisodeLog, Signer
 from ..modes import Mode
 from ..world import World, motion_collides, obstacle_distance, validate_start_goal
 from ..world.assumption import sensor_assumption_violations
-from .config import PlannerConfig, PolicyKind
+from .config import Kinematics, PlannerConfig, PolicyKind
 from .maneuver import PROGRESS_M, ManeuverSearch
 from .navigation import MemoryPolicy, NavigationMap
 from .policy import LinearPolicy, features, shipped_policy
@@ -144,7 +144,8 @@ class Planner:
             self.nav = NavigationMap(self.known, start.position, self.goal,
                                      cfg.footprint.circumradius + BLOCK_MARGIN_M)
             self.memory = MemoryPolicy()
-            self.maneuvers = ManeuverSearch(self.known, self.nav, cfg.footprint, cfg.turning_radius)
+            self.maneuvers = ManeuverSearch(self.known, self.nav, cfg.footprint, None if cfg.kinematics ==
+                                            Kinematics.DIFF_DRIVE else cfg.turning_radius)
 
     # ------------------------------------------------------------------ one cycle
     def cycle(self, k: int, pose: Pose, previous: Ellipse | None) -> Cycle:
@@ -364,25 +365,34 @@ class Planner:
         return (end.x, end.y, end.theta), dt, executed, verdict, kf
 
     def primitives(self, pose: Pose) -> list[Motion]:
-        """One second of driving straight or at full lock, forward and in reverse: options that need no
-        waypoint (to leave a cramped start, or to make room for a turn)."""
+        """One second of driving straight or at full lock, forward and in reverse (a differential-drive base:
+        straight, or turning on the spot either way): options that need no waypoint (to leave a cramped start,
+        or to make room for a turn)."""
         cfg = self.config
         out: list[Motion] = []
         for gear in (1, -1):
             out.append(LineMotion(pose, cfg.dt_max, gear))
-            out += [ArcMotion(pose, cfg.dt_max, gear, steer, cfg.turning_radius) for steer in (1, -1)]
+            if cfg.kinematics == Kinematics.CAR:
+                out += [ArcMotion(pose, cfg.dt_max, gear, steer, cfg.turning_radius) for steer in (1, -1)]
+            else:
+                out.append(TurnMotion(pose, cfg.dt_max, gear))       # dt_max rad either way
         return out
 
     def path(self, pose: Pose, waypoint_local: np.ndarray, is_goal: bool, watch: Stopwatch):
-        """The Reeds–Shepp path to the waypoint (heading: its bearing), its motions and the time budget
-        (None for a path too short to drive)."""
+        """The path to the waypoint -- a car's Reeds–Shepp path (heading: its bearing), a differential-drive
+        base's turn on the spot to face it and the line to it -- its motions and the time budget (None for a
+        path too short to drive; a turn's radians count as a line's metres, 1 rad/s and 1 m/s)."""
         cfg = self.config
         wp = pose.to_world(waypoint_local[None])[0]
         heading = pose.theta + math.atan2(waypoint_local[1], waypoint_local[0])
         with watch.stage("path"):
-            path = shortest_path(pose, Pose(wp[0], wp[1], heading), cfg.turning_radius)
-        budget = min(cfg.dt_max, path.length if is_goal else max(0.0, path.length - SHORT_OF_WAYPOINT_M))
-        motions = path.motions()
+            if cfg.kinematics == Kinematics.DIFF_DRIVE:
+                motions = _turn_then_drive(pose, waypoint_local)
+                length = sum(m.length for m in motions)
+            else:
+                path = shortest_path(pose, Pose(wp[0], wp[1], heading), cfg.turning_radius)
+                motions, length = path.motions(), path.length
+        budget = min(cfg.dt_max, length if is_goal else max(0.0, length - SHORT_OF_WAYPOINT_M))
         waypoint = (float(wp[0]), float(wp[1]), heading)
         return waypoint, (motions if motions and budget > 0 else None), budget
 
@@ -443,7 +453,7 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
         if cyc.stop:
             return end(EpisodeStatus.STOPPED_SAFE, cyc.stop)
         hit = motion_collides(world, cfg.footprint, list(cyc.motions))
-        length += sum(m.length for m in cyc.motions)
+        length += sum(m.distance for m in cyc.motions)
         last = cyc.motions[-1].end
         pose = Pose(last.x, last.y, math.remainder(last.theta, 2 * math.pi))
         if hit is not None:
@@ -502,10 +512,24 @@ def _backwards(motions: list[Motion], pose: Pose) -> list[Motion]:
     for m in reversed(motions):
         if isinstance(m, LineMotion):
             r: Motion = LineMotion(pose, m.length, -m.gear)
+        elif isinstance(m, TurnMotion):
+            r = TurnMotion(pose, m.angle, -m.turn)
         else:
             r = ArcMotion(pose, m.length, -m.gear, m.steer, m.turning_radius)
         out.append(r)
         pose = r.end
+    return out
+
+
+def _turn_then_drive(pose: Pose, waypoint_local: np.ndarray) -> list[Motion]:
+    """A differential-drive base's way to a waypoint (robot frame, m): turn on the spot to face it, then drive
+    straight to it (the turn left out when it faces it already)."""
+    bearing = math.atan2(float(waypoint_local[1]), float(waypoint_local[0]))
+    out: list[Motion] = []
+    if bearing != 0.0:
+        out.append(TurnMotion(pose, abs(bearing), 1 if bearing > 0 else -1))
+        pose = out[-1].end
+    out.append(LineMotion(pose, float(np.hypot(*waypoint_local)), 1))
     return out
 
 
