@@ -174,7 +174,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise InvalidArgument("--bounds", "goes with --world (a scenario file states its world's bounds)")
     try:
         sc = with_params(sc, footprint=args.footprint, robot_radius=args.robot_radius,
-                         turning_radius=args.turning_radius, kinematics=args.kinematics)
+                         turning_radius=args.turning_radius, kinematics=args.kinematics, lidar=_lidar_param(args))
     except InvalidArgument as exc:
         raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     weights = None
@@ -226,13 +226,33 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK if result.status == "reached" else EXIT_VIOLATION
 
 
+def _lidar_param(args: argparse.Namespace) -> dict | None:
+    """The scenario's ``lidar`` parameter from --lidar, --lidar-offset and --trusted-range."""
+    if args.lidar is None:
+        if args.lidar_offset is not None or args.trusted_range is not None:
+            raise InvalidArgument("--lidar", "--lidar-offset and --trusted-range go with --lidar")
+        return None
+    a_min, a_inc, count, r_min, r_max = args.lidar
+    if count != int(count):
+        raise InvalidArgument("--lidar", f"COUNT must be a whole number, got {count!r}")
+    out = {"angle_min": a_min, "angle_increment": a_inc, "count": int(count), "range_min": r_min, "range_max": r_max}
+    if args.lidar_offset is not None:
+        out["offset"] = list(args.lidar_offset)
+    if args.trusted_range is not None:
+        out["trusted_range"] = args.trusted_range
+    return out
+
+
 def _describe_robot(cfg) -> str:
     """The body and kinematics an episode used, in one line."""
     fp = cfg.footprint
     motion = "diff-drive (lines, turns on the spot)" if cfg.kinematics == "diff-drive" else \
         f"car (lines and arcs, turning radius {cfg.turning_radius:g} m)"
+    lidar = cfg.lidar
+    sensor = f"; lidar {len(lidar.ray_angles)} rays, range {lidar.range_max:g} m, trusted to " \
+             f"{cfg.trusted_range:.3f} m, at {list(lidar.offset)}" if lidar is not None else ""
     return (f"{len(fp.vertices)}-gon footprint {np.round(fp.vertices, 4).tolist() if len(fp.vertices) <= 8 else ''}"
-            f" (circumradius {fp.circumradius:.3f} m), {motion}")
+            f" (circumradius {fp.circumradius:.3f} m), {motion}{sensor}")
 
 
 def _world_scenario(args: argparse.Namespace):
@@ -410,6 +430,14 @@ def main(argv: list[str] | None = None) -> int:
                    help="car (Reeds-Shepp: lines and arcs) or diff-drive (lines and turns on the spot); default: "
                         "the scenario's, else car")
     p.add_argument("--turning-radius", type=float, default=None, help="a car's turning radius (m; default 1)")
+    p.add_argument("--lidar", type=float, nargs=5, metavar=("ANGLE_MIN", "ANGLE_INCREMENT", "COUNT", "RANGE_MIN",
+                                                            "RANGE_MAX"), default=None,
+                   help="the lidar as its LaserScan states it (rad, m), e.g. a TurtleBot3's: 0 0.0174934 360 0.12 3.5")
+    p.add_argument("--lidar-offset", type=float, nargs=3, metavar=("X", "Y", "YAW"), default=None,
+                   help="the lidar's pose on the body (m, m, rad; default 0 0 0)")
+    p.add_argument("--trusted-range", type=float, default=None,
+                   help="how far the known-free map believes a scan (m; default: the largest range at which the "
+                        "rays meet the sensor assumption)")
     p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), default=None)
     p.add_argument("--unknown", choices=["occupied", "free"], default="occupied",
                    help="ROS map cells of unknown occupancy (default: occupied)")

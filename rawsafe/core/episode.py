@@ -17,7 +17,8 @@ null in the header) and ``hash``.
   ``policy`` (a name), ``units``, ``footprint`` [[x, y], ...], ``start`` [x, y, theta], ``goal`` [x, y],
   ``goal_tolerance`` (m), ``signing_key`` (the key id of a signed log, else null); in sound mode also
   ``assumptions`` {``start_region`` {``centre`` [x, y], ``radius``}, ``sensor`` {``min_corner_angle``,
-  ``min_width``}}, ``sensor`` {``ray_angles`` [...], ``max_range``, ``full_circle``} and
+  ``min_width``}}, ``sensor`` {``ray_angles`` [...] (rad about the heading), ``max_range`` (the range the
+  map trusts), ``full_circle``, ``offset`` [x, y] (the sensor's position in the body frame)} and
   ``known_free_grid`` {``extent`` [x0, y0, x1, y1], ``cell``}.
 * **step**: ``pose`` [x, y, theta] (where the cycle starts), ``executed`` (whether a motion was driven),
   ``motions`` (the executed motions, empty when not executed), ``ranges`` (sound mode: the scan from
@@ -308,7 +309,7 @@ def _sound_header(d: dict) -> dict:
     width = number(sen["min_width"], "record 0.assumptions.sensor.min_width")
     if not (radius >= 0 and 0 < alpha < math.pi and width > 0):
         raise InvalidArgument("record 0.assumptions", "need radius >= 0, 0 < min_corner_angle < pi, min_width > 0")
-    s = json_object(d["sensor"], "record 0.sensor", {"ray_angles", "max_range", "full_circle"})
+    s = json_object(d["sensor"], "record 0.sensor", {"ray_angles", "max_range", "full_circle", "offset"})
     g = json_object(d["known_free_grid"], "record 0.known_free_grid", {"extent", "cell"})
     angles = array(s["ray_angles"], "record 0.sensor.ray_angles", (None,))
     if not 2 <= len(angles) <= MAX_RAYS:
@@ -335,7 +336,8 @@ def _sound_header(d: dict) -> dict:
                                                              (2,)), "radius": radius},
                             "sensor": SensorAssumption(alpha, width)},
             "sensor": {"ray_angles": angles, "max_range": max_range,
-                       "full_circle": typed(s["full_circle"], "record 0.sensor.full_circle", bool)},
+                       "full_circle": typed(s["full_circle"], "record 0.sensor.full_circle", bool),
+                       "offset": array(s["offset"], "record 0.sensor.offset", (2,))},
             "grid": {"extent": extent, "cell": cell}}
 
 
@@ -474,7 +476,7 @@ def _argument(mode: str, header: dict, steps: list[dict], fp: Footprint) -> tupl
             f"obstacles are convex pieces with corner angles >= {sensor.min_corner_angle!r} rad "
             f"({math.degrees(sensor.min_corner_angle):.6g} deg), each at least {sensor.min_width!r} m wide "
             "(sensor assumption S)",
-            "each scan was taken at its step's pose, from the robot's reference point, and its ranges are exact")
+            "each scan was taken at its step's pose, from the sensor offset stated, and its ranges are exact")
     if mode == "paper":
         return _paper_problems(steps, fp), ("H1: every obstacle inside each ellipse was sensed (not checked; the "
                                             "paper's argument needs it)",)
@@ -492,7 +494,7 @@ def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> list[str]
     for s in steps:
         pose = s["pose"]
         try:
-            known.add_scan(pose.position, pose.theta, sensor["ray_angles"], s["ranges"], sensor["max_range"],
+            known.add_scan(_sensor_at(pose, sensor), pose.theta, sensor["ray_angles"], s["ranges"], sensor["max_range"],
                            sensor["full_circle"])
         except InvalidArgument as exc:
             out.append(f"{s['field']}: the scan cannot be added: {exc}")
@@ -503,6 +505,12 @@ def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> list[str]
                 why = check.detail or f"margin {check.margin:g} m"
                 out.append(f"{s['field']}: motion_in_known_free failed ({why})")
     return out + _contradictions(header, steps, known)
+
+
+def _sensor_at(pose: Pose, sensor: dict) -> np.ndarray:
+    """Where the sensor is (m, world frame) at the robot's ``pose``: its body-frame offset moved by the pose
+    (the arithmetic of Pose.to_world, as the recorder's)."""
+    return pose.to_world(sensor["offset"][None])[0]
 
 
 def _contradictions(header: dict, steps: list[dict], known: KnownFree) -> list[str]:
@@ -519,7 +527,7 @@ def _contradictions(header: dict, steps: list[dict], known: KnownFree) -> list[s
             continue
         pose = s["pose"]
         bearing = pose.theta + sensor["ray_angles"][hit]
-        p = pose.position + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
+        p = _sensor_at(pose, sensor) + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
         in_disc = np.hypot(*(p - region["centre"]).T) < region["radius"] - HIT_TOLERANCE_M
         in_known = np.zeros(len(p), dtype=bool)
         ij = np.floor((p - (x0, y0)) / h).astype(np.int64)
@@ -566,8 +574,8 @@ def _claims(header: dict, header_steps: list[dict], executed: int) -> tuple[tupl
                    ("sensor assumption S", f"min_corner_angle {a.min_corner_angle!r} rad, min_width {a.min_width!r} m"),
                    ("sensor", f"{len(angles)} rays from {angles[0]!r} to {angles[-1]!r} rad about the heading"
                               + f", {float(gaps.min())!r} to {float(gaps.max())!r} rad apart"
-                              + f", range limit {sensor['max_range']!r} m, full circle {sensor['full_circle']}, "
-                                "at the reference point"),
+                              + f", trusted to {sensor['max_range']!r} m, full circle {sensor['full_circle']}, "
+                                f"at {tuple(sensor['offset'].tolist())!r} m in the body frame"),
                    ("known-free grid", f"extent {grid['extent'].tolist()!r} m, cell {grid['cell']!r} m")]
     return tuple(claims)
 

@@ -62,11 +62,13 @@ class EpisodeLog:
     def header(self, *, mode: str, policy: str, footprint: Footprint, start: Pose, goal: Sequence[float],
                goal_tolerance: float, known: KnownFree | None = None,
                start_region: tuple[Sequence[float], float] | None = None, ray_angles: Sequence[float] | None = None,
-               max_range: float | None = None, full_circle: bool = False) -> None:
+               max_range: float | None = None, full_circle: bool = False,
+               sensor_offset: Sequence[float] = (0.0, 0.0)) -> None:
         """The header.  ``goal_tolerance`` (m): how near the goal "reached" means.  Mode "sound" needs the
         known-free map as it was before the first scan (its grid and sensor assumption), the ``start_region``
         (centre, radius in m) assumed free, and the sensor's ``ray_angles`` (rad about the heading),
-        ``max_range`` (m) and ``full_circle``."""
+        ``max_range`` (m: the range the map trusts), ``full_circle`` and ``sensor_offset`` (x, y in m: where the
+        sensor sits in the body frame; its yaw is in the ray angles)."""
         rec = {"record": "header", "format": FORMAT, "version": VERSION, "mode": mode, "policy": policy,
                "units": dict(UNITS), "footprint": _plain(footprint.vertices), "start": _plain(start.as_tuple()),
                "goal": _plain(goal), "goal_tolerance": float(goal_tolerance),
@@ -77,7 +79,7 @@ class EpisodeLog:
                                   "sensor": {"min_corner_angle": float(known.assumption.min_corner_angle),
                                              "min_width": float(known.assumption.min_width)}}
             rec["sensor"] = {"ray_angles": _plain(ray_angles), "max_range": float(max_range),
-                             "full_circle": bool(full_circle)}
+                             "full_circle": bool(full_circle), "offset": _plain(sensor_offset)}
             rec["known_free_grid"] = {"extent": _plain(known.extent), "cell": float(known.cell)}
         self._seal(rec)
 

@@ -11,8 +11,10 @@ JSON::
 ``start`` is (x m, y m, heading deg).  The robot: ``params.footprint`` (optional) the body's vertices
 [[x, y], ...] in metres, robot frame, or a Nav2 footprint string "[[x, y], ...]", or ``params.robot_radius``
 (m; default the 1 m square), ``params.kinematics`` ("car", the default, or "diff-drive") and
-``params.turning_radius`` (m, a car's).  ``world`` is the world itself or the path of a world file relative
-to the scenario file (a Gazebo .world / .sdf, a ROS map .yaml, a rawsafe world .json).  Errors name the
+``params.turning_radius`` (m, a car's).  The lidar: ``params.lidar`` {angle_min, angle_increment (rad),
+count, range_min, range_max (m), offset [x, y, yaw] (its pose on the body), trusted_range (m, optional)}
+as a LaserScan states them (default: rays every ``sensor_resolution_deg`` across the FOV).  ``world`` is
+the world itself or the path of a world file relative to the scenario file (a Gazebo .world / .sdf, a ROS map .yaml, a rawsafe world .json).  Errors name the
 file, the field and the value.
 
 A *suite file* holds one world and several start-goal pairs (``"pairs": [{"start": [x, y, deg], "goal":
@@ -39,7 +41,8 @@ from ..world import World, validate_start_goal, world_from_dict, world_to_dict
 
 _PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
            "sensor_resolution_deg", "mode", "backend", "initial_free_radius", "start_free_margin", "footprint",
-           "robot_radius", "turning_radius", "kinematics", "policy", "candidates", "min_step", "paper_min_step"}
+           "robot_radius", "turning_radius", "kinematics", "lidar", "policy", "candidates", "min_step",
+           "paper_min_step"}
 _INTEGER_PARAMS = {"max_steps", "candidates"}
 #: the planner's kinematics (rawsafe.planning.config.Kinematics)
 KINEMATICS = ("car", "diff-drive")
@@ -132,7 +135,7 @@ def scenario_footprint(params: dict) -> Footprint:
 
 def _check_params(params: dict) -> None:
     """Types of the parameter overrides (ranges are checked where the planner configuration is built)."""
-    for key in sorted(_PARAMS & set(params) - {"mode", "backend", "policy", "footprint", "kinematics"}):
+    for key in sorted(_PARAMS & set(params) - {"mode", "backend", "policy", "footprint", "kinematics", "lidar"}):
         value = params[key]
         if key in _INTEGER_PARAMS:
             if isinstance(value, bool) or not isinstance(value, int):
@@ -141,6 +144,13 @@ def _check_params(params: dict) -> None:
             _number(value, f"params.{key}")
     scenario_fov(params)
     scenario_footprint(params)
+    if "lidar" in params:
+        lidar = params["lidar"]
+        keys = {"angle_min", "angle_increment", "count", "range_min", "range_max", "offset", "trusted_range"}
+        if not isinstance(lidar, dict) or not {"angle_min", "angle_increment", "count", "range_max"} <= set(lidar) \
+                or set(lidar) - keys:
+            raise InvalidArgument("params.lidar", f"must be an object with angle_min, angle_increment, count, "
+                                                  f"range_max (and range_min, offset, trusted_range), got {lidar!r}")
     if params.get("kinematics", "car") not in KINEMATICS:
         raise InvalidArgument("params.kinematics", f"must be 'car' or 'diff-drive', got {params['kinematics']!r}")
     if "mode" in params:

@@ -8,8 +8,8 @@ from .planner import Cycle, Planner, run_episode
 from .policy import LinearPolicy, shipped_policy
 from .records import EpisodeResult, EpisodeStatus, StepRecord
 from .reeds_shepp import shortest_path
-from .sensing import NoReturn, RangeScan, RangeSensor, check_scan, scan_from_laserscan
+from .sensing import Lidar, NoReturn, RangeScan, RangeSensor, check_scan, scan_from_laserscan
 
 __all__ = ["Cycle", "EpisodeResult", "EpisodeStatus", "LinearPolicy", "NoReturn", "Planner", "PlannerConfig",
-           "RangeScan", "RangeSensor", "StepRecord", "check_scan", "run_episode", "scan_from_laserscan",
+           "Lidar", "RangeScan", "RangeSensor", "StepRecord", "check_scan", "run_episode", "scan_from_laserscan",
            "shipped_policy", "shortest_path"]

@@ -15,7 +15,7 @@ from ..filter.grid import FieldOfView
 from ..io.scenario import Scenario, scenario_footprint, scenario_fov
 from ..modes import Mode
 from .policy import GOAL_REACHED_M
-from .sensing import Sensor
+from .sensing import Lidar, Sensor
 
 
 class Kinematics(StrEnum):
@@ -88,6 +88,9 @@ class PlannerConfig:
     #: motion is not one a robot can execute, and Delta-T shrinking towards 0 near an obstacle (the paper
     #: mode's ellipse tightening each cycle) would otherwise creep for ever in ever smaller steps
     paper_min_step: float = 1e-3
+    #: the lidar's geometry (rays, ranges, its pose on the body, the range the known-free map trusts); None: rays
+    #: every ``sensor_resolution`` across ``fov`` from the reference point, trusted to the FOV radius
+    lidar: Lidar | None = None
     #: the sensor (None: the simulated one, rawsafe.planning.sensing.RangeSensor, on the episode's world)
     sensor: Sensor | None = None
     #: the SDP safety filter (None: rawsafe.filter.safety_filter)
@@ -132,9 +135,16 @@ class PlannerConfig:
         for name in ("sensor", "safety_filter"):
             if getattr(self, name) is not None and not callable(getattr(self, name)):
                 raise InvalidArgument(name, f"must be callable or None, got {getattr(self, name)!r}")
+        if self.lidar is not None and not isinstance(self.lidar, Lidar):
+            raise InvalidArgument("lidar", f"must be a rawsafe.planning.Lidar or None, got {self.lidar!r}")
         d = self.solver_deadline
         if d is not None and (isinstance(d, bool) or not isinstance(d, (int, float)) or not d > 0):
             raise InvalidArgument("solver_deadline", f"must be None or a number of seconds > 0, got {d!r}")
+
+    @property
+    def trusted_range(self) -> float:
+        """How far (m) the known-free map believes a scan: the lidar's trusted range, else the FOV radius."""
+        return self.lidar.trusted(self.sensor_assumption.min_width) if self.lidar is not None else self.fov.radius
 
     @property
     def start_region_radius(self) -> float:
@@ -163,7 +173,11 @@ class PlannerConfig:
                                  else "footprint circumradius + start_free_margin"},
                 "world_meets_sensor_assumption": "checked" if self.check_sensor_assumption else "not checked",
                 "sensor": {"min_corner_angle_deg": math.degrees(a.min_corner_angle), "min_width_m": a.min_width,
-                           "ray_gap_at_fov_radius_m": 2 * self.fov.radius * math.sin(self.sensor_resolution / 2)}}
+                           "ray_gap_at_fov_radius_m": 2 * self.fov.radius * math.sin(self.sensor_resolution / 2)}
+                if self.lidar is None else
+                {"min_corner_angle_deg": math.degrees(a.min_corner_angle), "min_width_m": a.min_width,
+                 "trusted_range_m": self.trusted_range, "lidar_range_max_m": self.lidar.range_max,
+                 "lidar_offset": list(self.lidar.offset)}}
 
     @classmethod
     def from_scenario(cls, scenario: Scenario, mode: Mode | str | None = None,
@@ -171,6 +185,12 @@ class PlannerConfig:
         """The configuration a scenario's parameters describe; ``mode`` and ``policy`` override the
         scenario's (defaults: sound, memory)."""
         p = dict(scenario.params)
+        fov = scenario_fov(scenario.params)
+        if "lidar" in p:
+            d = p.pop("lidar")
+            p["lidar"] = Lidar(**{**d, **({"offset": tuple(d["offset"])} if "offset" in d else {})})
+            if not {"fov_radius", "dr", "fov_half_angle_deg", "dtheta_deg"} & set(p):   # waypoints where it sees
+                fov = p["lidar"].waypoint_fov(p.get("sensor_assumption", SensorAssumption()).min_width)
         for key in ("fov_radius", "dr", "fov_half_angle_deg", "dtheta_deg", "footprint", "robot_radius"):
             p.pop(key, None)
         res = math.radians(p.pop("sensor_resolution_deg", 0.5))
@@ -178,5 +198,5 @@ class PlannerConfig:
         chosen_policy = policy or p.pop("policy", PolicyKind.MEMORY)
         p.pop("mode", None)
         p.pop("policy", None)
-        return cls(mode=chosen, policy=chosen_policy, fov=scenario_fov(scenario.params), sensor_resolution=res,
+        return cls(mode=chosen, policy=chosen_policy, fov=fov, sensor_resolution=res,
                    footprint=scenario_footprint(scenario.params), **p)

@@ -129,7 +129,7 @@ class Planner:
         self.world, self.config, self.policy = world, cfg, policy or shipped_policy()
         self.goal = np.array(goal, dtype=float).reshape(2)
         validate_start_goal(world, start, self.goal, cfg.footprint)
-        self.sensor = RangeSensor(cfg.fov, cfg.sensor_resolution)
+        self.sensor = RangeSensor(cfg.fov, cfg.sensor_resolution, cfg.lidar)
         self.read: Sensor = cfg.sensor or (lambda pose, k: self.sensor.read(world, pose, k))
         self.last_stamp: float | None = None
         self.solve = cfg.safety_filter or safety_filter
@@ -216,8 +216,9 @@ class Planner:
             raise _Stop(f"scan refused: {int(np.isinf(hits).sum())} rays without a return of unknown meaning (the "
                         "paper's argument needs every obstacle in the FOV sensed)")
         if self.known is not None:
-            self.known.add_scan(pose.position, pose.theta, self.sensor.ray_angles, ranges, self.config.fov.radius,
-                                self.config.fov.full_circle)
+            origin, heading = self.sensor.lidar.sensor_pose(pose)
+            self.known.add_scan(origin, heading, self.sensor.ray_angles, ranges, self.config.trusted_range,
+                                self.sensor.lidar.full_circle)
         scan = Scan(ranges, self.sensor.points(pose, hits))
         if self.nav is not None:
             self.nav.add_hits(pose.to_world(scan.points))
@@ -427,7 +428,8 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
         chain.header(mode=cfg.mode.value, policy=cfg.policy.value, footprint=cfg.footprint, start=start,
                      goal=planner.goal, goal_tolerance=cfg.goal_tolerance, known=planner.known,
                      start_region=(start.position, cfg.start_region_radius),
-                     ray_angles=planner.sensor.ray_angles, max_range=cfg.fov.radius, full_circle=cfg.fov.full_circle)
+                     ray_angles=planner.sensor.ray_angles, max_range=cfg.trusted_range,
+                     full_circle=planner.sensor.lidar.full_circle, sensor_offset=planner.sensor.lidar.offset[:2])
 
     def end(status: EpisodeStatus, reason: str, hit: Pose | None = None) -> EpisodeResult:
         result = EpisodeResult(status, reason, tuple(steps), tuple(traj), length, hit, assumptions, planner.known)
@@ -479,12 +481,14 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
                               f"the assumed free start disc (radius {radius:.3f} m) is not free here: the nearest "
                               f"obstacle is {clear:.3f} m from the start; state a smaller start region")
     assumption = cfg.sensor_assumption
-    gaps = np.diff(np.append(ray_angles, ray_angles[0] + 2 * math.pi) if cfg.fov.full_circle else ray_angles)
-    ray_gap = 2 * cfg.fov.radius * math.sin(float(gaps.max()) / 2)
+    full = cfg.lidar.full_circle if cfg.lidar is not None else cfg.fov.full_circle
+    gaps = np.diff(np.append(ray_angles, ray_angles[0] + 2 * math.pi) if full else ray_angles)
+    ray_gap = 2 * cfg.trusted_range * math.sin(float(gaps.max()) / 2)
     if ray_gap > assumption.min_width:
         if cfg.mode == Mode.SOUND:
-            raise InvalidArgument("sensor_resolution", f"{math.degrees(float(gaps.max())):g} deg leaves "
-                                  f"{ray_gap * 100:.1f} cm between rays at the FOV radius, wider than the sensor "
+            raise InvalidArgument("sensor_resolution" if cfg.lidar is None else "lidar.trusted_range",
+                                  f"{math.degrees(float(gaps.max())):g} deg leaves "
+                                  f"{ray_gap * 100:.1f} cm between rays at the trusted range, wider than the sensor "
                                   f"assumption's {assumption.min_width * 100:g} cm (sound mode)")
         # the memory policy's map only guides a planner without the sound argument: obstacles are taken to be
         # as wide as the ray gap
@@ -496,8 +500,9 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
                                   f"{bad[0].reason}: the sound mode's sensor assumption S does not hold "
                                   f"({len(bad)} obstacle(s) break it); check_sensor_assumption=False "
                                   "(rawsafe run --ignore-sensor-assumption) drives without its guarantee")
-    reach = min(cfg.max_steps * cfg.dt_max + cfg.fov.radius + KNOWN_FREE_PAD_M, KNOWN_FREE_MAX_M)
-    around_goal = cfg.fov.radius + KNOWN_FREE_PAD_M        # the goal's surroundings, however few the steps
+    sensing = max(cfg.fov.radius, cfg.lidar.range_max) if cfg.lidar is not None else cfg.fov.radius
+    reach = min(cfg.max_steps * cfg.dt_max + sensing + KNOWN_FREE_PAD_M, KNOWN_FREE_MAX_M)
+    around_goal = sensing + KNOWN_FREE_PAD_M        # the goal's surroundings, however few the steps
     known = KnownFree((min(start.x - reach, goal[0] - around_goal), min(start.y - reach, goal[1] - around_goal),
                        max(start.x + reach, goal[0] + around_goal), max(start.y + reach, goal[1] + around_goal)),
                       cfg.known_free_cell, assumption)

@@ -132,22 +132,138 @@ def check_scan(scan: object, angles: np.ndarray, last_stamp: float | None) -> np
     return ranges if meaning == NoReturn.FREE else np.where(np.isinf(ranges), 0.0, ranges)
 
 
-@dataclass(frozen=True)
-class RangeSensor:
-    """Rays every ``resolution`` radians across the FOV sector, up to ``fov.radius`` metres."""
+#: rays closer than this (rad) to angle_min + 2 pi repeat the first ray (IR-SIM's 360 deg lidar has one at +-pi)
+REPEATED_RAY_RAD = 1e-9
 
-    fov: FieldOfView = FieldOfView()
-    resolution: float = math.radians(0.5)
+
+@dataclass(frozen=True)
+class Lidar:
+    """A planar lidar as a ``sensor_msgs/LaserScan`` states it, and where it sits on the body.
+
+    ``count`` rays at ``angle_min + k angle_increment`` (rad, sensor frame, k < count), returns between
+    ``range_min`` and ``range_max`` (m); ``offset`` (x m, y m, yaw rad) is the sensor's pose in the body frame
+    (REP 103: x forward).  A full circle may repeat its first ray at +2 pi (IR-SIM's does at +-pi): that ray is
+    left out.  ``trusted_range`` (m): how far the known-free map believes a scan -- a return or no return
+    beyond it counts only as "free up to it" -- None for the largest range at which neighbouring rays lie at
+    most the sensor assumption's width apart (:meth:`trusted`), capped at ``range_max``.
+
+    Examples
+    --------
+    >>> lds = Lidar(angle_min=0.0, angle_increment=math.radians(1.0023), count=360, range_min=0.12, range_max=3.5)
+    >>> lds.full_circle, round(lds.trusted(0.05), 3)
+    (True, 2.858)
+    """
+
+    angle_min: float
+    angle_increment: float
+    count: int
+    range_min: float = 0.0
+    range_max: float = 5.0
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    trusted_range: float | None = None
 
     def __post_init__(self) -> None:
-        as_scalar(self.resolution, "sensor.resolution", low=0.0, low_open=True, high=math.pi)
+        as_scalar(self.angle_min, "lidar.angle_min", low=-4 * math.pi, high=4 * math.pi)
+        as_scalar(self.angle_increment, "lidar.angle_increment", low=0.0, low_open=True, high=math.pi)
+        if isinstance(self.count, bool) or not isinstance(self.count, int) or not 2 <= self.count <= 2 ** 16:
+            raise InvalidArgument("lidar.count", f"must be an integer in 2..65536, got {self.count!r}")
+        as_scalar(self.range_max, "lidar.range_max", low=0.0, low_open=True, high=1e3)
+        as_scalar(self.range_min, "lidar.range_min", low=0.0, high=self.range_max)
+        if not (isinstance(self.offset, (tuple, list)) and len(self.offset) == 3):
+            raise InvalidArgument("lidar.offset", f"must be (x, y, yaw), got {self.offset!r}")
+        object.__setattr__(self, "offset", tuple(as_scalar(v, f"lidar.offset[{i}]", low=-100.0, high=100.0)
+                                                 for i, v in enumerate(self.offset)))
+        if self.trusted_range is not None:
+            as_scalar(self.trusted_range, "lidar.trusted_range", low=0.0, low_open=True, high=self.range_max)
+        if len(self.ray_angles) < 2:
+            raise InvalidArgument("lidar.count", "leaves fewer than 2 distinct rays")
+
+    @classmethod
+    def from_laserscan(cls, msg: object, offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                       trusted_range: float | None = None) -> Lidar:
+        """The geometry of a ``sensor_msgs/LaserScan`` message (its angle_min, angle_increment, number of ranges,
+        range_min, range_max)."""
+        try:
+            return cls(float(msg.angle_min), float(msg.angle_increment), len(msg.ranges), float(msg.range_min),
+                       float(msg.range_max), offset, trusted_range)
+        except (AttributeError, TypeError, ValueError) as exc:
+            raise InvalidArgument("laserscan", f"needs the fields of sensor_msgs/LaserScan ({exc})") from None
+
+    @classmethod
+    def from_fov(cls, fov: FieldOfView, resolution: float) -> Lidar:
+        """Rays every ``resolution`` rad across a FOV sector (the planner's default sensor), to its radius."""
+        full = fov.full_circle
+        n = max(2, int(round(2 * fov.half_angle / resolution)) + (0 if full else 1))
+        step = 2 * fov.half_angle / (n if full else n - 1)
+        return cls(-fov.half_angle, step, n, 0.0, fov.radius)
 
     @property
     def ray_angles(self) -> np.ndarray:
-        """Bearings of the rays (rad, robot frame), increasing; a full circle leaves out +pi (= -pi)."""
-        full = self.fov.full_circle
-        n = max(2, int(round(2 * self.fov.half_angle / self.resolution)) + (0 if full else 1))
-        return np.linspace(-self.fov.half_angle, self.fov.half_angle, n, endpoint=not full)
+        """Bearings of the distinct rays (rad, body frame: the offset's yaw added), increasing."""
+        k = np.arange(self.count)
+        a = self.angle_min + self.angle_increment * k
+        keep = a < self.angle_min + 2 * math.pi - REPEATED_RAY_RAD
+        return a[keep] + self.offset[2]
+
+    @property
+    def full_circle(self) -> bool:
+        """Whether the rays go all the way round (the gap from the last to the first is less than pi)."""
+        a = self.ray_angles
+        return bool(a[-1] - a[0] + self.angle_increment >= 2 * math.pi - 1e-9)
+
+    @property
+    def widest_gap(self) -> float:
+        """The widest angle (rad) between neighbouring rays (across the seam, for a full circle)."""
+        a = self.ray_angles
+        gaps = np.diff(np.append(a, a[0] + 2 * math.pi) if self.full_circle else a)
+        return float(gaps.max())
+
+    def trusted(self, min_width: float) -> float:
+        """The range (m) the known-free map may believe: ``trusted_range`` if given, else the largest r <=
+        range_max with 2 r sin(gap / 2) <= ``min_width`` (m) for the widest gap, shrunk by 1e-9 relative so
+        that the map's own check of the gap holds despite rounding."""
+        if self.trusted_range is not None:
+            return float(self.trusted_range)
+        return min(self.range_max, min_width / (2 * math.sin(self.widest_gap / 2))) * (1 - 1e-9)
+
+    def waypoint_fov(self, min_width: float, dr: float = 0.2) -> FieldOfView:
+        """The planner's waypoint sector for this lidar: out to the trusted range (rounded down to a multiple of
+        ``dr``), all the way round for a full circle (every 2 deg), else across the rays (every 1 deg)."""
+        radius = max(dr, math.floor(self.trusted(min_width) / dr + 1e-9) * dr)
+        if self.full_circle:
+            return FieldOfView.from_degrees(radius, dr, 180.0, 2.0)
+        a = self.ray_angles
+        return FieldOfView.from_degrees(radius, dr, min(180.0, math.ceil(math.degrees(max(abs(a[0]), abs(a[-1]))))),
+                                        1.0)
+
+    def sensor_pose(self, pose: Pose) -> tuple[np.ndarray, float]:
+        """The sensor's position (m, world frame) and heading (rad) at the robot's ``pose`` (the offset's yaw is
+        in the ray angles, so the heading is the robot's)."""
+        return pose.to_world(np.array([self.offset[:2]]))[0], pose.theta
+
+
+@dataclass(frozen=True)
+class RangeSensor:
+    """The simulated lidar: rays every ``resolution`` radians across the FOV sector up to ``fov.radius`` metres,
+    or the rays of ``lidar`` (any planar lidar's geometry, at its offset on the body) up to its range_max."""
+
+    fov: FieldOfView = FieldOfView()
+    resolution: float = math.radians(0.5)
+    lidar: Lidar | None = None
+
+    def __post_init__(self) -> None:
+        as_scalar(self.resolution, "sensor.resolution", low=0.0, low_open=True, high=math.pi)
+        if self.lidar is None:
+            object.__setattr__(self, "lidar", Lidar.from_fov(self.fov, self.resolution))
+
+    @property
+    def ray_angles(self) -> np.ndarray:
+        """Bearings of the rays (rad, robot frame), increasing; a full circle leaves out its repeated ray."""
+        return self.lidar.ray_angles
+
+    @property
+    def max_range(self) -> float:
+        return self.lidar.range_max
 
     def read(self, world: World, pose: Pose, stamp: float) -> RangeScan:
         """The scan from ``pose`` in ``world``: the simulation knows a miss means nothing within range."""
@@ -160,15 +276,18 @@ class RangeSensor:
     def points(self, pose: Pose, t: np.ndarray) -> np.ndarray:
         """The hit points of per-ray ranges ``t`` (from ``ranges``), robot frame, without duplicates."""
         hit = np.isfinite(t)
-        angles = pose.theta + self.ray_angles[hit]
-        world_pts = pose.position + t[hit, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+        origin, heading = self.lidar.sensor_pose(pose)
+        angles = heading + self.ray_angles[hit]
+        world_pts = origin + t[hit, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
         return np.unique(pose.to_local(world_pts), axis=0)
 
     def ranges(self, world: World, pose: Pose) -> np.ndarray:
-        """Distance (m) to the first hit along each ray of ``ray_angles``; inf when none within the radius."""
-        angles = pose.theta + self.ray_angles
+        """Distance (m) to the first hit along each ray of ``ray_angles`` from the sensor; inf when none within
+        range_max (a hit nearer than range_min reads 0: a return the sensor cannot measure)."""
+        origin, heading = self.lidar.sensor_pose(pose)
+        angles = heading + self.ray_angles
         d = np.stack([np.cos(angles), np.sin(angles)], axis=1)
-        p = pose.position
+        p = origin
         t = np.full(len(angles), np.inf)
         seg = world.wall_segments()
         if len(seg):
@@ -186,4 +305,5 @@ class RangeSensor:
             disc = b * b - (pc @ pc - c.radius**2)
             root = -b - np.sqrt(np.maximum(disc, 0.0))
             t = np.minimum(t, np.where((disc >= 0) & (root >= 0), root, np.inf))
-        return np.where(t <= self.fov.radius, t, np.inf)
+        t = np.where(t <= self.lidar.range_max, t, np.inf)
+        return np.where(t < self.lidar.range_min, 0.0, t)

@@ -1,0 +1,67 @@
+"""The BARN benchmark's worlds at real scale, as a user would run them (``rawsafe run --world``).
+
+    python3 examples/barn_worlds.py PATH/TO/jackal_helper/worlds/BARN --every 10 [--kinematics diff-drive]
+
+For every ``--every``-th ``world_N.world`` of the BARN dataset (Perille et al., 2020; the worlds of
+github.com/Daffan/the-barn-challenge, MIT licence): a sound-mode episode with the Clearpath Jackal's footprint
+from its start (-2.25, 3) facing +y to its goal (-2.25, 13), then ``rawsafe verify --require sound`` on the
+log.  Prints one line per world and the totals: reached, collisions (ground truth), logs certified.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections import Counter
+from concurrent.futures import as_completed
+from pathlib import Path
+
+JACKAL = "[[0.254, 0.215], [0.254, -0.215], [-0.254, -0.215], [-0.254, 0.215]]"
+
+
+def run(world: str, out: str, kinematics: str) -> dict:
+    import contextlib
+    import io
+
+    from rawsafe.cli import main
+
+    args = ["run", "--world", world, "--footprint", JACKAL, "--start", "-2.25", "3", "90", "--goal", "-2.25", "13",
+            "--kinematics", kinematics, "--quiet", "--out", out]
+    with contextlib.redirect_stdout(io.StringIO()) as printed, contextlib.redirect_stderr(io.StringIO()):
+        code = main(args)
+        verified = main(["verify", str(Path(out) / "steps.jsonl"), "--require", "sound"]) if code != 2 else 2
+    status = next((ln.split()[1] for ln in printed.getvalue().splitlines() if ln.strip().startswith("status")), "error")
+    return {"world": Path(world).stem, "status": status, "certified": verified == 0}
+
+
+def main(argv: list[str] | None = None) -> int:
+    from tqdm import tqdm
+
+    from rawsafe.parallel import process_pool
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("folder")
+    ap.add_argument("--every", type=int, default=10)
+    ap.add_argument("--kinematics", choices=["car", "diff-drive"], default="car")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default="rawsafe-barn")
+    args = ap.parse_args(argv)
+    worlds = sorted(Path(args.folder).glob("world_*.world"), key=lambda p: int(p.stem.split("_")[1]))
+    worlds = [w for w in worlds if int(w.stem.split("_")[1]) % args.every == 0]
+    tally, t0 = Counter(), time.time()
+    with process_pool(args.workers) as pool, tqdm(total=len(worlds), unit="world") as bar:
+        futures = [pool.submit(run, str(w), str(Path(args.out) / w.stem), args.kinematics) for w in worlds]
+        for fut in as_completed(futures):
+            r = fut.result()
+            tally[r["status"]] += 1
+            tally["logs certified"] += r["certified"]
+            bar.write(f"{r['world']:>10}  {r['status']:<12} {'certified' if r['certified'] else 'NOT certified'}")
+            bar.update()
+    print(f"{len(worlds)} BARN worlds ({args.kinematics}): " + ", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
+          + f"; {time.time() - t0:.0f} s")
+    return 0 if tally["collided"] == 0 and tally["logs certified"] == len(worlds) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
