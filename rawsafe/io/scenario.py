@@ -14,8 +14,8 @@ JSON::
 ``params.turning_radius`` (m, a car's).  The lidar: ``params.lidar`` {angle_min, angle_increment (rad),
 count, range_min, range_max (m), offset [x, y, yaw] (its pose on the body), trusted_range (m, optional)}
 as a LaserScan states them (default: rays every ``sensor_resolution_deg`` across the FOV).  ``world`` is
-the world itself or the path of a world file relative to the scenario file (a Gazebo .world / .sdf, a ROS map .yaml, a rawsafe world .json).  Errors name the
-file, the field and the value.
+the world itself or the path of a world file relative to the scenario file (a Gazebo .world / .sdf, a
+ROS map .yaml, a rawsafe world .json).  Errors name the file, the field and the value.
 
 A *suite file* holds one world and several start-goal pairs (``"pairs": [{"start": [x, y, deg], "goal":
 [x, y]}, ...]``, written by :func:`write_suite`); ``Suite.scenario(k)`` is pair k as a scenario.
