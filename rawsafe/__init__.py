@@ -42,6 +42,7 @@ _EXPORTS = {
     "EpisodeResult": "rawsafe.planning", "Planner": "rawsafe.planning", "PlannerConfig": "rawsafe.planning",
     "run_episode": "rawsafe.planning", "shortest_path": "rawsafe.planning", "RangeScan": "rawsafe.planning",
     "NoReturn": "rawsafe.planning", "scan_from_laserscan": "rawsafe.planning", "Lidar": "rawsafe.planning",
+    "Shield": "rawsafe.shield", "Decision": "rawsafe.shield",
     "Campaign": "rawsafe.testing.fuzz", "run_campaign": "rawsafe.testing.fuzz",
     "episode_property": "rawsafe.testing.properties", "filter_property": "rawsafe.testing.properties",
     "step_property": "rawsafe.testing.properties",

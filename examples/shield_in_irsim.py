@@ -1,0 +1,150 @@
+"""The command shield around someone else's controller in an independent simulator: IR-SIM (from PyPI, the
+``irsim`` extra), its differential-drive robot, its 360 deg lidar and its own "dash" controller.
+
+    python3 examples/shield_in_irsim.py --worlds 24 --out rawsafe-irsim
+
+Each world: a 12 x 12 m arena with random round and box obstacles between the start and the goal.  Every
+0.1 s IR-SIM's dash behaviour proposes (v, w) straight at the goal (it knows nothing of the obstacles), the
+lidar scan goes into :class:`rawsafe.Shield` (plant "line-then-turn": IR-SIM's integration step), the shield's
+answer is what IR-SIM executes, and IR-SIM's own collision check judges it.  Unshielded, the same controller
+drives into the obstacles.  Prints per world the outcome with and without the shield, and whether the
+shield's episode log verifies (``rawsafe verify --require sound``); exit 1 on any shielded collision or a log
+that does not verify.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from rawsafe import Footprint, Lidar, Pose, Shield
+from rawsafe.core.episode import verify_episode
+
+LENGTH, WIDTH = 0.4, 0.3          # the robot's rectangle (m), its reference point at the centre
+STEPS = 300
+BEHAVIOUR = ["dash"]              # IR-SIM's controller: "dash" (straight at the goal) or "rvo" (velocity obstacles)
+
+
+def world_yaml(rng: np.random.Generator) -> str:
+    """An IR-SIM world: the robot at (1, 1) heading for (10, 10), obstacles scattered about the diagonal."""
+    obstacles = []
+    for _ in range(int(rng.integers(3, 7))):
+        t = float(rng.uniform(0.25, 0.85))
+        x, y = 1 + 9 * t + float(rng.normal(0, 0.8)), 1 + 9 * t + float(rng.normal(0, 0.8))
+        if rng.random() < 0.5:
+            obstacles.append(f"  - shape: {{name: 'circle', radius: {rng.uniform(0.3, 0.9):.3f}}}\n"
+                             f"    state: [{x:.3f}, {y:.3f}, 0]")
+        else:
+            obstacles.append(f"  - shape: {{name: 'rectangle', length: {rng.uniform(0.5, 2.0):.3f}, "
+                             f"width: {rng.uniform(0.3, 0.8):.3f}}}\n"
+                             f"    state: [{x:.3f}, {y:.3f}, {rng.uniform(-1.5, 1.5):.3f}]")
+    return f"""world:
+  height: 12
+  width: 12
+  step_time: 0.1
+  sample_time: 0.1
+  collision_mode: 'stop'
+robot:
+  - kinematics: {{name: 'diff'}}
+    shape: {{name: 'rectangle', length: {LENGTH}, width: {WIDTH}}}
+    state: [1, 1, 0.3]
+    goal: [10, 10, 0]
+    vel_max: [1, 1.5]
+    vel_min: [-1, -1.5]
+    acce: [.inf, .inf]
+    behavior: {{name: '{BEHAVIOUR[0]}'}}
+    sensors:
+      - type: 'lidar2d'
+        range_min: 0
+        range_max: 4
+        angle_range: {2 * math.pi!r}
+        number: 721
+        noise: False
+obstacle:
+""" + "\n".join(obstacles) + "\n"
+
+
+def episode(path: Path, shielded: bool, log: list[bytes] | None) -> dict:
+    """One IR-SIM episode of the dash controller, shielded or not."""
+    import irsim
+
+    env = irsim.make(str(path), display=False, log_level="ERROR")
+    robot = env.robot
+    scan = robot.get_lidar_scan()
+    lidar = Lidar(angle_min=float(scan["angle_min"]), angle_increment=float(scan["angle_increment"]),
+                  count=len(scan["ranges"]), range_min=float(scan["range_min"]), range_max=float(scan["range_max"]))
+    x, y, th = (float(v) for v in robot.state.ravel()[:3])
+    shield = Shield(Footprint.rectangle(LENGTH, WIDTH, LENGTH / 2), lidar, Pose(x, y, th), plant="line-then-turn",
+                    no_return="free", start_region_radius=0.4, goal=[10.0, 10.0], limits=(-1.0, 1.0, -1.5, 1.5),
+                    log=log.append if log is not None else None, policy="IR-SIM dash") if shielded else None
+    out = {"collided": False, "reached": False, "stops": 0, "slowed": 0}
+    for _ in range(STEPS):
+        pose = Pose(*(float(v) for v in robot.state.ravel()[:3]))
+        proposal = robot.obj_behavior.gen_vel(robot.ego_object, robot.external_objects).ravel()
+        v, w = float(proposal[0]), float(proposal[1])
+        if shield is not None:
+            shield.add_scan(np.asarray(robot.get_lidar_scan()["ranges"], float), pose)
+            d = shield.filter(v, w, env.step_time, pose)
+            v, w = d.v, d.w
+            out["stops"] += d.action == "stop"
+            out["slowed"] += d.action in ("slow", "turn")
+            if d.action == "stop" and shield.lost:
+                break
+        env.step(np.array([[v], [w]]))
+        if robot.collision:
+            out["collided"] = True
+            break
+        if robot.arrive:
+            out["reached"] = True
+            break
+        if shield is not None and out["stops"] > 30:        # stuck: the dash controller keeps pushing
+            break
+    if shield is not None:
+        shield.close("reached" if out["reached"] else "stopped-safe", "IR-SIM episode ended")
+    env.end(0)
+    return out
+
+
+def _outcome(r: dict) -> str:
+    return "COLLIDED" if r["collided"] else "reached" if r["reached"] else "stopped"
+
+
+def main(argv: list[str] | None = None) -> int:
+    from tqdm import tqdm
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--worlds", type=int, default=24)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--controller", choices=["dash", "rvo"], default="dash", help="IR-SIM's behaviour")
+    ap.add_argument("--out", default=None, help="folder for the shielded logs (default: a temporary one)")
+    args = ap.parse_args(argv)
+    rng = np.random.default_rng(args.seed)
+    BEHAVIOUR[0] = args.controller
+    out = Path(args.out or tempfile.mkdtemp(prefix="rawsafe-irsim-"))
+    out.mkdir(parents=True, exist_ok=True)
+    totals = {"unshielded collisions": 0, "shielded collisions": 0, "shielded reached": 0, "logs certified": 0}
+    for k in tqdm(range(args.worlds), unit="world"):
+        world = out / f"world_{k}.yaml"
+        world.write_text(world_yaml(rng))
+        plain = episode(world, False, None)
+        lines: list[bytes] = []
+        shielded = episode(world, True, lines)
+        (out / f"world_{k}.jsonl").write_bytes(b"".join(line + b"\n" for line in lines))
+        verdict = verify_episode(lines).verdict
+        totals["unshielded collisions"] += plain["collided"]
+        totals["shielded collisions"] += shielded["collided"]
+        totals["shielded reached"] += shielded["reached"]
+        totals["logs certified"] += verdict == "certified"
+        tqdm.write(f"world {k:2d}: unshielded {_outcome(plain)}; shielded {_outcome(shielded)} ({shielded['slowed']} "
+                   f"slowed, {shielded['stops']} stops), log {verdict}")
+    print(f"{args.worlds} IR-SIM worlds: " + ", ".join(f"{k} {v}" for k, v in totals.items()) + f"; logs in {out}")
+    return 0 if totals["shielded collisions"] == 0 and totals["logs certified"] == args.worlds else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,290 @@
+"""The command shield: the last thing between someone else's controller and the motors (untrusted glue around
+the trusted known-free check).
+
+Each cycle the robot's lidar scan goes in (:meth:`Shield.add_scan`) and the controller's proposed command
+(v m/s, w rad/s, held for dt s) comes out as the command to send (:meth:`Shield.filter`): the proposal itself
+when the motion the plant executes for it sweeps only cells the scans have shown free, else the same
+command slowed down (v and w scaled by one factor, the largest that is certified), else a certified turn on
+the spot (w alone, slowed if need be), else stop.  Every command it lets through is certified exactly by
+:meth:`rawsafe.core.known_free.KnownFree.motion_clear` on the very motion the plant executes -- the same
+known-free map, sensor assumption and swept-region check as the sound planner -- and recorded in an
+episode log that ``rawsafe verify`` certifies (the planner's :class:`~rawsafe.io.EpisodeLog`).
+
+**The plant** -- what the robot executes for a command held for dt (``plant``):
+
+* ``"arc"``: the exact unicycle (x' = v cos theta, y' = v sin theta, theta' = w): a line (w = 0), a turn on
+  the spot (v = 0) or an arc of radius |v / w|;
+* ``"line-then-turn"``: a line of v dt along the current heading, then a turn on the spot by w dt (IR-SIM's
+  differential-drive step, and any simulator integrating with one explicit Euler step).
+
+**What it assumes** (stated in the log): the start region is free, the obstacles meet the sensor assumption
+S, each scan is taken where the robot is, and the plant executes the sent command exactly.  The pose given
+with each call must be the end of the last certified motion (to POSE_TOLERANCE: the plant's own float
+integration); a larger difference -- slip, re-localisation -- is beyond what this shield certifies yet, so it
+stops and stays stopped, saying why.  Speed limits, braking and latency are not part of the argument: the
+robot is taken to execute each command exactly and to stop when told.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .core.checks import Check
+from .core.footprint import Footprint, Pose
+from .core.known_free import KnownFree, SensorAssumption
+from .core.motion import ArcMotion, LineMotion, Motion, TurnMotion
+from .core.validate import as_scalar, require_type
+from .errors import InvalidArgument
+from .io.episode_log import EpisodeLog, Signer
+from .planning.sensing import Lidar, NoReturn
+from .tolerances import MIN_TURNING_RADIUS_M
+
+PLANTS = ("arc", "line-then-turn")
+#: the pose given with a call may differ from the end of the last certified motion by this much (m, rad): the
+#: plant's own float integration of the same motion (IR-SIM's differs in the last bits)
+POSE_TOLERANCE = 1e-9
+#: a velocity this small (m/s, rad/s) counts as zero
+ZERO_VELOCITY = 1e-12
+#: scale factors are searched to this resolution
+SCALE_RESOLUTION = 1e-3
+#: the known-free grid reaches this far (m) about the start, unless ``extent`` is given
+DEFAULT_REACH_M = 50.0
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What the shield lets through: the command to send (``v`` m/s, ``w`` rad/s for ``dt`` s), the ``action``
+    ("pass": the proposal; "slow": the proposal scaled by ``scale``; "turn": its turn alone; "stop"), the
+    motions the plant executes for it, the known-free check that certifies them (``check.passed``; for a stop
+    it says whether the robot is inside known-free space at all), and why it is not the proposal."""
+
+    v: float
+    w: float
+    dt: float
+    action: str
+    scale: float
+    motions: tuple[Motion, ...]
+    check: Check
+    reason: str = ""
+
+    @property
+    def certified(self) -> bool:
+        return self.check.passed
+
+
+class Shield:
+    """A command shield for a robot with ``footprint``, ``lidar`` and a ``plant``, starting at ``start``.
+
+    ``start_region_radius`` (m): the disc about the start assumed free (default the footprint's circumradius
+    plus 0.1 m); ``assumption`` the sensor assumption S (default 20 deg, 5 cm); ``cell`` (m) the known-free
+    grid's cell, ``extent`` (x0, y0, x1, y1 in m) its extent (default the start +- 50 m); ``no_return`` what a
+    ray without a return means (``"unknown"`` by default, the cautious reading; ``"free"``: nothing within
+    range_max); ``kinematics`` "diff-drive" (any command) or "car" (turns on the spot refused, arcs of at
+    least ``turning_radius``); ``limits`` (v_min, v_max m/s, w_min, w_max rad/s) the plant's velocity limits,
+    to which a proposal is clipped before it is certified (a plant that clips a command executes another
+    motion than the one certified); ``log`` receives the episode log's lines
+    (bytes), signed with ``signer`` (rawsafe.signing.Signer) when given.
+
+    Examples
+    --------
+    >>> import math
+    >>> from rawsafe import Footprint, Lidar, Pose, Shield
+    >>> lidar = Lidar(angle_min=-math.pi, angle_increment=math.radians(0.5), count=720, range_max=4.0)
+    >>> shield = Shield(Footprint.rectangle(0.4, 0.3, 0.2), lidar, Pose(0.0, 0.0, 0.0), no_return="free")
+    >>> shield.add_scan([math.inf] * 720, Pose(0.0, 0.0, 0.0))        # nothing within 4 m
+    >>> d = shield.filter(0.5, 0.0, 0.1, Pose(0.0, 0.0, 0.0))
+    >>> d.action, d.v, d.certified
+    ('pass', 0.5, True)
+    """
+
+    def __init__(self, footprint: Footprint, lidar: Lidar, start: Pose, *, plant: str = "arc",
+                 kinematics: str = "diff-drive", turning_radius: float = MIN_TURNING_RADIUS_M,
+                 start_region_radius: float | None = None, assumption: SensorAssumption | None = None,
+                 cell: float = 0.1, extent: Sequence[float] | None = None, no_return: NoReturn | str = "unknown",
+                 limits: Sequence[float] | None = None, goal: Sequence[float] | None = None,
+                 goal_tolerance: float = 0.5,
+                 log: Callable[[bytes], None] | None = None, signer: Signer | None = None,
+                 policy: str = "shielded controller") -> None:
+        require_type(footprint, Footprint, "footprint")
+        require_type(lidar, Lidar, "lidar")
+        require_type(start, Pose, "start")
+        if plant not in PLANTS:
+            raise InvalidArgument("plant", f"must be one of {list(PLANTS)}, got {plant!r}")
+        if kinematics not in ("diff-drive", "car"):
+            raise InvalidArgument("kinematics", f"must be 'diff-drive' or 'car', got {kinematics!r}")
+        self.footprint, self.lidar, self.plant, self.kinematics = footprint, lidar, plant, kinematics
+        self.turning_radius = as_scalar(turning_radius, "turning_radius", low=MIN_TURNING_RADIUS_M, high=1e3)
+        self.no_return = NoReturn(no_return)
+        self.limits = None
+        if limits is not None:
+            if len(limits) != 4:
+                raise InvalidArgument("limits", f"must be (v_min, v_max, w_min, w_max), got {limits!r}")
+            lo_v, hi_v, lo_w, hi_w = (as_scalar(x, f"limits[{i}]", low=-1e3, high=1e3) for i, x in enumerate(limits))
+            if not (lo_v <= 0 <= hi_v and lo_w <= 0 <= hi_w):
+                raise InvalidArgument("limits", f"must bracket 0: v_min <= 0 <= v_max, w_min <= 0 <= w_max, got "
+                                                f"{limits!r}")
+            self.limits = (lo_v, hi_v, lo_w, hi_w)
+        assumption = assumption or SensorAssumption()
+        self.trusted_range = lidar.trusted(assumption.min_width)
+        radius = footprint.circumradius + 0.1 if start_region_radius is None else \
+            as_scalar(start_region_radius, "start_region_radius", low=0.0, high=1e3)
+        reach = DEFAULT_REACH_M
+        box = tuple(extent) if extent is not None else (start.x - reach, start.y - reach, start.x + reach,
+                                                         start.y + reach)
+        self.known = KnownFree(box, as_scalar(cell, "cell", low=0.0, low_open=True, high=10.0), assumption)
+        self.known.add_disc(start.position, radius)
+        self.pose, self.lost, self.steps = start, "", 0
+        self._scan: np.ndarray | None = None
+        self._chain = EpisodeLog(log, signer=signer) if log is not None else None
+        if self._chain:
+            self._chain.header(mode="sound", policy=policy, footprint=footprint, start=start,
+                               goal=list(goal) if goal is not None else [start.x, start.y],
+                               goal_tolerance=goal_tolerance, known=self.known,
+                               start_region=(start.position, radius), ray_angles=lidar.ray_angles,
+                               max_range=self.trusted_range, full_circle=lidar.full_circle,
+                               sensor_offset=lidar.offset[:2])
+
+    # ------------------------------------------------------------------ scans
+    def add_scan(self, ranges: Sequence[float], pose: Pose) -> None:
+        """Add a scan (m per lidar ray, as the LaserScan lists them; inf, or anything >= range_max, for
+        no return; below range_min a return too close to measure) taken at ``pose`` (the robot's, world frame).
+        The known-free map believes it up to the trusted range; the next :meth:`filter` call records it.  A scan
+        taken away from where the last certified motion ended is not added (the shield has stopped for good)."""
+        rho = np.asarray(ranges, dtype=float).ravel()
+        n = len(self.lidar.ray_angles)
+        if rho.size not in (n, self.lidar.count):
+            raise InvalidArgument("ranges", f"must hold one range per ray ({self.lidar.count}), got {rho.size}")
+        rho = rho[:n]                               # a full circle's repeated last ray left out
+        if np.isnan(rho).any():
+            raise InvalidArgument("ranges", "has NaN (a ray that measured nothing): give inf for no return")
+        rho = np.where(rho >= self.lidar.range_max, np.inf, rho)
+        rho = np.where(rho < self.lidar.range_min, 0.0, rho)          # too close: a return at the sensor
+        if self.no_return == NoReturn.UNKNOWN:
+            rho = np.where(np.isinf(rho), 0.0, rho)                    # a ray of length 0 shows nothing
+        if not self._at(pose, "add_scan"):
+            return
+        if self._scan is not None:
+            self._record([], "")                                       # the previous scan, without a motion
+        origin, heading = self.lidar.sensor_pose(self.pose)
+        self.known.add_scan(origin, heading, self.lidar.ray_angles, rho, self.trusted_range, self.lidar.full_circle)
+        self._scan = rho
+
+    # ------------------------------------------------------------------ commands
+    def filter(self, v: float, w: float, dt: float, pose: Pose) -> Decision:
+        """The command to send instead of (v m/s, w rad/s) held for ``dt`` s, at ``pose`` (see the module
+        docstring): the proposal, a certified slower one, a certified turn, or stop."""
+        v = as_scalar(v, "v", low=-1e3, high=1e3)
+        w = as_scalar(w, "w", low=-1e3, high=1e3)
+        dt = as_scalar(dt, "dt", low=0.0, low_open=True, high=10.0)
+        if not self._at(pose, "filter"):
+            return self._stop(self.lost)
+        if self.limits is not None:                 # what the plant would do with a command beyond its limits
+            v = min(max(v, self.limits[0]), self.limits[1])
+            w = min(max(w, self.limits[2]), self.limits[3])
+        decision = self._decide(v, w, dt)
+        self._record(list(decision.motions), decision.reason)
+        if decision.motions:
+            end = decision.motions[-1].end
+            self.pose = Pose(end.x, end.y, math.remainder(end.theta, 2 * math.pi))
+        return decision
+
+    def close(self, status: str = "stopped-safe", reason: str = "") -> None:
+        """End the episode log with its final record (and, signed, its signature)."""
+        if self._scan is not None:
+            self._record([], "")
+        if self._chain:
+            self._chain.final(self.pose, status, reason or self.lost)
+            self._chain = None
+
+    # ------------------------------------------------------------------ internals
+    def _decide(self, v: float, w: float, dt: float) -> Decision:
+        refused = self._executable(v, w)
+        if refused:
+            return self._stop(refused)
+        scale, found, check = self._largest_scale(v, w, dt)
+        if scale == 1.0:
+            return Decision(v, w, dt, "pass", 1.0, tuple(found[0]), found[1])
+        if found is not None and scale > 0:
+            return Decision(v * scale, w * scale, dt, "slow", scale, tuple(found[0]), found[1],
+                            f"the proposal sweeps unknown space ({check.detail}); slowed to {scale:.3g} of it")
+        if abs(w) > ZERO_VELOCITY and abs(v) > ZERO_VELOCITY and self.kinematics == "diff-drive":
+            scale, found, _ = self._largest_scale(0.0, w, dt)
+            if found is not None and scale > 0:
+                return Decision(0.0, w * scale, dt, "turn", scale, tuple(found[0]), found[1],
+                                f"no certified motion along the proposal ({check.detail}); its turn alone")
+        return self._stop(f"no certified motion along the proposal ({check.detail})")
+
+    def motions(self, v: float, w: float, dt: float) -> list[Motion]:
+        """What the plant executes for (v, w) held for dt from the current pose."""
+        p = self.pose
+        if self.plant == "line-then-turn":
+            line = LineMotion(p, abs(v) * dt, 1 if v >= 0 else -1)
+            if abs(w) <= ZERO_VELOCITY:
+                return [line]
+            return [line, TurnMotion(line.end, abs(w) * dt, 1 if w > 0 else -1)]
+        if abs(w) <= ZERO_VELOCITY:
+            return [LineMotion(p, abs(v) * dt, 1 if v >= 0 else -1)]
+        if abs(v) <= ZERO_VELOCITY:
+            return [TurnMotion(p, abs(w) * dt, 1 if w > 0 else -1)]
+        gear = 1 if v > 0 else -1
+        return [ArcMotion(p, abs(v) * dt, gear, (1 if w > 0 else -1) * gear, abs(v) / abs(w))]
+
+    def _executable(self, v: float, w: float) -> str:
+        """Why the plant cannot be told (v, w), or ""."""
+        if abs(w) <= ZERO_VELOCITY or self.plant == "line-then-turn" and self.kinematics == "diff-drive":
+            return ""
+        radius = abs(v) / abs(w) if abs(v) > ZERO_VELOCITY else 0.0
+        if self.kinematics == "car" and radius < self.turning_radius:
+            return f"|v / w| = {radius:.3g} m is tighter than the car's turning radius {self.turning_radius:g} m"
+        if 0.0 < radius < MIN_TURNING_RADIUS_M:
+            return f"|v / w| = {radius:.3g} m: an arc tighter than {MIN_TURNING_RADIUS_M:g} m (send v = 0 to turn)"
+        return ""
+
+    def _largest_scale(self, v: float, w: float, dt: float
+                       ) -> tuple[float, tuple[list[Motion], Check] | None, Check]:
+        """The largest s in (0, 1] (to SCALE_RESOLUTION) whose command (s v, s w) over dt the plant executes
+        inside known-free cells, with its motions and check (every answer certified on its own motions), and
+        the check of the unscaled command."""
+        motions = self.motions(v, w, dt)
+        full = self.known.motion_clear(self.footprint, motions)
+        if full.passed:
+            return 1.0, (motions, full), full
+        lo, hi, best = 0.0, 1.0, None
+        while hi - lo > SCALE_RESOLUTION:
+            mid = 0.5 * (lo + hi)
+            motions = self.motions(v * mid, w * mid, dt)
+            check = self.known.motion_clear(self.footprint, motions)
+            if check.passed:
+                lo, best = mid, (motions, check)
+            else:
+                hi = mid
+        return lo, best, full
+
+    def _stop(self, reason: str) -> Decision:
+        check = self.known.motion_clear(self.footprint, [LineMotion(self.pose, 0.0)])
+        if not self.lost:
+            self._record([], reason)
+        return Decision(0.0, 0.0, 0.0, "stop", 0.0, (), check, reason)
+
+    def _record(self, motions: list[Motion], note: str) -> None:
+        if self._chain:
+            ranges = self._scan if self._scan is not None else np.zeros(len(self.lidar.ray_angles))
+            self._chain.step(self.pose, motions, ranges=ranges.tolist(), info={"note": note} if note else {})
+        self._scan = None
+        self.steps += 1
+
+    def _at(self, pose: Pose, where: str) -> bool:
+        """Whether the given pose is where the last certified motion ended (to POSE_TOLERANCE); once it was not,
+        never again (``lost`` says why)."""
+        require_type(pose, Pose, "pose")
+        gap = max(math.hypot(pose.x - self.pose.x, pose.y - self.pose.y),
+                  abs(math.remainder(pose.theta - self.pose.theta, 2 * math.pi)))
+        if gap > POSE_TOLERANCE and not self.lost:
+            self.lost = (f"{where}: the robot is at {pose.as_tuple()}, {gap:.3g} m/rad from where the certified "
+                         f"motion ended ({self.pose.as_tuple()}): the plant did not execute it (pose error is not "
+                         "part of this shield's argument); stopped for good")
+        return not self.lost
