@@ -80,14 +80,15 @@ class Shield:
     """A command shield for a robot with ``footprint``, ``lidar`` and a ``plant``, starting at ``start``.
 
     ``start_region_radius`` (m): the disc about the start assumed free (default the footprint's circumradius
-    plus 0.1 m); ``assumption`` the sensor assumption S (default 20 deg, 5 cm); ``cell`` (m) the known-free
-    grid's cell, ``extent`` (x0, y0, x1, y1 in m) its extent (default the start +- 50 m); ``no_return`` what a
-    ray without a return means (``"unknown"`` by default, the cautious reading; ``"free"``: nothing within
-    range_max); ``kinematics`` "diff-drive" (any command) or "car" (turns on the spot refused, arcs of at
-    least ``turning_radius``); ``limits`` (v_min, v_max m/s, w_min, w_max rad/s) the plant's velocity limits,
-    to which a proposal is clipped before it is certified (a plant that clips a command executes another
-    motion than the one certified); ``log`` receives the episode log's lines
-    (bytes), signed with ``signer`` (rawsafe.signing.Signer) when given.
+    plus two cells: the cells the body touches must lie in it, since a scan marks no cell at the sensor);
+    ``assumption`` the sensor assumption S (default 20 deg, 5 cm); ``cell`` (m) the known-free grid's cell,
+    ``extent`` (x0, y0, x1, y1 in m) its extent (default the start +- 50 m); ``no_return`` what a ray without
+    a return means (``"unknown"`` by default, the cautious reading; ``"free"``: nothing within range_max);
+    ``kinematics`` "diff-drive" (any command) or "car" (turns on the spot refused, arcs of at least
+    ``turning_radius``); ``limits`` (v_min, v_max m/s, w_min, w_max rad/s) the plant's velocity limits, to
+    which a proposal is clipped before it is certified (a plant that clips a command executes another motion
+    than the one certified); ``log`` receives the episode log's lines (bytes), signed with ``signer``
+    (rawsafe.signing.Signer) when given.
 
     Examples
     --------
@@ -130,7 +131,7 @@ class Shield:
             self.limits = (lo_v, hi_v, lo_w, hi_w)
         assumption = assumption or SensorAssumption()
         self.trusted_range = lidar.trusted(assumption.min_width)
-        radius = footprint.circumradius + 0.1 if start_region_radius is None else \
+        radius = footprint.circumradius + 2 * cell if start_region_radius is None else \
             as_scalar(start_region_radius, "start_region_radius", low=0.0, high=1e3)
         reach = DEFAULT_REACH_M
         box = tuple(extent) if extent is not None else (start.x - reach, start.y - reach, start.x + reach,
