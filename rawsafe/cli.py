@@ -274,15 +274,6 @@ def _world_scenario(args: argparse.Namespace):
         raise InvalidArgument(f"{world_path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
 
 
-def _read_json(path: Path) -> object:
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InvalidArgument(str(path), f"cannot be read ({exc.strerror})") from None
-    except (UnicodeDecodeError, json.JSONDecodeError):
-        raise InvalidArgument(str(path), "is not JSON") from None
-
-
 def _cmd_audit(args: argparse.Namespace) -> int:
     from .audit import audit_bag
     from .core.footprint import Footprint
