@@ -80,17 +80,31 @@ def certified_space_information(region: EllipseRegion | KnownFreeRegion, footpri
     return si
 
 
-def plan(si, start: Pose, goal: Pose, *, seconds: float = 5.0, goal_tolerance: float = 0.3, planner: str = "RRT"):
-    """Run an OMPL geometric planner (``ompl.geometric.<planner>``) on ``si`` from ``start`` to ``goal``
-    (within ``goal_tolerance`` in OMPL's Reeds–Shepp distance) for at most ``seconds``.  Returns (whether
-    an exact solution was found, the solution path or None)."""
+def planners() -> list[str]:
+    """The geometric planners the installed OMPL offers (``ompl.geometric``'s Planner classes), sorted."""
     import ompl.base as ob
     import ompl.geometric as og
+
+    return sorted(n for n in dir(og) if isinstance(getattr(og, n), type) and issubclass(getattr(og, n), ob.Planner))
+
+
+def plan(si, start: Pose, goal: Pose, *, seconds: float = 5.0, goal_tolerance: float = 0.3, planner: str = "RRT"):
+    """Run an OMPL geometric planner (``ompl.geometric.<planner>``, any of :func:`planners`: RRT, RRTConnect,
+    PRM, BITstar, ...) on ``si`` from ``start`` to ``goal`` (within ``goal_tolerance`` in OMPL's Reeds–Shepp
+    distance) for at most ``seconds``.  Returns (whether an exact solution was found, the solution path or
+    None).  A planner the installed OMPL does not have is an InvalidArgument that lists the ones it has."""
+    import ompl.base as ob
+    import ompl.geometric as og
+
+    offered = planners()
+    if planner not in offered:
+        raise InvalidArgument("planner", f"{planner!r} is not in the installed OMPL; it offers {offered}")
 
     states = []
     for p in (start, goal):
         s = si.getStateSpace().allocState()
         s.setX(p.x), s.setY(p.y), s.setYaw(p.theta)
+        si.getStateSpace().enforceBounds(s)     # a yaw of pi lies outside SO(2)'s [-pi, pi): goal trees refuse it
         states.append(s)
     pdef = ob.ProblemDefinition(si)
     pdef.setStartAndGoalStates(states[0], states[1], float(goal_tolerance))

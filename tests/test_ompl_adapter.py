@@ -73,3 +73,23 @@ def test_a_region_must_be_one_of_the_two():
 
     with pytest.raises(InvalidArgument, match="region"):
         certified_space_information(Ellipse.from_axes([0, 0], [1, 1]), BODY, (-1, -1, 1, 1))
+
+
+@pytest.mark.parametrize("name", ["RRTConnect", "PRM", "BITstar", "KPIECE1"])
+def test_other_planners_of_the_installed_ompl_plan_and_are_certified(name):
+    from rawsafe.ompl import planners
+
+    assert name in planners()
+    ou.RNG.setSeed(2)
+    region = EllipseRegion(Ellipse.from_axes([5.0, 0.0], [8.0, 3.0], depth=64.0))
+    si = certified_space_information(region, BODY, (-5, -5, 15, 5))
+    exact, path = plan(si, Pose(0.0, 0.0, 0.0), Pose(10.0, 0.0, math.pi), seconds=5.0, planner=name)
+    assert exact and certify_plan(region, BODY, plan_motions(path.getStates()))
+
+
+def test_a_planner_the_installed_ompl_lacks_is_refused_with_the_list():
+    from rawsafe import InvalidArgument
+
+    si = certified_space_information(EllipseRegion(Ellipse.from_axes([0.0, 0.0], [3.0, 2.0])), BODY, (-5, -5, 5, 5))
+    with pytest.raises(InvalidArgument, match=r"'LazyPRM' is not in the installed OMPL; it offers \[.*'RRTConnect'"):
+        plan(si, Pose(0.0, 0.0, 0.0), Pose(1.0, 0.0, 0.0), planner="LazyPRM")
