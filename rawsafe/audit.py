@@ -5,9 +5,9 @@ odometry step: did the recorded motion stay in space the recorded scans had show
 
 * **Known free**: the sound mode's map (:class:`~rawsafe.core.known_free.KnownFree`, sensor assumption S):
   a disc about the first pose (the "feasible start", ``start_free_radius``), then every scan, added at the
-  last odometry pose at or before its stamp (the laser taken to sit at the robot's reference point, looking
-  along its heading), no return read as ``no_return`` (REP 117's +inf is "nothing within range_max":
-  ``free``; the default ``unknown`` reads it as nothing).
+  last odometry pose at or before its stamp (the laser at ``laser_offset`` in the body frame, default
+  the reference point looking along the heading), no return read as ``no_return`` (REP 117's +inf is
+  "nothing within range_max": ``free``; the default ``unknown`` reads it as nothing).
 * **Steps**: between consecutive odometry poses the robot is taken to have driven at constant curvature
   (what odometry integration assumes): the line or arc from the first pose that ends at the second
   (within ARC_TOLERANCE_M and ARC_TOLERANCE_RAD), or a turn on the spot when the position stays put.  The step
@@ -82,13 +82,19 @@ class AuditReport:
 
 def audit_bag(path: str | Path, footprint: Footprint, *, scan_topic: str = "/scan", odom_topic: str = "/odom",
               no_return: NoReturn | str = NoReturn.UNKNOWN, start_free_radius: float | None = None,
-              cell: float = 0.1, assumption: SensorAssumption | None = None) -> AuditReport:
-    """Audit a ROS 2 bag (module docstring); ``assumption`` defaults to S(20 deg, 5 cm)."""
+              cell: float = 0.1, assumption: SensorAssumption | None = None,
+              laser_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> AuditReport:
+    """Audit a ROS 2 bag (module docstring); ``assumption`` defaults to S(20 deg, 5 cm); ``laser_offset`` (x m,
+    y m, yaw rad) is the laser's pose in the odometry's child frame (base_link), the static transform between
+    them."""
     require("ros")
     assumption = assumption or SensorAssumption()
     if start_free_radius is not None:
         start_free_radius = as_scalar(start_free_radius, "start_free_radius", low=0.0, high=MAX_COORDINATE_M)
     cell = as_scalar(cell, "cell", low=0.0, low_open=True, high=10.0)
+    if len(laser_offset) != 3:
+        raise InvalidArgument("laser_offset", f"must be (x, y, yaw), got {laser_offset!r}")
+    ox, oy, oyaw = (as_scalar(v, f"laser_offset[{i}]", low=-100.0, high=100.0) for i, v in enumerate(laser_offset))
     scans, odom = _read(Path(path), scan_topic, odom_topic)
     if len(odom) < 2:
         raise InvalidArgument(f"{path}: {odom_topic}", f"needs at least 2 odometry messages, got {len(odom)}")
@@ -120,12 +126,14 @@ def audit_bag(path: str | Path, footprint: Footprint, *, scan_topic: str = "/sca
                 scan = scan_from_laserscan(msg, rays, no_return)
                 ranges = np.where(np.isinf(scan.ranges), 0.0, scan.ranges) if scan.no_return == NoReturn.UNKNOWN \
                     else scan.ranges
-                known.add_scan(pose.position, pose.theta, rays, ranges, float(msg.range_max), full_circle)
+                laser = pose.to_world(np.array([[ox, oy]]))[0]
+                known.add_scan(laser, pose.theta + oyaw, rays, ranges, float(msg.range_max), full_circle)
                 used += 1
             except InvalidArgument as exc:
                 skipped.append(f"scan at {ts:.3f} s: {exc}")
                 continue
-            contradictions += _inside_start_disc(ts, pose, rays, scan.ranges, float(msg.range_max), centre, radius)
+            contradictions += _inside_start_disc(ts, laser, pose.theta + oyaw, rays, scan.ranges, float(msg.range_max),
+                                                 centre, radius)
         if used == 0:
             steps.append(AuditStep(t0, t1, a.as_tuple(), b.as_tuple(), False,
                                    "no usable scan before it: the assumed start disc alone is not evidence"))
@@ -139,11 +147,10 @@ def audit_bag(path: str | Path, footprint: Footprint, *, scan_topic: str = "/sca
     return AuditReport(str(path), steps, used, skipped, contradictions)
 
 
-def _inside_start_disc(t: float, pose: Pose, rays: np.ndarray, ranges: np.ndarray, range_max: float,
-                       centre: np.ndarray, radius: float) -> list[str]:
+def _inside_start_disc(t: float, laser: np.ndarray, heading: float, rays: np.ndarray, ranges: np.ndarray,
+                       range_max: float, centre: np.ndarray, radius: float) -> list[str]:
     hit = np.isfinite(ranges) & (ranges > 0) & (ranges <= range_max)
-    p = pose.position + ranges[hit, None] * np.stack([np.cos(pose.theta + rays[hit]), np.sin(pose.theta + rays[hit])],
-                                                     axis=1)
+    p = laser + ranges[hit, None] * np.stack([np.cos(heading + rays[hit]), np.sin(heading + rays[hit])], axis=1)
     inside = np.hypot(*(p - centre).T) < radius
     if not inside.any():
         return []

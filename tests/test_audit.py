@@ -131,3 +131,18 @@ def test_audit_refuses_wrong_topic_types_and_bad_arguments(tmp_path, capsys):
     assert main(["audit", str(bag), "--robot-radius", "0.3", "--scan-topic", "/odom"]) == 2
     assert main(["audit", str(bag), "--robot-radius", "0.3", "--start-free-radius", "-1"]) == 2
     assert "start_free_radius" in capsys.readouterr().err
+
+
+def test_the_laser_offset_places_the_scans_where_the_laser_was(tmp_path):
+    """A scan taken by a laser 0.5 m ahead of the base: read at the base, its free wedge ends 0.5 m short of
+    where it does, and the step into that space is refused; with --laser-offset it is certified."""
+    sensor = RangeSensor(FieldOfView.from_degrees(radius=6.0, half_angle_deg=180.0), math.radians(0.25))
+    base, laser = Pose(0.0, 0.0, 0.0), Pose(0.5, 0.0, 0.0)
+    odometry = [(0.0, _odometry(0.0, base)), (1.0, _odometry(1.0, Pose(3.9, 0.0, 0.0)))]    # body front at 4.2
+    bag = tmp_path / "offset"
+    _write_bag(bag, odometry, [(0.0, _scan(0.0, laser, sensor))])    # the wall at 4.5: 4.0 m from the laser
+    fp = Footprint.square(0.6)
+    assert not audit_bag(bag, fp, no_return="free", start_free_radius=1.0).certified
+    assert audit_bag(bag, fp, no_return="free", start_free_radius=1.0, laser_offset=(0.5, 0.0, 0.0)).certified
+    assert main(["audit", str(bag), "--robot-radius", "0.3", "--no-return", "free", "--start-free-radius", "1.0",
+                 "--laser-offset", "0.5", "0", "0", "--out", str(tmp_path / "o")]) == 0
