@@ -174,7 +174,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise InvalidArgument("--bounds", "goes with --world (a scenario file states its world's bounds)")
     try:
         sc = with_params(sc, footprint=args.footprint, robot_radius=args.robot_radius,
-                         turning_radius=args.turning_radius, kinematics=args.kinematics, lidar=_lidar_param(args))
+                         turning_radius=args.turning_radius, kinematics=args.kinematics, lidar=_lidar_param(args),
+                         min_width=args.min_width)
     except InvalidArgument as exc:
         raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     weights = None
@@ -264,7 +265,7 @@ def _world_scenario(args: argparse.Namespace):
         raise InvalidArgument("--world", "takes --start X Y DEG and --goal X Y instead of a scenario file")
     world_path = Path(args.world)
     world, skipped = load_world_file(world_path, bounds=args.bounds, unknown=args.unknown,
-                                     model_path=args.model_path or None)
+                                     model_path=args.model_path or None, min_width=args.min_width or 0.05)
     for item in skipped_summary(skipped):
         print(f"rawsafe run: {world_path}: skipped {item}", file=sys.stderr)
     try:
@@ -427,6 +428,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="the lidar as its LaserScan states it (rad, m), e.g. a TurtleBot3's: 0 0.0174934 360 0.12 3.5")
     p.add_argument("--lidar-offset", type=float, nargs=3, metavar=("X", "Y", "YAW"), default=None,
                    help="the lidar's pose on the body (m, m, rad; default 0 0 0)")
+    p.add_argument("--min-width", type=float, default=None,
+                   help="the sensor assumption's width (m; default 0.05): obstacles are convex pieces at least this "
+                        "wide, and rays this far apart at most within the trusted range; a grid map meets it with "
+                        "its resolution")
     p.add_argument("--trusted-range", type=float, default=None,
                    help="how far the known-free map believes a scan (m; default: the largest range at which the "
                         "rays meet the sensor assumption)")

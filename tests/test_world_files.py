@@ -215,3 +215,48 @@ def test_sdf_nesting_static_inheritance_includes_and_the_state_block(tmp_path, c
     assert "--bounds" in capsys.readouterr().err
     assert main(["run", "--world", str(tmp_path / "empty.world"), "--bounds", "0", "0", "6", "3", "--start", "1.5",
                  "1.5", "0", "--goal", "4", "1.5", "--quiet", "--out", str(tmp_path / "o")]) == 0
+
+
+def test_fine_maps_meet_the_sensor_assumption_by_blocks_not_slivers(tmp_path):
+    """At 0.025 m a wall three cells thick (7.5 cm) is wider than S's 5 cm: imported as rows of 2 x 2 blocks it
+    passes (as runs of single rows it would be 2.5 cm slivers); a one-cell wall is named; the union of the
+    rectangles is the blocked cells exactly; a 0.05 m map passes despite its float coordinates."""
+    from PIL import Image
+
+    from rawsafe.core.known_free import SensorAssumption
+    from rawsafe.io.world_files import _rectangles, _wide_rectangles
+    from rawsafe.world.assumption import sensor_assumption_violations
+
+    img = np.full((80, 80), 255, np.uint8)
+    img[20:23, 10:70] = 0                                  # a 3-cell wall
+    img[40:70, 30:33] = 0                                  # another, vertical
+    Image.fromarray(img).save(tmp_path / "m.png")
+    (tmp_path / "m.yaml").write_text("image: m.png\nresolution: 0.025\norigin: [0.0, 0.0, 0.0]\n")
+    world, _ = load_ros_map(tmp_path / "m.yaml")
+    assert sensor_assumption_violations(world, SensorAssumption()) == []
+    band = np.zeros((80, 80), bool)
+    for i in range(50):
+        band[25 + i, 20 + i:24 + i] = True                # a diagonal wall 4 cells wide: every row shifted
+    rows = [r for r in _rectangles(band) if r[1] - r[0] < 2]
+    assert len(rows) > 20                                  # as runs of rows: slivers one cell (2.5 cm) high
+    img[band] = 0
+    Image.fromarray(img).save(tmp_path / "m.png")
+    world, _ = load_ros_map(tmp_path / "m.yaml")
+    assert len(sensor_assumption_violations(world, SensorAssumption())) <= 2      # at most its two jagged ends
+    img[band] = 255
+    img[60, 50:75] = 0                                     # a one-cell (2.5 cm) wall
+    Image.fromarray(img).save(tmp_path / "m.png")
+    world, _ = load_ros_map(tmp_path / "m.yaml")
+    bad = sensor_assumption_violations(world, SensorAssumption())
+    assert len(bad) == 1 and "0.025 m wide" in str(bad[0])
+    assert sensor_assumption_violations(world, SensorAssumption(min_width=0.025)) == []
+    (tmp_path / "c.yaml").write_text("image: m.png\nresolution: 0.05\norigin: [-10.0, -10.0, 0.0]\n")
+    assert sensor_assumption_violations(load_ros_map(tmp_path / "c.yaml")[0], SensorAssumption()) == []
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        blocked = rng.random((int(rng.integers(1, 25)), int(rng.integers(1, 25)))) < rng.uniform(0.3, 0.9)
+        union = np.zeros_like(blocked)
+        for top, bottom, j, k in _wide_rectangles(blocked, int(rng.integers(1, 5))):
+            assert blocked[top:bottom, j:k].all()
+            union[top:bottom, j:k] = True
+        assert (union == blocked).all()

@@ -13,7 +13,8 @@ JSON::
 (m; default the 1 m square), ``params.kinematics`` ("car", the default, or "diff-drive") and
 ``params.turning_radius`` (m, a car's).  The lidar: ``params.lidar`` {angle_min, angle_increment (rad),
 count, range_min, range_max (m), offset [x, y, yaw] (its pose on the body), trusted_range (m, optional)}
-as a LaserScan states them (default: rays every ``sensor_resolution_deg`` across the FOV).  ``world`` is
+as a LaserScan states them (default: rays every ``sensor_resolution_deg`` across the FOV).  The sound mode's
+sensor assumption: ``params.min_width`` (m; default 0.05; a grid map of resolution r meets it with r).  ``world`` is
 the world itself or the path of a world file relative to the scenario file (a Gazebo .world / .sdf, a
 ROS map .yaml, a rawsafe world .json).  Errors name the file, the field and the value.
 
@@ -41,7 +42,7 @@ from ..world import World, validate_start_goal, world_from_dict, world_to_dict
 
 _PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
            "sensor_resolution_deg", "mode", "backend", "initial_free_radius", "start_free_margin", "footprint",
-           "robot_radius", "turning_radius", "kinematics", "lidar", "policy", "candidates", "min_step",
+           "robot_radius", "turning_radius", "kinematics", "lidar", "min_width", "policy", "candidates", "min_step",
            "paper_min_step"}
 _INTEGER_PARAMS = {"max_steps", "candidates"}
 #: the planner's kinematics (rawsafe.planning.config.Kinematics)

@@ -176,8 +176,8 @@ def _model_sdf_name(folder: Path) -> str:
 
 
 def load_world_file(path: str | Path, *, bounds: tuple[float, float, float, float] | None = None,
-                    unknown: str = "occupied", model_path: Sequence[str | Path] | None = None
-                    ) -> tuple[World, list[str]]:
+                    unknown: str = "occupied", model_path: Sequence[str | Path] | None = None,
+                    min_width: float = 0.05) -> tuple[World, list[str]]:
     """A world from a file, by its name: a Gazebo world (.sdf, .world; ``bounds`` its walls, default the
     obstacles' extent grown by 5 m), a ROS map (.yaml; ``unknown`` cells as in :func:`load_ros_map`; ``bounds``
     crop nothing: a map's walls are its extent) or a rawsafe world (.json).  Returns (world, skipped)."""
@@ -190,7 +190,7 @@ def load_world_file(path: str | Path, *, bounds: tuple[float, float, float, floa
     if suffix in (".yaml", ".yml"):
         if bounds is not None:
             raise InvalidArgument("bounds", f"a ROS map's bounds are its extent; {p} takes none")
-        return load_ros_map(p, unknown=unknown)
+        return load_ros_map(p, unknown=unknown, min_width=min_width)
     if suffix == ".json":
         try:
             doc = json.loads(p.read_text(encoding="utf-8"))
@@ -216,9 +216,17 @@ def skipped_summary(skipped: list[str]) -> list[str]:
             for why, items in sorted(by_reason.items(), key=lambda kv: -len(kv[1]))]
 
 
-def load_ros_map(path: str | Path, *, unknown: str = "occupied") -> tuple[World, list[str]]:
+def load_ros_map(path: str | Path, *, unknown: str = "occupied", min_width: float = 0.05
+                 ) -> tuple[World, list[str]]:
     """A ROS ``map_server`` map (the YAML file; its ``image`` relative to it) as a world (module docstring);
-    ``unknown`` cells are ``"occupied"`` (the cautious default) or ``"free"``."""
+    ``unknown`` cells are ``"occupied"`` (the cautious default) or ``"free"``.
+
+    The blocked cells become rectangles at least ``min_width`` (m, the sound mode's sensor assumption) wide
+    both ways wherever the cells allow it: with k = ceil(min_width / resolution) cells, every k x k block of
+    blocked cells is part of the world, and the blocks along a row merge into one rectangle k cells high
+    (rows alike merge further); their union is every blocked cell that lies in such a block.  A blocked cell
+    in no such block (a wall thinner than min_width) becomes a rectangle of its own run, which the sensor
+    assumption check then names.  At resolutions of min_width or coarser every cell is wide enough (k = 1)."""
     from ._ros import read_map_image, read_yaml
 
     p = Path(path)
@@ -250,7 +258,7 @@ def load_ros_map(path: str | Path, *, unknown: str = "occupied") -> tuple[World,
     x0, y0, yaw = (float(o) for o in origin)
     rot = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
     obstacles: list[Obstacle] = []
-    for top, bottom, j, k in _rectangles(blocked):       # image rows top..bottom, columns j..k-1
+    for top, bottom, j, k in _wide_rectangles(blocked, max(1, math.ceil(min_width / res - 1e-9))):
         y_lo, y_hi = (rows - bottom) * res, (rows - top) * res      # image row 0 is the map's top edge
         box = np.array([[j * res, y_lo], [k * res, y_lo], [k * res, y_hi], [j * res, y_hi]])
         obstacles.append(Polygon(box @ rot.T + [x0, y0]))
@@ -283,6 +291,33 @@ def _classify(shade: np.ndarray, alpha: np.ndarray | None, mode: str, negate: bo
         opaque = alpha >= 1.0
         occupied, free = occupied & opaque, free & opaque
     return occupied, free
+
+
+def _wide_rectangles(blocked: np.ndarray, k: int) -> list[tuple[int, int, int, int]]:
+    """Rectangles (top row, bottom row + 1, first column, last column + 1) whose union is ``blocked``: those of
+    the k x k blocks of blocked cells (each at least k cells both ways), then the runs of the cells in none."""
+    if k <= 1:
+        return _rectangles(blocked)
+    rows, cols = blocked.shape
+    if rows < k or cols < k:
+        return _rectangles(blocked)
+    c = np.zeros((rows + 1, cols + 1), dtype=np.int64)
+    c[1:, 1:] = np.cumsum(np.cumsum(blocked, axis=0), axis=1)
+    starts = (c[k:, k:] - c[:-k, k:] - c[k:, :-k] + c[:-k, :-k]) == k * k      # block at [i, i+k) x [j, j+k)
+    d = np.zeros((starts.shape[0] + 1, starts.shape[1] + 1), dtype=np.int64)
+    d[1:, 1:] = np.cumsum(np.cumsum(starts, axis=0), axis=1)
+    covered = np.zeros_like(blocked)                                            # cells inside some block
+    for i in range(rows):
+        lo_i, hi_i = max(0, i - k + 1), min(i, starts.shape[0] - 1)
+        if hi_i < lo_i:
+            continue
+        j = np.arange(cols)
+        lo_j, hi_j = np.maximum(0, j - k + 1), np.minimum(j, starts.shape[1] - 1)
+        ok = hi_j >= lo_j
+        s = d[hi_i + 1, hi_j + 1] - d[lo_i, hi_j + 1] - d[hi_i + 1, lo_j] + d[lo_i, lo_j]
+        covered[i] = ok & (s > 0)
+    wide = [(top, bottom + k - 1, j, j_end + k - 1) for top, bottom, j, j_end in _rectangles(starts)]
+    return wide + _rectangles(blocked & ~covered)
 
 
 def _rectangles(blocked: np.ndarray) -> list[tuple[int, int, int, int]]:

@@ -186,6 +186,8 @@ class PlannerConfig:
         scenario's (defaults: sound, memory)."""
         p = dict(scenario.params)
         fov = scenario_fov(scenario.params)
+        if "min_width" in p:
+            p["sensor_assumption"] = SensorAssumption(min_width=float(p.pop("min_width")))
         if "lidar" in p:
             d = p.pop("lidar")
             p["lidar"] = Lidar(**{**d, **({"offset": tuple(d["offset"])} if "offset" in d else {})})

@@ -498,7 +498,8 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
         if bad:
             raise InvalidArgument(f"world.obstacles[{bad[0].index}]",
                                   f"{bad[0].reason}: the sound mode's sensor assumption S does not hold "
-                                  f"({len(bad)} obstacle(s) break it); check_sensor_assumption=False "
+                                  f"({len(bad)} obstacle(s) break it); a grid map meets S with min_width = its "
+                                  "resolution (rawsafe run --min-width RES), and check_sensor_assumption=False "
                                   "(rawsafe run --ignore-sensor-assumption) drives without its guarantee")
     sensing = max(cfg.fov.radius, cfg.lidar.range_max) if cfg.lidar is not None else cfg.fov.radius
     reach = min(cfg.max_steps * cfg.dt_max + sensing + KNOWN_FREE_PAD_M, KNOWN_FREE_MAX_M)

@@ -20,6 +20,9 @@ from ..core.known_free import SensorAssumption
 from .model import Circle, Polygon, World
 
 ANGLE_TOLERANCE_RAD = 1e-9    # an interior angle this close to alpha passes
+#: a width this close (relative) below min_width passes: a grid map's cells are k x resolution wide, and their
+#: float corner coordinates (origin + j resolution) make that 1e-15 m short of it
+WIDTH_TOLERANCE = 1e-9
 CONVEX_TOLERANCE = 1e-12      # |cross| below this (m^2) is a straight vertex
 
 
@@ -53,7 +56,7 @@ def sensor_assumption_violations(world: World, assumption: SensorAssumption) -> 
                                                   f"below min_corner_angle = {math.degrees(alpha):.3g} deg"))
                 break
             width = convex_width(piece)
-            if width < w:
+            if width < w * (1 - WIDTH_TOLERANCE):
                 out.append(AssumptionViolation(i, f"is {width:.3g} m wide{where}, narrower than min_width = {w:g} m"))
                 break
     return out
