@@ -47,7 +47,8 @@ def test_bench_prints_a_table_with_ratios():
     from rawsafe.experiments import bench
 
     table = bench.run(repeats=1, monitor_repeats=2, progress=False, planner=False)
-    filter_table, monitor_table = table.split("\n\n")
+    filter_table, monitor_table, shield_table = table.split("\n\n")
+    assert shield_table.startswith("| shield (720 rays") and "| add_scan + filter | 300 |" in shield_table
     assert filter_table.startswith("| obstacle points | structured (") and "\n| 1000 |" in filter_table
     assert monitor_table.startswith("| monitor check |") and "| step, 1000 points |" in monitor_table
     assert filter_table.count("\n") == 6 and "first call in a fresh process" in filter_table

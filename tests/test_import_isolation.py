@@ -14,7 +14,7 @@ CORE_ALLOWED = {"rawsafe", "rawsafe._compat", "rawsafe.errors", "rawsafe.toleran
 #: layer of each top-level part; a module imports only from lower layers and from its own subpackage
 LAYERS = {"errors": 0, "tolerances": 0, "modes": 0, "_extras": 0, "_compat": 0, "_jit": 0, "parallel": 0, "__init__": 0,
           "__main__": 9, "core": 1, "signing": 1, "world": 2, "filter": 3, "io": 4, "planning": 5, "viz": 6,
-          "experiments": 7, "testing": 7, "ompl": 7, "audit": 7, "shield": 7, "cli": 8}
+          "experiments": 7, "testing": 7, "ompl": 7, "audit": 7, "shield": 6, "cli": 8}
 
 
 def loaded_after(code: str) -> list[str]:
