@@ -384,7 +384,8 @@ def run_edge_case(case) -> Counter:
         except InvalidArgument:
             tally["typed refusals"] += 1
             return tally
-        ok = all(float(x) >= 1.0 for x in np.linalg.eigvalsh(el.P)) or el.eigenvalues.min() >= 1 - 1e-9
+        (p11, p12), (_, p22) = [[Fraction(float(v)) for v in row] for row in el.P]
+        ok = p11 >= 1 and p22 >= 1 and (p11 - 1) * (p22 - 1) - p12 * p12 >= 0     # P - I >= 0, exactly
         tally["from_axes answers"] += 1
         tally["from_axes below I"] += not ok
         return tally
