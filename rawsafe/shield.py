@@ -50,7 +50,7 @@ POSE_TOLERANCE = 1e-9
 #: a velocity this small (m/s, rad/s) counts as zero
 ZERO_VELOCITY = 1e-12
 #: scale factors are searched to this resolution
-SCALE_RESOLUTION = 1e-3
+SCALE_RESOLUTION = 1 / 64
 #: the known-free grid reaches this far (m) about the start, unless ``extent`` is given
 DEFAULT_REACH_M = 50.0
 
@@ -249,12 +249,17 @@ class Shield:
                        ) -> tuple[float, tuple[list[Motion], Check] | None, Check]:
         """The largest s in (0, 1] (to SCALE_RESOLUTION) whose command (s v, s w) over dt the plant executes
         inside known-free cells, with its motions and check (every answer certified on its own motions), and
-        the check of the unscaled command."""
+        the check of the unscaled command; 0 when even s = SCALE_RESOLUTION is refused (then no s is tried:
+        for the arc plant a longer command's motion contains the shorter one's)."""
         motions = self.motions(v, w, dt)
         full = self.known.motion_clear(self.footprint, motions)
         if full.passed:
             return 1.0, (motions, full), full
-        lo, hi, best = 0.0, 1.0, None
+        motions = self.motions(v * SCALE_RESOLUTION, w * SCALE_RESOLUTION, dt)
+        check = self.known.motion_clear(self.footprint, motions)
+        if not check.passed:        # the shortest is refused: for the arc plant every longer one contains it
+            return 0.0, None, full
+        lo, hi, best = SCALE_RESOLUTION, 1.0, (motions, check)
         while hi - lo > SCALE_RESOLUTION:
             mid = 0.5 * (lo + hi)
             motions = self.motions(v * mid, w * mid, dt)
