@@ -30,6 +30,7 @@ from ..core.episode import FORMAT, SIGNATURE_CONTEXT, UNITS, VERSION, encode_rec
 from ..core.footprint import Footprint, Pose
 from ..core.known_free import KnownFree
 from ..core.motion import Motion, motion_to_dict
+from ..errors import InvalidArgument
 
 
 class Signer(Protocol):
@@ -44,8 +45,8 @@ class EpisodeLog:
     """Seals records into a hash chain of canonical lines and hands each line (bytes) to ``sink``."""
 
     def __init__(self, sink: Callable[[bytes], None], *, signer: Signer | None = None, sign_every: int = 10) -> None:
-        if not (isinstance(sign_every, int) and sign_every >= 1):
-            raise ValueError(f"sign_every must be an integer >= 1, got {sign_every!r}")
+        if isinstance(sign_every, bool) or not (isinstance(sign_every, int) and sign_every >= 1):
+            raise InvalidArgument("sign_every", f"must be an integer >= 1, got {sign_every!r}")
         self.sink, self.prev, self.index = sink, None, 0
         self.signer, self.sign_every, self._unsigned_steps = signer, sign_every, 0
 
