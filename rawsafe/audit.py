@@ -5,8 +5,9 @@ odometry step: did the recorded motion stay in space the recorded scans had show
 
 * **Known free**: the sound mode's map (:class:`~rawsafe.core.known_free.KnownFree`, sensor assumption S):
   a disc about the first pose (the "feasible start", ``start_free_radius``), then every scan, added at the
-  last odometry pose at or before its stamp (the laser at ``laser_offset`` in the body frame, default
-  the reference point looking along the heading), no return read as ``no_return`` (REP 117's +inf is
+  last odometry pose at or before its stamp (the laser at ``laser_offset`` in the body frame: given, or
+  from the bag's /tf_static chain from the odometry's child frame to the scans' frame, else the reference
+  point looking along the heading), no return read as ``no_return`` (REP 117's +inf is
   "nothing within range_max": ``free``; the default ``unknown`` reads it as nothing).
 * **Steps**: between consecutive odometry poses the robot is taken to have driven at constant curvature
   (what odometry integration assumes): the line or arc from the first pose that ends at the second
@@ -67,6 +68,8 @@ class AuditReport:
     scans_used: int
     skipped: list[str] = field(default_factory=list)
     contradictions: list[str] = field(default_factory=list)
+    #: the laser's pose on the body used (x m, y m, yaw rad)
+    laser_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @property
     def certified(self) -> bool:
@@ -77,25 +80,32 @@ class AuditReport:
         return {"bag": self.bag, "steps": len(self.steps), "certified_steps": len(self.steps) - len(bad),
                 "scans_used": self.scans_used, "all_certified": self.certified,
                 "first_uncertified": asdict(bad[0]) if bad else None, "skipped": self.skipped,
-                "contradictions": self.contradictions}
+                "contradictions": self.contradictions, "laser_offset": list(self.laser_offset)}
 
 
 def audit_bag(path: str | Path, footprint: Footprint, *, scan_topic: str = "/scan", odom_topic: str = "/odom",
               no_return: NoReturn | str = NoReturn.UNKNOWN, start_free_radius: float | None = None,
               cell: float = 0.1, assumption: SensorAssumption | None = None,
-              laser_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> AuditReport:
+              laser_offset: tuple[float, float, float] | None = None) -> AuditReport:
     """Audit a ROS 2 bag (module docstring); ``assumption`` defaults to S(20 deg, 5 cm); ``laser_offset`` (x m,
-    y m, yaw rad) is the laser's pose in the odometry's child frame (base_link), the static transform between
-    them."""
+    y m, yaw rad) is the laser's pose in the odometry's child frame (base_link); None: the bag's /tf_static
+    chain from that frame to the scans' frame, else the reference point (said in ``skipped``)."""
     require("ros")
     assumption = assumption or SensorAssumption()
     if start_free_radius is not None:
         start_free_radius = as_scalar(start_free_radius, "start_free_radius", low=0.0, high=MAX_COORDINATE_M)
     cell = as_scalar(cell, "cell", low=0.0, low_open=True, high=10.0)
-    if len(laser_offset) != 3:
+    if laser_offset is not None and len(laser_offset) != 3:
         raise InvalidArgument("laser_offset", f"must be (x, y, yaw), got {laser_offset!r}")
+    scans, odom, static, frames = _read(Path(path), scan_topic, odom_topic)
+    skipped: list[str] = []
+    if laser_offset is None:
+        laser_offset = planar_chain(static, *frames)
+        if laser_offset is None:
+            laser_offset = (0.0, 0.0, 0.0)
+            skipped.append(f"laser offset: no static transform from {frames[0]!r} to {frames[1]!r} in /tf_static: the "
+                           "laser taken at the reference point (give --laser-offset)")
     ox, oy, oyaw = (as_scalar(v, f"laser_offset[{i}]", low=-100.0, high=100.0) for i, v in enumerate(laser_offset))
-    scans, odom = _read(Path(path), scan_topic, odom_topic)
     if len(odom) < 2:
         raise InvalidArgument(f"{path}: {odom_topic}", f"needs at least 2 odometry messages, got {len(odom)}")
     if not scans:
@@ -110,7 +120,6 @@ def audit_bag(path: str | Path, footprint: Footprint, *, scan_topic: str = "/sca
     centre = odom[0][1].position
     radius = footprint.circumradius + 0.3 if start_free_radius is None else start_free_radius
     known.add_disc(centre, radius)
-    skipped: list[str] = []
     contradictions: list[str] = []
     steps: list[AuditStep] = []
     used, k = 0, 0
@@ -144,7 +153,7 @@ def audit_bag(path: str | Path, footprint: Footprint, *, scan_topic: str = "/sca
             continue
         check = known.motion_clear(footprint, [motion])
         steps.append(AuditStep(t0, t1, a.as_tuple(), b.as_tuple(), check.passed, "" if check.passed else check.detail))
-    return AuditReport(str(path), steps, used, skipped, contradictions)
+    return AuditReport(str(path), steps, used, skipped, contradictions, (ox, oy, oyaw))
 
 
 def _inside_start_disc(t: float, laser: np.ndarray, heading: float, rays: np.ndarray, ranges: np.ndarray,
@@ -209,16 +218,52 @@ def _read(path: Path, scan_topic: str, odom_topic: str):
                 raise InvalidArgument(f"{path}: {topic}", f"is not a topic of the bag; it has {sorted(topics)}")
             if topics[topic].msgtype != kind:
                 raise InvalidArgument(f"{path}: {topic}", f"carries {topics[topic].msgtype}, not {kind}")
-        scans, odom = [], []
-        for conn, _, raw in reader.messages(connections=[topics[scan_topic], topics[odom_topic]]):
+        scans, odom, static = [], [], {}
+        base = laser = None
+        wanted = [topics[scan_topic], topics[odom_topic]]
+        tf = topics.get("/tf_static")
+        if tf is not None and tf.msgtype == "tf2_msgs/msg/TFMessage":
+            wanted.append(tf)
+        for conn, _, raw in reader.messages(connections=wanted):
             msg = store.deserialize_cdr(raw, conn.msgtype)
+            if conn.topic == "/tf_static":
+                for tr in msg.transforms:
+                    q, v = tr.transform.rotation, tr.transform.translation
+                    static[(tr.header.frame_id, tr.child_frame_id)] = (v.x, v.y, 2 * math.atan2(q.z, q.w))
+                continue
             t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
             if conn.topic == scan_topic:
                 scans.append((t, msg))
+                laser = laser or msg.header.frame_id
             else:
                 q = msg.pose.pose.orientation
                 odom.append((t, Pose(msg.pose.pose.position.x, msg.pose.pose.position.y,
                                      2 * math.atan2(q.z, q.w))))
+                base = base or msg.child_frame_id
     finally:
         reader.close()
-    return sorted(scans, key=lambda s: s[0]), sorted(odom, key=lambda s: s[0])
+    return sorted(scans, key=lambda s: s[0]), sorted(odom, key=lambda s: s[0]), static, (base, laser)
+
+
+def planar_chain(static: dict, base: str | None, laser: str | None) -> tuple[float, float, float] | None:
+    """The pose (x m, y m, yaw rad) of frame ``laser`` in frame ``base`` from static planar transforms
+    {(parent, child): (x, y, yaw)} (either direction), or None when no chain joins them."""
+    if base is None or laser is None:
+        return None
+    if base == laser:
+        return (0.0, 0.0, 0.0)
+    edges: dict[str, list[tuple[str, tuple[float, float, float]]]] = {}
+    for (parent, child), (x, y, yaw) in static.items():
+        c, s = math.cos(yaw), math.sin(yaw)
+        edges.setdefault(parent, []).append((child, (x, y, yaw)))
+        edges.setdefault(child, []).append((parent, (-(c * x + s * y), s * x - c * y, -yaw)))   # the inverse
+    seen, queue = {base: (0.0, 0.0, 0.0)}, [base]
+    while queue:
+        frame = queue.pop(0)
+        px, py, pyaw = seen[frame]
+        for nxt, (x, y, yaw) in edges.get(frame, []):
+            if nxt not in seen:
+                c, s = math.cos(pyaw), math.sin(pyaw)
+                seen[nxt] = (px + c * x - s * y, py + s * x + c * y, pyaw + yaw)
+                queue.append(nxt)
+    return seen.get(laser)

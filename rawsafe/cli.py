@@ -282,7 +282,7 @@ def _cmd_audit(args: argparse.Namespace) -> int:
     body = Footprint.from_nav2(args.footprint, args.robot_radius)
     report = audit_bag(args.bag, body, scan_topic=args.scan_topic, odom_topic=args.odom_topic,
                        no_return=args.no_return, start_free_radius=args.start_free_radius,
-                       laser_offset=tuple(args.laser_offset))
+                       laser_offset=None if args.laser_offset is None else tuple(args.laser_offset))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "audit.json").write_text(json.dumps({**report.summary(), "steps": [vars(s) for s in report.steps]},
@@ -485,8 +485,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--no-return", choices=["free", "unknown"], default="unknown",
                    help="what +inf means (REP 117: free; default unknown, the cautious reading)")
     p.add_argument("--start-free-radius", type=float, default=None, help="free disc about the first pose (m)")
-    p.add_argument("--laser-offset", type=float, nargs=3, metavar=("X", "Y", "YAW"), default=[0.0, 0.0, 0.0],
-                   help="the laser's pose in the base frame (m, m, rad; the static TF base_link -> laser)")
+    p.add_argument("--laser-offset", type=float, nargs=3, metavar=("X", "Y", "YAW"), default=None,
+                   help="the laser's pose in the base frame (m, m, rad; default: the bag's /tf_static chain from "
+                        "the odometry's child frame to the scans' frame, else 0 0 0)")
     p.add_argument("--out", default="rawsafe-audit")
     p.set_defaults(func=_cmd_audit)
     p = sub.add_parser("prove", help="run the sympy proofs of the safety argument and print the table")

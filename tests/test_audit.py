@@ -146,3 +146,39 @@ def test_the_laser_offset_places_the_scans_where_the_laser_was(tmp_path):
     assert audit_bag(bag, fp, no_return="free", start_free_radius=1.0, laser_offset=(0.5, 0.0, 0.0)).certified
     assert main(["audit", str(bag), "--robot-radius", "0.3", "--no-return", "free", "--start-free-radius", "1.0",
                  "--laser-offset", "0.5", "0", "0", "--out", str(tmp_path / "o")]) == 0
+
+
+def test_the_laser_offset_comes_from_the_bags_static_transforms(tmp_path):
+    """base_link -> mount -> laser in /tf_static (0.3 m then 0.2 m ahead): the audit places the laser 0.5 m
+    ahead of the base without being told, and says so when the bag has no such chain."""
+    sensor = RangeSensor(FieldOfView.from_degrees(radius=6.0, half_angle_deg=180.0), math.radians(0.25))
+    base, laser = Pose(0.0, 0.0, 0.0), Pose(0.5, 0.0, 0.0)
+    scan = _scan(0.0, laser, sensor)
+    scan = T["sensor_msgs/msg/LaserScan"](**{**{k: getattr(scan, k) for k in scan.__dataclass_fields__},
+                                            "header": _header(0.0, "laser")})
+
+    def link(parent, child, x):
+        return T["geometry_msgs/msg/TransformStamped"](
+            header=_header(0.0, parent), child_frame_id=child,
+            transform=T["geometry_msgs/msg/Transform"](
+                translation=T["geometry_msgs/msg/Vector3"](x=x, y=0.0, z=0.1),
+                rotation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)))
+
+    bag = tmp_path / "tf"
+    odometry = [(0.0, _odometry(0.0, base)), (1.0, _odometry(1.0, Pose(3.9, 0.0, 0.0)))]
+    with Writer(bag, version=8) as w:
+        c_tf = w.add_connection("/tf_static", "tf2_msgs/msg/TFMessage", typestore=STORE)
+        c_odom = w.add_connection("/odom", "nav_msgs/msg/Odometry", typestore=STORE)
+        c_scan = w.add_connection("/scan", "sensor_msgs/msg/LaserScan", typestore=STORE)
+        tf = T["tf2_msgs/msg/TFMessage"](transforms=[link("base_link", "mount", 0.3), link("mount", "laser", 0.2)])
+        w.write(c_tf, 0, STORE.serialize_cdr(tf, "tf2_msgs/msg/TFMessage"))
+        w.write(c_scan, 1, STORE.serialize_cdr(scan, "sensor_msgs/msg/LaserScan"))
+        for t, msg in odometry:
+            w.write(c_odom, int(t * 1e9) + 2, STORE.serialize_cdr(msg, "nav_msgs/msg/Odometry"))
+    report = audit_bag(bag, Footprint.square(0.6), no_return="free", start_free_radius=1.0)
+    assert report.laser_offset == pytest.approx((0.5, 0.0, 0.0)) and report.certified
+    plain = tmp_path / "no_tf"
+    _write_bag(plain, odometry, [(0.0, scan)])                          # frame "laser", and no transform to it
+    report = audit_bag(plain, Footprint.square(0.6), no_return="free", start_free_radius=1.0)
+    assert report.laser_offset == (0.0, 0.0, 0.0) and not report.certified
+    assert any("no static transform from 'base_link' to 'laser'" in s for s in report.skipped)
