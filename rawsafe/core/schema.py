@@ -15,7 +15,7 @@ from ..errors import InvalidArgument
 from .ellipse import Ellipse
 from .footprint import Pose
 from .motion import ArcMotion, LineMotion, Motion, TurnMotion
-from .strict_json import Number
+from .strict_json import Number, exact_double
 
 
 def number(value: Any, field: str) -> float:
@@ -30,7 +30,6 @@ def number(value: Any, field: str) -> float:
             raise InvalidArgument(field, f"must be finite, got {value!r}")
         return value
     if isinstance(value, int):
-        text = None
         dec = Decimal(value)
     else:
         text = value.text if isinstance(value, Number) else value
@@ -42,13 +41,9 @@ def number(value: Any, field: str) -> float:
             dec = Decimal(text)
         except ArithmeticError:                    # an exponent beyond Decimal's own range
             raise InvalidArgument(field, f"{show(value)} lies far beyond the double range") from None
-    try:
-        x = float(dec)
-    except OverflowError:
-        x = math.inf
-    if not math.isfinite(x) or Decimal(x) != dec:  # Decimal(float) is exact, so is the comparison
-        raise InvalidArgument(field, f"{show(value)} is not exactly a double (the nearest one is {x!r}; write its "
-                                     "exact decimal expansion)")
+    x = exact_double(dec)
+    if x is None:
+        raise InvalidArgument(field, f"{show(value)} is not exactly a double (write its exact decimal expansion)")
     return x
 
 

@@ -108,15 +108,24 @@ class _Refused(Exception):
     pass
 
 
-def _exact_number(text: str) -> Number:
-    x = float(text)                      # inf past the double range (a string never overflows float())
+def exact_double(value: Decimal) -> float | None:
+    """The double a decimal value is exactly, or None when a parser would have to round it (the one rule for
+    every number of a trusted document)."""
     try:
-        exact = math.isfinite(x) and Decimal(x) == Decimal(text)       # both exact: an exact comparison
+        x = float(value)
+    except OverflowError:
+        return None
+    return x if math.isfinite(x) and Decimal(x) == value else None     # Decimal(float) is exact: so is ==
+
+
+def _exact_number(text: str) -> Number:
+    try:
+        exact = exact_double(Decimal(text))
     except ArithmeticError:              # an exponent beyond even Decimal's range
-        exact = False
-    if not exact:
-        raise _Refused(f"the number {text[:40]} is not exactly a double (the nearest is {x!r}): every number must "
-                       "be written as a double's exact decimal")
+        exact = None
+    if exact is None:
+        raise _Refused(f"the number {text[:40]} is not exactly a double (the nearest is {float(text)!r}): every "
+                       "number must be written as a double's exact decimal")
     return Number(text)
 
 
