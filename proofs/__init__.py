@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from . import (
     arc_cover,
     congruence,
+    disc_sweep,
     known_free,
     level_gap,
     metric_gap,
@@ -29,7 +30,7 @@ from ._core import Claim, ProofFailed
 
 CLAIMS: tuple[Claim, ...] = tuple(m.CLAIM for m in (
     row_operations, congruence, level_gap, positive_radius, metric_gap, vertex_sufficiency, motion_segments,
-    occlusion, overlap, known_free, arc_cover, swept_region))
+    occlusion, overlap, known_free, arc_cover, swept_region, disc_sweep))
 
 __all__ = ["CLAIMS", "Claim", "Outcome", "ProofFailed", "run_all", "format_table"]
 

@@ -203,15 +203,22 @@ def _body_at(local: np.ndarray, motion, s: float) -> np.ndarray:
     return local @ rot.T + np.array([x, y])
 
 
-def deepest_vertex_in_cell(local: np.ndarray, motion, lower_left, size: float, samples: int = 3000) -> float:
-    """How deep (m) some body vertex gets inside the square cell [lower_left, lower_left + size]^2 while
-    driving ``motion``: max over sampled s and vertices of the distance to the cell's boundary, refined by
-    golden-section search about the best sample (negative: outside).  A lower bound of the true depth, so
-    depth > 0 proves the body meets the cell -- a falsifier, it never proves a motion clear."""
+def deepest_in_cell(footprint, motion, lower_left, size: float, samples: int = 3000) -> float:
+    """How deep (m) the body gets inside the square cell [lower_left, lower_left + size]^2 while driving
+    ``motion``: for a polygon the largest distance of a vertex inside the cell's boundary, for a disc its
+    radius less its centre's distance to the cell (negative: outside); max over sampled s, refined by
+    golden-section search about the best sample.  A lower bound of the true depth, so depth > 0 proves the
+    body meets the cell -- a falsifier, it never proves a motion clear."""
     lo = np.asarray(lower_left, float)
+    radius = getattr(footprint, "radius", None)
+    local = np.zeros((1, 2)) if radius is not None else footprint.vertices
 
     def depth(s: float) -> np.ndarray:
         v = _body_at(local, motion, s)
+        if radius is not None:
+            out = np.maximum(np.maximum(lo - v, v - lo - size), 0.0)
+            inside = np.minimum(np.minimum(v - lo, lo + size - v)[:, 0], np.minimum(v - lo, lo + size - v)[:, 1])
+            return radius - np.hypot(out[:, 0], out[:, 1]) + np.maximum(inside, 0.0)
         return np.minimum(np.minimum(v - lo, lo + size - v)[:, 0], np.minimum(v - lo, lo + size - v)[:, 1])
 
     grid = np.linspace(0.0, motion.length, samples + 1)

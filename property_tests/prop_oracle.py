@@ -29,6 +29,7 @@ from hypothesis import strategies as st
 
 from rawsafe import (
     ArcMotion,
+    Disc,
     Ellipse,
     Footprint,
     InvalidArgument,
@@ -104,7 +105,7 @@ def ellipses_near(draw, targets: np.ndarray) -> Ellipse:
 @st.composite
 def footprints_and_poses(draw) -> tuple[Footprint, Pose]:
     fp = draw(st.sampled_from([Footprint.square(1.0), Footprint.rectangle(1.4, 0.8, 0.3),
-                               Footprint([[0.6, 0.0], [-0.3, 0.5], [-0.3, -0.5]])]))
+                               Footprint([[0.6, 0.0], [-0.3, 0.5], [-0.3, -0.5]]), Disc(0.45)]))
     far = draw(st.sampled_from([1.0, 1.0, 1e3, 9e3]))                # far from the world origin too
     pose = Pose(draw(st.floats(-1, 1, **_finite)) * far, draw(st.floats(-1, 1, **_finite)) * far,
                 draw(st.floats(-math.pi, math.pi, **_finite)))
@@ -282,6 +283,9 @@ def run_sweep_case(case) -> Counter:
     tally = Counter()
     cell = 0.1
     pts = np.vstack([oracle._body_at(fp.vertices, m, s) for s in np.linspace(0.0, m.length, 2001)])
+    if isinstance(fp, Disc):            # the disc's extreme points along the axes: its centre's, plus its radius
+        centres = np.vstack([oracle._body_at(np.zeros((1, 2)), m, s) for s in np.linspace(0.0, m.length, 2001)])
+        pts = np.vstack([centres + fp.radius * np.array(d) for d in ((1, 0), (-1, 0), (0, 1), (0, -1))])
     extreme = pts[int(np.argmax(sign * pts[:, axis]))]
     lower = np.empty(2)
     lower[axis] = extreme[axis] - delta if sign > 0 else extreme[axis] + delta - cell
@@ -293,7 +297,7 @@ def run_sweep_case(case) -> Counter:
     known.known[:] = True
     known.known[index[0], index[1]] = False
     corner = [float(Fraction(float(known.origin[k])) + int(index[k]) * Fraction(cell)) for k in (0, 1)]
-    depth = oracle.deepest_vertex_in_cell(fp.vertices, m, corner, cell)
+    depth = oracle.deepest_in_cell(fp, m, corner, cell)
     tally["swept-region checks"] += 1
     passed = known.motion_clear(fp, [m]).passed
     if passed and depth > SWEEP_DEPTH_M:
@@ -303,7 +307,7 @@ def run_sweep_case(case) -> Counter:
         tally["conservative (swept region, cell 1 cm away)"] += 1
     T, kept, check = known.clear_duration(fp, [m], t_max=m.length)
     tally["clear_duration calls"] += 1
-    if check.passed and max(oracle.deepest_vertex_in_cell(fp.vertices, k, corner, cell) for k in kept) > SWEEP_DEPTH_M:
+    if check.passed and max(oracle.deepest_in_cell(fp, k, corner, cell) for k in kept) > SWEEP_DEPTH_M:
         tally["false safe"] += 1
         tally["false safe: clear_duration"] += 1
     return tally

@@ -27,6 +27,7 @@ __version__ = "0.1.0"
 #: public name -> the module that defines it
 _EXPORTS = {
     "ArcMotion": "rawsafe.core", "Check": "rawsafe.core", "Ellipse": "rawsafe.core", "Footprint": "rawsafe.core",
+    "Disc": "rawsafe.core",
     "KnownFree": "rawsafe.core", "LineMotion": "rawsafe.core", "Pose": "rawsafe.core", "TurnMotion": "rawsafe.core",
     "SensorAssumption": "rawsafe.core", "Verdict": "rawsafe.core", "certificate": "rawsafe.core",
     "check_motion": "rawsafe.core", "check_step": "rawsafe.core", "check_transition": "rawsafe.core",

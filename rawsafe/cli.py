@@ -246,12 +246,16 @@ def _lidar_param(args: argparse.Namespace) -> dict | None:
 
 def _describe_robot(cfg) -> str:
     """The body and kinematics an episode used, in one line."""
+    from .core.footprint import Disc
+
     fp = cfg.footprint
     motion = "diff-drive (lines, turns on the spot)" if cfg.kinematics == "diff-drive" else \
         f"car (lines and arcs, turning radius {cfg.turning_radius:g} m)"
     lidar = cfg.lidar
     sensor = f"; lidar {len(lidar.ray_angles)} rays, range {lidar.range_max:g} m, trusted to " \
              f"{cfg.trusted_range:.3f} m, at {list(lidar.offset)}" if lidar is not None else ""
+    if isinstance(fp, Disc):
+        return f"disc of radius {fp.radius:.3f} m, {motion}{sensor}"
     return (f"{len(fp.vertices)}-gon footprint {np.round(fp.vertices, 4).tolist() if len(fp.vertices) <= 8 else ''}"
             f" (circumradius {fp.circumradius:.3f} m), {motion}{sensor}")
 

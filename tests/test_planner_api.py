@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from rawsafe import Ellipse, Footprint, InvalidArgument, LineMotion, Pose, check_step, safe_duration
+from rawsafe import Disc, Ellipse, Footprint, InvalidArgument, LineMotion, Pose, check_step, safe_duration
 from rawsafe.cli import main
 from rawsafe.core.checks import BODY_LEVEL
 
@@ -42,8 +42,9 @@ def test_from_axes_says_how_to_make_p_at_least_the_identity():
 def test_nav2_footprints():
     fp = Footprint.from_nav2("[[0.5, 0.3], [0.5, -0.3], [-0.5, -0.3], [-0.5, 0.3]]")   # Nav2 writes clockwise
     assert sorted(map(tuple, fp.vertices.tolist())) == [(-0.5, -0.3), (-0.5, 0.3), (0.5, -0.3), (0.5, 0.3)]
-    disc = Footprint.from_nav2(robot_radius=0.4, sides=12)
-    assert disc.inradius >= 0.4 and disc.circumradius == pytest.approx(0.4 / math.cos(math.pi / 12), rel=1e-9)
+    disc = Footprint.from_nav2(robot_radius=0.4)
+    assert isinstance(disc, Disc) and disc.circumradius == disc.inradius == 0.4
+    assert np.hypot(*disc.vertices.T).min() == pytest.approx(0.4 / math.cos(math.pi / 16), rel=1e-4)
     assert Footprint.from_nav2("[]", robot_radius=0.4).inradius >= 0.4           # empty footprint: the radius
     for bad, field in (("[[0, 0], [1]]", "footprint"), ("not a list", "footprint"), (None, "robot_radius")):
         with pytest.raises(InvalidArgument, match=field):

@@ -12,6 +12,7 @@ from proofs import (
     ProofFailed,
     arc_cover,
     congruence,
+    disc_sweep,
     known_free,
     level_gap,
     metric_gap,
@@ -56,6 +57,12 @@ def _wrong_arc_coefficients(*args):
     return A0, A1, -B1, A2, B2
 
 
+def _unclamped(c, a, b):
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    t = ((c[0] - a[0]) * dx + (c[1] - a[1]) * dy) / (dx * dx + dy * dy or 1)
+    return (a[0] + t * dx - c[0]) ** 2 + (a[1] + t * dy - c[1]) ** 2
+
+
 MUTATIONS = {
     "row_operations: a sign in the first row operation": lambda: row_operations.check(_flipped_row_ops()),
     "congruence: centre +P^-1 q/2": lambda: congruence.check(centre_sign=1),
@@ -71,6 +78,7 @@ MUTATIONS = {
     "arc_cover: one series term fewer (ends on the wrong sign)": lambda: arc_cover.check(series_terms=10),
     "swept_region: the chord's midpoint instead of the tangents' meeting point": lambda: swept_region.check(
         tangent=lambda c, p, q, cos: ((p[0] + q[0]) / 2, (p[1] + q[1]) / 2)),
+    "disc_sweep: the projection not clamped to the segment": lambda: disc_sweep.check(distance=_unclamped),
     "known_free: half the corner reach": lambda: known_free.check(
         penetration=lambda chord: chord / (4 * math.tan(math.radians(20) / 2))),
 }

@@ -6,7 +6,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from rawsafe import ArcMotion, Footprint, LineMotion, Pose
+from rawsafe import ArcMotion, Disc, Footprint, LineMotion, Pose, TurnMotion
 from rawsafe.core import sweep
 from rawsafe.core.known_free import KnownFree
 
@@ -159,7 +159,7 @@ def test_motion_clear_decides_as_the_exact_test_alone(monkeypatch):
             if rng.random() < 0.6 else LineMotion(Pose(0, 0, float(rng.uniform(-3, 3))), 4.0)
         cases.append((known, m))
     filtered = [known.clear_duration(fp, [m], 4.0) for known, m in cases]
-    monkeypatch.setattr(sweep, "clearly_meet", lambda pts, lower_left, h: np.zeros(len(lower_left), dtype=bool))
+    monkeypatch.setattr(sweep, "clearly_meet", lambda pts, lower_left, h, radius=0.0: np.zeros(len(lower_left), bool))
     alone = [known.clear_duration(fp, [m], 4.0) for known, m in cases]
     assert [(t, c.passed, c.margin, c.detail) for t, _, c in filtered] == \
         [(t, c.passed, c.margin, c.detail) for t, _, c in alone]
@@ -203,3 +203,123 @@ def test_motion_clear_knows_turns_on_the_spot():
     T, kept, check = known.clear_duration(fp, [TurnMotion(Pose(0, 0, 0), 1.0, -1), LineMotion(Pose(0, 0, -1.0), 2.0)],
                                           t_max=3.0)
     assert check.passed and 1.0 < T < 1.5 and kept[0].angle == 1.0
+
+
+# ---------------------------------------------------------------------------------------------- a true disc
+def _grown_distance(polygon, points):
+    """Distance (floats) from each point to the convex polygon (one or two points too); 0 inside."""
+    from shapely.geometry import MultiPoint, Point
+
+    hull = MultiPoint([(float(x), float(y)) for x, y in polygon]).convex_hull
+    return np.array([hull.distance(Point(*p)) for p in points])
+
+
+def _random_disc_motion(rng, start):
+    kind = rng.integers(3)
+    if kind == 0:
+        return LineMotion(start, float(rng.uniform(0, 3)), int(rng.choice([-1, 1])))
+    if kind == 1:
+        return ArcMotion(start, float(rng.uniform(0, 8)), int(rng.choice([-1, 1])), int(rng.choice([-1, 1])),
+                         float(rng.uniform(0.3, 3)))
+    return TurnMotion(start, float(rng.uniform(0, 7)), int(rng.choice([-1, 1])))
+
+
+def test_a_disc_sweeps_within_its_centres_polygons_grown_by_its_radius():
+    """Every sampled point of the disc, along random lines, arcs and turns, lies within the radius of one of
+    the centre's polygons (checked with shapely, independently); a turn on the spot sweeps one point."""
+    rng = np.random.default_rng(3)
+    ring = np.stack([np.cos(np.linspace(0, 2 * np.pi, 24)), np.sin(np.linspace(0, 2 * np.pi, 24))], 1)
+    for _ in range(60):
+        body = Disc(float(rng.uniform(0.05, 1.0)))
+        m = _random_disc_motion(rng, Pose(*rng.uniform(-50, 50, 2), float(rng.uniform(-3, 3))))
+        polygons = sweep.swept_polygons(body, m)
+        for s in np.linspace(0, m.length, 40):
+            p = m.pose_at(s)
+            points = p.position + body.radius * ring
+            d = np.min([_grown_distance(poly, points) for poly in polygons], axis=0)
+            assert (d <= body.radius + 1e-9).all(), (m, s)
+        if isinstance(m, TurnMotion):
+            assert all(len(poly) == 1 for poly in polygons)
+
+
+def test_the_grown_square_test_is_the_exact_distance():
+    """polygon_meets_square with a radius against shapely's distance on random polygons (1 to 5 points) and
+    squares, away from ties; and at contact exactly: a disc touching a square's corner or edge meets it."""
+    from shapely.geometry import MultiPoint, box
+
+    rng = np.random.default_rng(8)
+    decided = 0
+    for _ in range(600):
+        pts = [(Fraction(float(x)), Fraction(float(y))) for x, y in rng.uniform(-2, 2, (rng.integers(1, 6), 2))]
+        poly = sweep.convex_hull(pts) if len(pts) > 2 else sorted(set(pts))
+        x0, y0, h, r = (float(v) for v in (*rng.uniform(-3, 3, 2), rng.uniform(0.05, 1), rng.uniform(0, 1.5)))
+        d = MultiPoint([(float(x), float(y)) for x, y in poly]).convex_hull.distance(box(x0, y0, x0 + h, y0 + h))
+        if abs(d - r) < 1e-9:
+            continue
+        decided += 1
+        assert sweep.polygon_meets_square(poly, Fraction(x0), Fraction(y0), Fraction(h), Fraction(r)) == (d <= r)
+    assert decided > 550
+    one = [(Fraction(0), Fraction(0))]
+    assert sweep.polygon_meets_square(one, Fraction(3), Fraction(4), Fraction(1), Fraction(5))      # corner at 5
+    assert not sweep.polygon_meets_square(one, Fraction(3), Fraction(4), Fraction(1), Fraction(5) - Fraction(1, 10**30))
+    edge = [(Fraction(-1), Fraction(0)), (Fraction(1), Fraction(0))]   # a corner (0.5, 2) faces the edge's middle
+    assert sweep.polygon_meets_square(edge, Fraction(1, 2), Fraction(2), Fraction(1), Fraction(2))
+    assert not sweep.polygon_meets_square(edge, Fraction(1, 2), Fraction(2), Fraction(1), Fraction(2) - Fraction(1, 10**30))
+
+
+def test_a_disc_turns_on_the_spot_where_its_containing_polygon_cannot():
+    """Rotation invariance: a disc of 0.5 m turns freely in a known disc of 0.505 m, where the 16-gon that
+    contains it (circumradius 0.51 m) cannot even stand; it drives, decided as a disc, up to the corridor's end."""
+    known = KnownFree((-5, -5, 5, 5), 0.01)
+    known.add_disc(np.array([0.0, 0.0]), 0.5 + 0.005 + math.sqrt(2) * 0.01)
+    body = Disc(0.5)
+    assert known.motion_clear(body, [TurnMotion(Pose(0, 0, 0.3), 2 * math.pi, 1)]).passed
+    assert not known.motion_clear(Footprint.circle(0.5), [LineMotion(Pose(0, 0, 0.3), 0.0)]).passed
+    known.add_polygon(np.array([[0.0, -0.6], [4.0, -0.6], [4.0, 0.6], [0.0, 0.6]]))     # a corridor to x = 4
+    T, _, check = known.clear_duration(body, [LineMotion(Pose(0, 0, 0.0), 5.0)], 5.0)
+    assert check.passed and 4.0 - 0.5 - 0.02 <= T <= 4.0 - 0.5, T
+
+
+def test_the_disc_filters_change_no_decision(monkeypatch):
+    """The float filters with a radius decide as the exact test alone: clear_duration of discs on random maps
+    gives the same prefixes and checks with both filters and with every cell sent to the exact test."""
+    rng = np.random.default_rng(12)
+    cases = []
+    for _ in range(10):
+        known = KnownFree((-10, -10, 10, 10), 0.1)
+        known.known[1:-1, 1:-1] = rng.random((known.known.shape[0] - 2, known.known.shape[1] - 2)) < 0.97
+        known.known[80:120, 80:120] = True
+        cases.append((known, Disc(float(rng.uniform(0.1, 0.6))), _random_disc_motion(rng, Pose(0, 0, rng.uniform(-3, 3)))))
+    filtered = [known.clear_duration(body, [m], m.length) for known, body, m in cases]
+    monkeypatch.setattr(sweep, "clearly_meet", lambda pts, lower_left, h, radius=0.0: np.zeros(len(lower_left), bool))
+    monkeypatch.setattr(sweep, "clearly_apart", lambda pts, lower_left, h, radius=0.0: np.zeros(len(lower_left), bool))
+    alone = [known.clear_duration(body, [m], m.length) for known, body, m in cases]
+    assert [(t, c.passed, c.detail) for t, _, c in filtered] == [(t, c.passed, c.detail) for t, _, c in alone]
+    assert any(t < m.length for (t, _, _), (_, _, m) in zip(filtered, cases)) and any(t > 0.5 for t, _, _ in filtered)
+
+
+@pytest.mark.parametrize("mutant", ["no corner-to-edge distances", "the radius left out of the box",
+                                    "touching counted as apart"])
+def test_each_part_of_the_disc_test_is_needed(monkeypatch, mutant):
+    """Mutation test: with any one part of the disc decision removed, a motion whose disc touches an unknown
+    cell is certified -- each part is what makes the check sound.  The disc of 0.25 m drives from (-1, 0) to
+    (1, 0); the unknown cell [0, 0.125] x [0.25, 0.375] lies exactly 0.25 m above the path's middle (all
+    exact doubles), far from both ends."""
+    known = KnownFree((-5, -5, 5, 5), 0.125)
+    known.known[1:-1, 1:-1] = True
+    known.known[40, 42] = False
+    body, m = Disc(0.25), LineMotion(Pose(-1.0, 0.0, 0.0), 2.0)
+    monkeypatch.setattr(sweep, "clearly_meet", lambda pts, lower_left, h, radius=0.0: np.zeros(len(lower_left), bool))
+    check = known.motion_clear(body, [m])
+    assert not check.passed and "[0.0, 0.25]" in check.detail
+    if mutant == "no corner-to-edge distances":
+        def vertices_only(polygon, x0, y0, h):
+            return min(max(x0 - x, 0, x - x0 - h) ** 2 + max(y0 - y, 0, y - y0 - h) ** 2 for x, y in polygon)
+        monkeypatch.setattr(sweep, "squared_distance_to_square", vertices_only)
+    elif mutant == "the radius left out of the box":
+        monkeypatch.setattr(Disc, "core_radius", property(lambda self: 0.0))
+    else:
+        original = sweep.squared_distance_to_square
+        monkeypatch.setattr(sweep, "squared_distance_to_square",
+                            lambda polygon, x0, y0, h: original(polygon, x0, y0, h) * (1 + Fraction(1, 10**40)))
+    assert known.motion_clear(body, [m]).passed

@@ -12,11 +12,11 @@ from .certificate import certificate, verify_certificate
 from .checks import BODY_LEVEL, OBSTACLE_LEVEL, SAFE_LEVEL, Check, Verdict, check_step, check_transition
 from .ellipse import Ellipse
 from .episode import EpisodeVerdict, verify_episode
-from .footprint import Footprint, Pose
+from .footprint import Disc, Footprint, Pose
 from .known_free import KnownFree, SensorAssumption
 from .motion import ArcMotion, LineMotion, Motion, TurnMotion
 from .motion_check import check_motion, safe_duration
 
-__all__ = ["ArcMotion", "BODY_LEVEL", "Check", "Ellipse", "EpisodeVerdict", "Footprint", "KnownFree", "LineMotion",
+__all__ = ["ArcMotion", "BODY_LEVEL", "Check", "Disc", "Ellipse", "EpisodeVerdict", "Footprint", "KnownFree", "LineMotion",
            "Motion", "OBSTACLE_LEVEL", "Pose", "SAFE_LEVEL", "SensorAssumption", "TurnMotion", "Verdict", "certificate",
            "check_motion", "check_step", "check_transition", "safe_duration", "verify_certificate", "verify_episode"]

@@ -14,7 +14,8 @@ Every record has ``record`` (its kind), ``index`` (0, 1, 2, ...), ``prev`` (the 
 null in the header) and ``hash``.
 
 * **header** (line 1 of an episode): ``format``, ``version``, ``mode`` ("sound" | "paper" | "awgs"),
-  ``policy`` (a name), ``units``, ``footprint`` [[x, y], ...], ``start`` [x, y, theta], ``goal`` [x, y],
+  ``policy`` (a name), ``units``, ``footprint`` ([[x, y], ...], a convex polygon, or {``radius``}, a disc
+  about the reference point), ``start`` [x, y, theta], ``goal`` [x, y],
   ``goal_tolerance`` (m), ``signing_key`` (the key id of a signed log, else null); in sound mode also
   ``assumptions`` {``start_region`` {``centre`` [x, y], ``radius``}, ``sensor`` {``min_corner_angle``,
   ``min_width``}}, ``sensor`` {``ray_angles`` [...] (rad about the heading), ``max_range`` (the range the
@@ -72,7 +73,7 @@ import numpy as np
 from ..errors import InvalidArgument
 from . import strict_json
 from .certificate import verify_certificate
-from .footprint import Footprint, Pose
+from .footprint import Disc, Footprint, Pose
 from .known_free import KnownFree, SensorAssumption
 from .motion_check import POSE_ROUNDING_M
 from .schema import array, ellipse_field, json_object, motion_field, number, one_of, pose_field, show, typed
@@ -286,10 +287,7 @@ def _header(r: dict) -> dict:
     signer = d["signing_key"]
     if signer is not None and not (isinstance(signer, str) and re.fullmatch(r"[0-9a-f]{16}", signer)):
         raise InvalidArgument("record 0.signing_key", f"must be null or a 16-hex-digit key id, got {show(signer)}")
-    try:
-        fp = Footprint(array(d["footprint"], "record 0.footprint", (None, 2)))
-    except InvalidArgument as exc:
-        raise InvalidArgument("record 0.footprint", str(exc).split(": ", 1)[-1]) from None
+    fp = _footprint_field(d["footprint"])
     tol = number(d["goal_tolerance"], "record 0.goal_tolerance")
     if not tol > 0:
         raise InvalidArgument("record 0.goal_tolerance", f"must be > 0 m, got {tol!r}")
@@ -561,7 +559,8 @@ def _claims(header: dict, header_steps: list[dict], executed: int) -> tuple[tupl
     steps = len(header_steps)
     fp, start = header["footprint"], header["start"]
     claims = [("mode", header["mode"]), ("policy", repr(header["policy"])),
-              ("footprint (m, body frame)", repr(fp.vertices.tolist())),
+              ("footprint (m, body frame)", f"a disc of radius {fp.radius!r}" if isinstance(fp, Disc)
+               else repr(fp.vertices.tolist())),
               ("start pose (x m, y m, theta rad)", repr(_tuple(start))),
               ("goal (m)", repr(header["goal"].tolist())), ("goal tolerance (m)", repr(header["goal_tolerance"])),
               ("steps", f"{steps} ({executed} executed)"), ("motions", _motion_counts(header_steps))]
@@ -630,6 +629,16 @@ def _one_valid(by_kind: dict, kind: str, where: str, out: list[str]) -> dict | N
 def _ellipse_of(cert: dict, key: str) -> tuple:
     e = ellipse_field(cert[key], key)
     return tuple(e.P.ravel().tolist()) + tuple(e.q.tolist()) + (e.r,)
+
+
+def _footprint_field(value) -> Footprint:
+    """The header's body: vertices [[x, y], ...] (a convex polygon) or {"radius": r} (a :class:`Disc`)."""
+    try:
+        if isinstance(value, dict):
+            return Disc(number(json_object(value, "record 0.footprint", {"radius"})["radius"], "radius"))
+        return Footprint(array(value, "record 0.footprint", (None, 2)))
+    except InvalidArgument as exc:
+        raise InvalidArgument("record 0.footprint", str(exc).split(": ", 1)[-1]) from None
 
 
 def _same_footprint(cert: dict, fp: Footprint) -> bool:

@@ -17,6 +17,8 @@ from .validate import as_points, as_scalar, describe
 
 #: Most vertices a footprint may have (Footprint.circle's sides included)
 MAX_VERTICES = 4096
+#: The smallest Disc (m): its containing 16-gon's vertices stay distinct doubles far above it
+MIN_DISC_RADIUS_M = 1e-6
 
 
 @dataclass(frozen=True)
@@ -126,11 +128,10 @@ class Footprint:
         return cls(r / math.cos(math.pi / sides) * (1 + 1e-12) * np.stack([np.cos(a), np.sin(a)], axis=1))
 
     @classmethod
-    def from_nav2(cls, footprint: str | None = None, robot_radius: float | None = None, sides: int = 16
-                  ) -> Footprint:
+    def from_nav2(cls, footprint: str | None = None, robot_radius: float | None = None) -> Footprint:
         """The body from a Nav2 costmap's parameters: ``footprint`` as Nav2 writes it, the string
         "[[x1, y1], [x2, y2], ...]" (m, either orientation; numbers as C++ streams read them: "0.5", ".5",
-        "5.", "+1e-1"), or else ``robot_radius`` (m, see ``circle``).
+        "5.", "+1e-1"), or else ``robot_radius`` (m): a true :class:`Disc`.
 
         A non-convex footprint (which Nav2 accepts) is replaced by its convex hull -- it contains the body, so
         certifying the hull certifies the body -- with a :class:`NonConvexFootprint` warning that says so.
@@ -166,7 +167,7 @@ class Footprint:
             return body
         if robot_radius is None:
             raise InvalidArgument("robot_radius", "give a Nav2 footprint string or a robot_radius (m)")
-        return cls.circle(robot_radius, sides)
+        return Disc(robot_radius)
 
     @property
     def circumradius(self) -> float:
@@ -179,6 +180,16 @@ class Footprint:
         v, w = self.vertices, np.roll(self.vertices, -1, axis=0)
         e = w - v
         return float(np.min(np.abs(v[:, 0] * e[:, 1] - v[:, 1] * e[:, 0]) / np.hypot(e[:, 0], e[:, 1])))
+
+    @property
+    def core_points(self) -> np.ndarray:
+        """Body-frame points whose convex hull, grown by ``core_radius``, is the body: a polygon's vertices."""
+        return self.vertices
+
+    @property
+    def core_radius(self) -> float:
+        """How far (m) the body reaches beyond the hull of ``core_points``: 0 for a polygon."""
+        return 0.0
 
     def contains_origin(self) -> bool:
         """True when the reference point lies strictly inside the polygon (decided exactly)."""
@@ -205,6 +216,73 @@ class Footprint:
     def contains(self, points: np.ndarray) -> np.ndarray:
         """Boolean mask: which body-frame points lie in the closed polygon (float test, for diagnostics)."""
         return convex_contains(self.vertices, points)
+
+@dataclass(frozen=True, init=False, eq=False)
+class Disc(Footprint):
+    """A round robot: the closed disc of ``radius`` metres about the reference point (Nav2's ``robot_radius``).
+
+    The disc is rotation-invariant, and the sound mode decides it as a disc: the body is {x : |x - c| <= radius}
+    (``core_points`` is its centre, ``core_radius`` its radius), so a turn on the spot sweeps the disc itself and
+    a line or arc sweeps the centre's path grown by the radius (rawsafe.core.sweep).  Arguments that need
+    vertices -- the paper's ellipse checks, the SDP -- use ``vertices``: a 16-gon that contains the disc
+    (every edge at least ``radius`` from the centre, checked exactly when it is built), whose vertices lie on
+    exact rational directions, so they are the same doubles on every platform.
+
+    Examples
+    --------
+    >>> d = Disc(0.105)
+    >>> d.circumradius, d.core_points.tolist(), d.core_radius
+    (0.105, [[0.0, 0.0]], 0.105)
+    """
+
+    radius: float
+
+    def __init__(self, radius: float) -> None:
+        r = as_scalar(radius, "robot_radius", low=MIN_DISC_RADIUS_M, high=MAX_COORDINATE_M / 2)
+        object.__setattr__(self, "radius", r)
+        super().__init__(_disc_polygon(r))
+
+    def __repr__(self) -> str:
+        return f"Disc(radius={self.radius!r})"
+
+    @property
+    def circumradius(self) -> float:
+        return self.radius
+
+    @property
+    def inradius(self) -> float:
+        return self.radius
+
+    @property
+    def core_points(self) -> np.ndarray:
+        return _ORIGIN
+
+    @property
+    def core_radius(self) -> float:
+        return self.radius
+
+
+_ORIGIN = np.zeros((1, 2))
+_ORIGIN.setflags(write=False)
+#: 16 exact rational points on the unit circle, (1 - t^2, 2 t) / (1 + t^2), near the directions (k + 1/2) pi / 8
+_DISC_DIRECTIONS = [((1 - t * t) / (1 + t * t), 2 * t / (1 + t * t))
+                    for t in (Fraction(math.tan((k + 0.5) * math.pi / 16)).limit_denominator(10**6) for k in range(16))]
+#: the 16-gon's vertices lie this many radii out: above 1 / cos(pi / 16) = 1.01959..., so its edges clear the disc
+_DISC_POLYGON_SCALE = Fraction(10196, 10000)
+
+
+def _disc_polygon(r: float) -> np.ndarray:
+    """The vertices of a 16-gon containing the disc of radius r: each correctly rounded from an exact point,
+    and each edge's line at distance >= r from the centre, decided exactly (grown until it is)."""
+    R, scale = Fraction(r), _DISC_POLYGON_SCALE
+    while True:
+        v = [(float(R * scale * c), float(R * scale * s)) for c, s in _DISC_DIRECTIONS]
+        F = [(Fraction(a), Fraction(b)) for a, b in v]
+        if all(((a[0] * b[1] - a[1] * b[0]) ** 2 >= R * R * ((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2))
+               for a, b in zip(F, F[1:] + F[:1])):
+            return np.array(v)
+        scale *= Fraction(1000001, 1000000)
+
 
 class NonConvexFootprint(UserWarning):
     """A Nav2 footprint was not convex: its convex hull stands in for it (a larger body, never a smaller one)."""

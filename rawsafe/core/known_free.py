@@ -286,20 +286,21 @@ class KnownFree:
     def motion_clear(self, footprint: Footprint, motions: Sequence[Motion]) -> Check:
         """Check ``motion_in_known_free``: the region the body sweeps along ``motions`` meets no unknown cell,
         so it lies in known-free cells (they tile the plane), decided exactly: the sweep polygons of
-        :mod:`rawsafe.core.sweep`, against each unknown cell in their box, by float filters with an error
-        bound (clearly apart, clearly meeting) and by exact rational separating axes where they cannot
-        decide.  The cells considered are those meeting the polygons' boxes widened by SEPARATION_M; a box
-        reaching the grid's edge fails.  The margin is a lower bound (m) of the distance to the nearest
-        unknown cell considered."""
+        :mod:`rawsafe.core.sweep` (grown by a :class:`~rawsafe.core.footprint.Disc`'s radius), against each
+        unknown cell in their box, by float filters with an error bound (clearly apart, clearly meeting) and
+        by exact rational tests where they cannot decide.  The cells considered are those meeting the
+        polygons' boxes widened by the radius and SEPARATION_M; a box reaching the grid's edge fails.  The
+        margin is a lower bound (m) of the distance to the nearest unknown cell considered."""
         margin, h = math.inf, Fraction(self.cell)
         ox, oy = Fraction(float(self.origin[0])), Fraction(float(self.origin[1]))
+        radius = footprint.core_radius
         shape = self.known.shape
         for i, m in enumerate(motions):
             pieces = sweep.swept_points_float(footprint, m)
             undecided = []
             for k, pts in enumerate(pieces):
-                lo = np.floor((pts.min(axis=0) - sweep.SEPARATION_M - self.origin) / self.cell).astype(int)
-                hi = np.floor((pts.max(axis=0) + sweep.SEPARATION_M - self.origin) / self.cell).astype(int)
+                lo = np.floor((pts.min(axis=0) - (sweep.SEPARATION_M + radius) - self.origin) / self.cell).astype(int)
+                hi = np.floor((pts.max(axis=0) + (sweep.SEPARATION_M + radius) - self.origin) / self.cell).astype(int)
                 if lo.min() < 1 or hi[0] >= shape[0] - 1 or hi[1] >= shape[1] - 1:
                     return Check("motion_in_known_free", False, -math.inf, "m", True,
                                  f"segment {i} reaches the edge of the known-free grid")
@@ -308,18 +309,19 @@ class KnownFree:
                     continue
                 cells = np.stack([ii + lo[0], jj + lo[1]], 1)
                 corners = self.origin + self.cell * cells.astype(float)
-                apart = sweep.clearly_apart(pts, corners, self.cell)
-                margin = min(margin, _separation(pts, corners, self.cell))
+                apart = sweep.clearly_apart(pts, corners, self.cell, radius)
+                margin = min(margin, max(_separation(pts, corners, self.cell) - radius, 0.0))
                 undecided += [(k, c) for c in cells[~apart]]
             if not undecided:
                 continue
             exact_pieces = None                 # built only where neither float filter decides
             for k, c in undecided:
-                if sweep.clearly_meet(pieces[k], self.origin + self.cell * c.astype(float), self.cell)[0]:
+                if sweep.clearly_meet(pieces[k], self.origin + self.cell * c.astype(float), self.cell, radius)[0]:
                     meets = True
                 else:
                     exact_pieces = exact_pieces or sweep.swept_polygons(footprint, m)
-                    meets = sweep.polygon_meets_square(exact_pieces[k], ox + int(c[0]) * h, oy + int(c[1]) * h, h)
+                    meets = sweep.polygon_meets_square(exact_pieces[k], ox + int(c[0]) * h, oy + int(c[1]) * h, h,
+                                                       Fraction(radius))
                 if meets:
                     return Check("motion_in_known_free", False, -max(0.0, margin), "m", True,
                                  f"segment {i} sweeps into the unknown cell at "

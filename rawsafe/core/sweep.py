@@ -14,6 +14,12 @@
 meet (separating axes: the square's two and the polygon's edge normals); float filters decide the
 clearly separated squares (:func:`clearly_apart`) and the squares the polygon clearly reaches into
 (:func:`clearly_meet`) first.  numpy and the standard library only.
+
+A :class:`~rawsafe.core.footprint.Disc` is swept the same way with one point, its centre, in place of the
+vertices: the disc about c(t) lies in K + B(rho) whenever c(t) lies in the convex K, so the region it sweeps
+is covered by the centre's polygons grown by its radius rho (the hull of one point for a turn on the spot:
+the disc itself), and a grown polygon meets a square iff their distance is at most rho
+(:func:`polygon_meets_square`, proofs/disc_sweep.py).
 """
 
 from __future__ import annotations
@@ -45,9 +51,9 @@ _UNIT_SQUARE = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])
 
 
 def swept_polygons(footprint: Footprint, motion: Motion) -> list[list[Point]]:
-    """Convex polygons (counter-clockwise, exact rational vertices) whose union covers the region the
-    body sweeps along ``motion``."""
-    w = [(Fraction(float(x)), Fraction(float(y))) for x, y in footprint.at(motion.start)]
+    """Convex polygons (counter-clockwise, exact rational vertices) whose union, grown by
+    ``footprint.core_radius``, covers the region the body sweeps along ``motion``."""
+    w = [(Fraction(float(x)), Fraction(float(y))) for x, y in motion.start.to_world(footprint.core_points)]
     if isinstance(motion, LineMotion):
         L = Fraction(motion.length)
         dx, dy = (Fraction(float(v)) for v in motion.direction)
@@ -56,6 +62,8 @@ def swept_polygons(footprint: Footprint, motion: Motion) -> list[list[Point]]:
         return [convex_hull(w)]
     sigma = motion.sense
     cx, cy = (Fraction(float(v)) for v in motion.centre)
+    if all(p == (cx, cy) for p in w):           # a disc turning about its centre: the rotation moves nothing
+        return [w[:1]]
     out = []
     for cos, sin in arc_rotations(motion.length, motion.turning_radius):
         nxt = [(cx + cos * (x - cx) - sigma * sin * (y - cy), cy + sigma * sin * (x - cx) + cos * (y - cy))
@@ -70,12 +78,14 @@ def swept_points_float(footprint: Footprint, motion: Motion) -> list[np.ndarray]
     """The points whose hulls are the polygons of :func:`swept_polygons`, piece by piece, in floats: each
     within FLOAT_POINT_ERROR_M of its exact counterpart on the input domain (a rounded rotation per piece
     adds at most 8 u |p - c| + ulps; at most 71 pieces of coordinates <= 3e4 m give < 1e-8 m)."""
-    w = footprint.at(motion.start)
+    w = motion.start.to_world(footprint.core_points)
     if isinstance(motion, LineMotion):
         return [np.vstack([w, w + motion.length * motion.direction])]
     if motion.length == 0:
         return [w]
     (cx, cy), sigma, out = (float(v) for v in motion.centre), motion.sense, []
+    if (w == (cx, cy)).all():                   # as in swept_polygons: one piece, the point itself
+        return [w[:1]]
     w = w.tolist()                      # Python floats: numpy's roundings, one by one, without its per-call cost
     for cos_f, sin_f in ((float(a), float(b)) for a, b in arc_rotations(motion.length, motion.turning_radius)):
         s_f = sigma * sin_f
@@ -136,36 +146,83 @@ def _cross(o: Point, a: Point, b: Point) -> Fraction:
     return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
 
-def polygon_meets_square(polygon: list[Point], x0: Fraction, y0: Fraction, h: Fraction) -> bool:
-    """Does the convex polygon (counter-clockwise) meet the closed square [x0, x0 + h] x [y0, y0 + h]?
-    Exact: they are disjoint iff some axis separates them strictly (the square's two axes or an edge
-    normal of the polygon); touching counts as meeting."""
+def polygon_meets_square(polygon: list[Point], x0: Fraction, y0: Fraction, h: Fraction,
+                         radius: Fraction = Fraction(0)) -> bool:
+    """Does the convex polygon (counter-clockwise; one or two points too) grown by ``radius`` meet the closed
+    square [x0, x0 + h] x [y0, y0 + h]?  Exact: without growth they are disjoint iff some axis separates them
+    strictly (the square's two axes or an edge normal of the polygon); touching counts as meeting.  Grown,
+    they meet iff the squared distance between the polygon and the square is at most radius^2
+    (:func:`squared_distance_to_square`)."""
     xs, ys = [p[0] for p in polygon], [p[1] for p in polygon]
-    if max(xs) < x0 or min(xs) > x0 + h or max(ys) < y0 or min(ys) > y0 + h:
+    if max(xs) < x0 - radius or min(xs) > x0 + h + radius or max(ys) < y0 - radius or min(ys) > y0 + h + radius:
         return False
     corners = ((x0, y0), (x0 + h, y0), (x0, y0 + h), (x0 + h, y0 + h))
     n = len(polygon)
+    apart = False
     for i in range(n if n >= 2 else 0):
         a, b = polygon[i], polygon[(i + 1) % n]
         if all(_cross(a, b, c) < 0 for c in corners):   # every corner strictly right of a CCW edge: outside
-            return False
-    return True
+            apart = True
+            break
+    apart = apart or max(xs) < x0 or min(xs) > x0 + h or max(ys) < y0 or min(ys) > y0 + h
+    if not apart:
+        return True
+    return radius > 0 and squared_distance_to_square(polygon, x0, y0, h) <= radius * radius
 
 
-def clearly_apart(points_float: np.ndarray, lower_left: np.ndarray, h: float) -> np.ndarray:
+def squared_distance_to_square(polygon: list[Point], x0: Fraction, y0: Fraction, h: Fraction) -> Fraction:
+    """The squared distance between a convex polygon (its vertices; one or two points too) and the closed
+    square [x0, x0 + h] x [y0, y0 + h] that it does not meet, exactly.  Two disjoint convex polygons are
+    closest at a vertex of one and a point of the other (between two edges, the squared distance is a convex
+    quadratic on [0, 1]^2 whose minimum lies on the boundary -- one end of an edge -- unless the edges cross):
+    so it is the least of each vertex's distance to the square and each corner's distance to each edge."""
+    x1, y1 = x0 + h, y0 + h
+    best = min(max(x0 - x, Fraction(0), x - x1) ** 2 + max(y0 - y, Fraction(0), y - y1) ** 2 for x, y in polygon)
+    n = len(polygon)
+    for i in range(n if n >= 2 else 0):
+        a, b = polygon[i], polygon[(i + 1) % n]
+        for c in ((x0, y0), (x1, y0), (x0, y1), (x1, y1)):
+            best = min(best, squared_distance_to_segment(c, a, b))
+    return best
+
+
+def squared_distance_to_segment(c: Point, a: Point, b: Point) -> Fraction:
+    """|c - p|^2 for the point p of the segment [a, b] nearest to c, exactly: p = a + t (b - a) with
+    t = (c - a).(b - a) / |b - a|^2 clamped to [0, 1] (proofs/disc_sweep.py)."""
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    dd = dx * dx + dy * dy
+    t = Fraction(0) if dd == 0 else min(max(((c[0] - a[0]) * dx + (c[1] - a[1]) * dy) / dd, Fraction(0)), Fraction(1))
+    ex, ey = a[0] + t * dx - c[0], a[1] + t * dy - c[1]
+    return ex * ex + ey * ey
+
+
+def clearly_apart(points_float: np.ndarray, lower_left: np.ndarray, h: float, radius: float = 0.0) -> np.ndarray:
     """Float filter over many squares (k, 2) lower-left corners: True where an axis separates the square
-    from the hull of the (float) points by more than SEPARATION_M; False decides nothing.  The exact
-    polygon lies within FLOAT_POINT_ERROR_M of that hull, so True holds for it too."""
+    from the hull of the (float) points by more than radius + SEPARATION_M; False decides nothing.  The exact
+    polygon lies within FLOAT_POINT_ERROR_M of that hull, so True holds for it grown by ``radius`` too.  The
+    axes: the square's two, the hull's edge normals and, for a grown body, the directions from every hull
+    point to every corner (a gap along any unit direction bounds the distance; a rounded direction's norm
+    is within 1e-15 of 1, far inside SEPARATION_M)."""
     p, dist = _corner_distances(points_float, lower_left, h)
     lo, hi = p.min(axis=0), p.max(axis=0)
     sq_lo, sq_hi = lower_left, lower_left + h
-    apart = ((sq_lo > hi + SEPARATION_M) | (sq_hi < lo - SEPARATION_M)).any(axis=1)
-    return apart | (dist < -SEPARATION_M).all(axis=2).any(axis=1)
+    gap = SEPARATION_M + radius
+    apart = ((sq_lo > hi + gap) | (sq_hi < lo - gap)).any(axis=1)
+    apart |= (dist < -gap).all(axis=2).any(axis=1)
+    if radius > 0 and len(lower_left):          # a grown body: also the axes from each hull point to each corner
+        corners = lower_left[:, None, :] + h * _UNIT_SQUARE[None]                      # (k, 4, 2)
+        d = (corners[:, None, :, :] - p[None, :, None, :]).reshape(len(lower_left), -1, 2)
+        norm = np.hypot(d[..., 0], d[..., 1])
+        u = d / np.where(norm > 0, norm, 1.0)[..., None]
+        low = np.einsum("kad,kcd->kac", u, corners).min(axis=2)                        # the square along u
+        high = np.einsum("kad,pd->kap", u, p).max(axis=2)                               # the hull along u
+        apart |= ((low - high > gap) & (norm > 0)).any(axis=1)
+    return apart
 
 
-def clearly_meet(points_float: np.ndarray, lower_left: np.ndarray, h: float) -> np.ndarray:
+def clearly_meet(points_float: np.ndarray, lower_left: np.ndarray, h: float, radius: float = 0.0) -> np.ndarray:
     """Float filter over squares (k, 2) lower-left corners: True where the exact polygon (the hull of the
-    points' exact counterparts) certainly meets the square; False decides nothing.
+    points' exact counterparts) grown by ``radius`` certainly meets the square; False decides nothing.
 
     * a float point lies more than SEPARATION_M inside the square on every side: its exact counterpart,
       within FLOAT_POINT_ERROR_M, is a point of the polygon inside the square;
@@ -176,13 +233,19 @@ def clearly_meet(points_float: np.ndarray, lower_left: np.ndarray, h: float) -> 
       polygon exactly convex.  Every point of H is a convex combination of float points, within
       FLOAT_POINT_ERROR_M (= eps < delta) of the same combination of the exact points, a point of the exact
       polygon K.  Were c outside K, some unit n would have n.y <= n.c on K; yet c + delta n is in H, so within
-      eps of a y in K with n.y >= n.c + delta - eps > n.c.
+      eps of a y in K with n.y >= n.c + delta - eps > n.c;
+    * grown (radius > 0): a float point lies less than radius - SEPARATION_M from the square: its exact
+      counterpart, within eps, lies closer than radius.
 
     Either way the exact test would answer "meets", so the filter changes no decision, only its cost; and a
     "meets" can only refuse a motion, never certify one."""
     sq_lo = np.asarray(lower_left, dtype=float).reshape(-1, 2)
     inside = ((points_float[None, :, :] > sq_lo[:, None, :] + SEPARATION_M)
               & (points_float[None, :, :] < sq_lo[:, None, :] + h - SEPARATION_M)).all(axis=2).any(axis=1)
+    if radius > 0:
+        out = np.maximum(np.maximum(sq_lo[:, None, :] - points_float[None, :, :],
+                                    points_float[None, :, :] - (sq_lo[:, None, :] + h)), 0.0)
+        inside |= (np.hypot(out[..., 0], out[..., 1]) < radius - SEPARATION_M).any(axis=1)
     p, dist = _corner_distances(points_float, sq_lo, h)
     if len(p) < 3:                      # no polygon to be inside of
         return inside

@@ -27,7 +27,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ..core.episode import FORMAT, SIGNATURE_CONTEXT, UNITS, VERSION, encode_record
-from ..core.footprint import Footprint, Pose
+from ..core.footprint import Disc, Footprint, Pose
 from ..core.known_free import KnownFree
 from ..core.motion import Motion, motion_to_dict
 from ..errors import InvalidArgument
@@ -71,7 +71,8 @@ class EpisodeLog:
         ``max_range`` (m: the range the map trusts), ``full_circle`` and ``sensor_offset`` (x, y in m: where the
         sensor sits in the body frame; its yaw is in the ray angles)."""
         rec = {"record": "header", "format": FORMAT, "version": VERSION, "mode": mode, "policy": policy,
-               "units": dict(UNITS), "footprint": _plain(footprint.vertices), "start": _plain(start.as_tuple()),
+               "units": dict(UNITS), "footprint": ({"radius": footprint.radius} if isinstance(footprint, Disc)
+                                                     else _plain(footprint.vertices)), "start": _plain(start.as_tuple()),
                "goal": _plain(goal), "goal_tolerance": float(goal_tolerance),
                "signing_key": None if self.signer is None else self.signer.key_id}
         if mode == "sound":
