@@ -261,10 +261,11 @@ def test_the_grown_square_test_is_the_exact_distance():
     assert decided > 550
     one = [(Fraction(0), Fraction(0))]
     assert sweep.polygon_meets_square(one, Fraction(3), Fraction(4), Fraction(1), Fraction(5))      # corner at 5
-    assert not sweep.polygon_meets_square(one, Fraction(3), Fraction(4), Fraction(1), Fraction(5) - Fraction(1, 10**30))
+    below = Fraction(1, 10**30)
+    assert not sweep.polygon_meets_square(one, Fraction(3), Fraction(4), Fraction(1), Fraction(5) - below)
     edge = [(Fraction(-1), Fraction(0)), (Fraction(1), Fraction(0))]   # a corner (0.5, 2) faces the edge's middle
     assert sweep.polygon_meets_square(edge, Fraction(1, 2), Fraction(2), Fraction(1), Fraction(2))
-    assert not sweep.polygon_meets_square(edge, Fraction(1, 2), Fraction(2), Fraction(1), Fraction(2) - Fraction(1, 10**30))
+    assert not sweep.polygon_meets_square(edge, Fraction(1, 2), Fraction(2), Fraction(1), Fraction(2) - below)
 
 
 def test_a_disc_turns_on_the_spot_where_its_containing_polygon_cannot():
@@ -289,13 +290,14 @@ def test_the_disc_filters_change_no_decision(monkeypatch):
         known = KnownFree((-10, -10, 10, 10), 0.1)
         known.known[1:-1, 1:-1] = rng.random((known.known.shape[0] - 2, known.known.shape[1] - 2)) < 0.97
         known.known[80:120, 80:120] = True
-        cases.append((known, Disc(float(rng.uniform(0.1, 0.6))), _random_disc_motion(rng, Pose(0, 0, rng.uniform(-3, 3)))))
+        m = _random_disc_motion(rng, Pose(0, 0, rng.uniform(-3, 3)))
+        cases.append((known, Disc(float(rng.uniform(0.1, 0.6))), m))
     filtered = [known.clear_duration(body, [m], m.length) for known, body, m in cases]
     monkeypatch.setattr(sweep, "clearly_meet", lambda pts, lower_left, h, radius=0.0: np.zeros(len(lower_left), bool))
     monkeypatch.setattr(sweep, "clearly_apart", lambda pts, lower_left, h, radius=0.0: np.zeros(len(lower_left), bool))
     alone = [known.clear_duration(body, [m], m.length) for known, body, m in cases]
     assert [(t, c.passed, c.detail) for t, _, c in filtered] == [(t, c.passed, c.detail) for t, _, c in alone]
-    assert any(t < m.length for (t, _, _), (_, _, m) in zip(filtered, cases)) and any(t > 0.5 for t, _, _ in filtered)
+    assert any(t < m.length for (t, _, _), (_, _, m) in zip(filtered, cases, strict=True)) and any(t > 0.5 for t, _, _ in filtered)
 
 
 @pytest.mark.parametrize("mutant", ["no corner-to-edge distances", "the radius left out of the box",

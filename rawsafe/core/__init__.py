@@ -17,6 +17,7 @@ from .known_free import KnownFree, SensorAssumption
 from .motion import ArcMotion, LineMotion, Motion, TurnMotion
 from .motion_check import check_motion, safe_duration
 
-__all__ = ["ArcMotion", "BODY_LEVEL", "Check", "Disc", "Ellipse", "EpisodeVerdict", "Footprint", "KnownFree", "LineMotion",
+__all__ = ["ArcMotion", "BODY_LEVEL", "Check", "Disc",
+           "Ellipse", "EpisodeVerdict", "Footprint", "KnownFree", "LineMotion",
            "Motion", "OBSTACLE_LEVEL", "Pose", "SAFE_LEVEL", "SensorAssumption", "TurnMotion", "Verdict", "certificate",
            "check_motion", "check_step", "check_transition", "safe_duration", "verify_certificate", "verify_episode"]

@@ -279,7 +279,7 @@ def _disc_polygon(r: float) -> np.ndarray:
         v = [(float(R * scale * c), float(R * scale * s)) for c, s in _DISC_DIRECTIONS]
         F = [(Fraction(a), Fraction(b)) for a, b in v]
         if all(((a[0] * b[1] - a[1] * b[0]) ** 2 >= R * R * ((b[0] - a[0]) ** 2 + (b[1] - a[1]) ** 2))
-               for a, b in zip(F, F[1:] + F[:1])):
+               for a, b in zip(F, F[1:] + F[:1], strict=True)):
             return np.array(v)
         scale *= Fraction(1000001, 1000000)
 

@@ -71,8 +71,7 @@ class EpisodeLog:
         ``max_range`` (m: the range the map trusts), ``full_circle`` and ``sensor_offset`` (x, y in m: where the
         sensor sits in the body frame; its yaw is in the ray angles)."""
         rec = {"record": "header", "format": FORMAT, "version": VERSION, "mode": mode, "policy": policy,
-               "units": dict(UNITS), "footprint": ({"radius": footprint.radius} if isinstance(footprint, Disc)
-                                                     else _plain(footprint.vertices)), "start": _plain(start.as_tuple()),
+               "units": dict(UNITS), "footprint": _body(footprint), "start": _plain(start.as_tuple()),
                "goal": _plain(goal), "goal_tolerance": float(goal_tolerance),
                "signing_key": None if self.signer is None else self.signer.key_id}
         if mode == "sound":
@@ -107,6 +106,11 @@ class EpisodeLog:
                     "info": _plain(dict(info or {}))})
         if self.signer is not None:
             self._signature()
+
+
+def _body(footprint: Footprint) -> Any:
+    """The header's footprint: {"radius": r} for a Disc, else the vertices."""
+    return {"radius": footprint.radius} if isinstance(footprint, Disc) else _plain(footprint.vertices)
 
 
 def _plain(value: Any) -> Any:
