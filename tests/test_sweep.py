@@ -297,7 +297,8 @@ def test_the_disc_filters_change_no_decision(monkeypatch):
     monkeypatch.setattr(sweep, "clearly_apart", lambda pts, lower_left, h, radius=0.0: np.zeros(len(lower_left), bool))
     alone = [known.clear_duration(body, [m], m.length) for known, body, m in cases]
     assert [(t, c.passed, c.detail) for t, _, c in filtered] == [(t, c.passed, c.detail) for t, _, c in alone]
-    assert any(t < m.length for (t, _, _), (_, _, m) in zip(filtered, cases, strict=True)) and any(t > 0.5 for t, _, _ in filtered)
+    assert any(t < m.length for (t, _, _), (_, _, m) in zip(filtered, cases, strict=True))
+    assert any(t > 0.5 for t, _, _ in filtered)
 
 
 @pytest.mark.parametrize("mutant", ["no corner-to-edge distances", "the radius left out of the box",
