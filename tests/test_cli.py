@@ -48,7 +48,9 @@ def test_bench_prints_a_table_with_ratios():
 
     table = bench.run(repeats=1, monitor_repeats=2, progress=False, planner=False)
     filter_table, monitor_table, shield_table = table.split("\n\n")
-    assert shield_table.startswith("| shield (720 rays") and "| add_scan + filter | 300 |" in shield_table
+    assert shield_table.startswith("| shield (0.5 deg lidar")
+    assert "| 360 rays (180 deg): add_scan + filter | 300 |" in shield_table
+    assert "| 720 rays (360 deg): add_scan + filter | 300 |" in shield_table
     assert filter_table.startswith("| obstacle points | structured (") and "\n| 1000 |" in filter_table
     assert monitor_table.startswith("| monitor check |") and "| step, 1000 points |" in monitor_table
     assert filter_table.count("\n") == 6 and "first call in a fresh process" in filter_table

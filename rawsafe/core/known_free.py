@@ -57,6 +57,8 @@ MARGIN_M = 1e-6
 ANGLE_MARGIN_RAD = 1e-9
 #: Cells whose bearing span from the sensor exceeds this are not marked from a scan (they sit at the sensor).
 _MAX_SPAN_RAD = math.radians(30.0)
+#: A full circle's second pass looks at the cells within this of the seam behind the sensor
+_SEAM_SECTOR_RAD = _MAX_SPAN_RAD + 0.01
 #: The float filter of ellipse_clear bounds f on a cell about its float centre m by f(m) - |grad f(m)|_1 rho
 #: with rho = this x the cell side: > 1/sqrt 2 (the half-diagonal) plus the rounding of m.
 _HALF_DIAGONAL = 0.71
@@ -142,22 +144,31 @@ class KnownFree:
                                                 f"sensor assumption's width {self.assumption.min_width * 100:g} cm")
         added = self._add_wedges(sensor, float(heading), angles, np.minimum(rho, max_range), float(max_range))
         if full_circle:
+            # The second pass differs from the first only for cells whose bearings touch the seam behind (the
+            # first cannot mark them); a cell marked by neither is 30 deg wide at most, so only the sector
+            # within _MAX_SPAN_RAD of the seam is looked at again (the same cells are marked either way).
             behind = np.argsort(angles % (2 * math.pi))
-            added += self._add_wedges(sensor, float(heading) + math.pi, angles[behind] % (2 * math.pi) - math.pi,
-                                      np.minimum(rho[behind], max_range), float(max_range))
+            back = float(heading) + math.pi
+            added += self._add_wedges(sensor, back, angles[behind] % (2 * math.pi) - math.pi,
+                                      np.minimum(rho[behind], max_range), float(max_range),
+                                      sector=(back - _SEAM_SECTOR_RAD, back + _SEAM_SECTOR_RAD))
         return added
 
     def _add_wedges(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, rho: np.ndarray,
-                    max_range: float) -> int:
+                    max_range: float, sector: tuple[float, float] | None = None) -> int:
         dphi = np.diff(ray_angles)
         if (dphi <= 0).any():
             raise InvalidArgument("ray_angles", "must increase")
         d = np.minimum(rho[:-1], rho[1:])
         depth = self.assumption.penetration(2 * d * np.sin(dphi / 2))
         radius = np.maximum((d - depth / np.cos(dphi / 2)) * np.cos(dphi / 2) - MARGIN_M, 0.0)
-        box = _sector_box(sensor, heading + ray_angles[0], heading + ray_angles[-1], max_range)
+        box = _sector_box(sensor, *(sector or (heading + ray_angles[0], heading + ray_angles[-1])), max_range)
         i, j, corners = self._cells_in_box(*box, unknown_only=True)     # known cells stay known
         rel = corners - sensor
+        # cells whose every corner lies clearly beyond the largest free radius cannot be marked: dropped before
+        # the bearings (a squared-distance test 1e-9 wide of it, so no cell that could be marked is dropped)
+        near = (rel[..., 0] ** 2 + rel[..., 1] ** 2).max(axis=0) <= float(radius.max()) ** 2 * (1 + 1e-9) + 1e-12
+        i, j, rel = i[near], j[near], rel[:, near]
         bearing = np.arctan2(rel[..., 1], rel[..., 0]) - heading
         bearing = (bearing + math.pi) % (2 * math.pi) - math.pi
         lo, hi = bearing.min(axis=0), bearing.max(axis=0)

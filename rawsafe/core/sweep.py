@@ -24,6 +24,7 @@ the disc itself), and a grown polygon meets a square iff their distance is at mo
 
 from __future__ import annotations
 
+import functools
 import math
 from fractions import Fraction
 
@@ -97,7 +98,8 @@ def swept_points_float(footprint: Footprint, motion: Motion) -> list[np.ndarray]
     return out
 
 
-def arc_rotations(length: float, radius: float) -> list[tuple[Fraction, Fraction]]:
+@functools.lru_cache(maxsize=4096)
+def arc_rotations(length: float, radius: float) -> tuple[tuple[Fraction, Fraction], ...]:
     """(cos, sin) of consecutive rotations, exact rationals, that together cover the rotation by theta =
     length / radius (a full turn or more: a little over 2 pi).
 
@@ -109,7 +111,7 @@ def arc_rotations(length: float, radius: float) -> list[tuple[Fraction, Fraction
     theta = Fraction(length) / Fraction(radius) if length / radius < _FULL_TURN_RAD else Fraction(_BEYOND_FULL_TURN)
     n = math.floor(theta / _TWO_ATAN_HI)
     a, b = exact.tan_upper(theta / 2 - n * _ATAN_LO).as_integer_ratio()      # U = a / b, b a power of 2
-    return [_BASE_ROTATION] * n + [(Fraction(b * b - a * a, b * b + a * a), Fraction(2 * a * b, b * b + a * a))]
+    return (_BASE_ROTATION,) * n + ((Fraction(b * b - a * a, b * b + a * a), Fraction(2 * a * b, b * b + a * a)),)
 
 
 _ATAN_LO = Fraction(1, BASE_K) - Fraction(1, BASE_K) ** 3 / 3

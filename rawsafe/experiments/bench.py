@@ -264,9 +264,10 @@ def bench_planner() -> str:
 
 
 def bench_shield(calls: int = 300, seed: int = 7) -> str:
-    """The command shield's call (a 720-ray, 0.5 deg lidar at 5 m: add_scan + filter) on a drive among random
-    discs, beside what the simulated world costs in the same run: ray casting the same scan (the simulator's
-    share of a step) -- the cost a user adds by shielding a controller."""
+    """The command shield's call (add_scan + filter) with a 360-ray 0.5 deg lidar (180 deg) and a 720-ray one
+    (full circle), both at 5 m, on a drive among random discs, beside what the simulated world costs in the
+    same run: ray casting the same scan (the simulator's share of a step) -- the cost a user adds by shielding
+    a controller."""
     import math
 
     from ..planning.sensing import Lidar, RangeSensor
@@ -280,28 +281,33 @@ def bench_shield(calls: int = 300, seed: int = 7) -> str:
         if np.hypot(*c) > 2.5:
             discs.append(Circle(c, float(rng.uniform(0.3, 1.0))))
     world = World((-20, -20, 20, 20), tuple(discs))
-    lidar = Lidar(angle_min=-math.pi, angle_increment=math.radians(0.5), count=720, range_max=5.0)
-    sensor, body = RangeSensor(lidar=lidar), Footprint.rectangle(0.4, 0.3, 0.2)
-    shield = Shield(body, lidar, Pose(0.0, 0.0, 0.0), no_return="free")
-    pose, call, cast, actions = Pose(0.0, 0.0, 0.0), [], [], {}
-    for k in range(calls):
-        t0 = time.perf_counter()
-        ranges = sensor.ranges(world, pose)
-        t1 = time.perf_counter()
-        shield.add_scan(ranges, pose)
-        d = shield.filter(0.5, 0.6 * math.sin(k / 15), 0.05, pose)
-        t2 = time.perf_counter()
-        cast.append(t1 - t0)
-        call.append(t2 - t1)
-        actions[d.action] = actions.get(d.action, 0) + 1
-        if d.motions:
-            end = d.motions[-1].end
-            pose = Pose(end.x, end.y, math.remainder(end.theta, 2 * math.pi))
-    return ("| shield (720 rays, 0.5 deg, 5 m; 20 Hz commands) | calls | median ms | p95 ms |\n|---|---:|---:|---:|\n"
-            f"| add_scan + filter | {calls} | {_ms(call, 2)} | {_p95(call, 2)} |\n"
-            f"| the simulated scan alone (ray casting, same run) | {calls} | {_ms(cast, 2)} | {_p95(cast, 2)} |\n"
-            f"decisions: {', '.join(f'{k} {v}' for k, v in sorted(actions.items()))}; "
-            f"shield / ray-cast median {np.median(call) / np.median(cast):.1f}x")
+    rows, notes = [], []
+    for count in (360, 720):
+        lidar = Lidar(angle_min=-math.radians(0.5) * count / 2, angle_increment=math.radians(0.5), count=count,
+                      range_max=5.0)
+        sensor, body = RangeSensor(lidar=lidar), Footprint.rectangle(0.4, 0.3, 0.2)
+        shield = Shield(body, lidar, Pose(0.0, 0.0, 0.0), no_return="free")
+        pose, call, cast, actions = Pose(0.0, 0.0, 0.0), [], [], {}
+        for k in range(calls):
+            t0 = time.perf_counter()
+            ranges = sensor.ranges(world, pose)
+            t1 = time.perf_counter()
+            shield.add_scan(ranges, pose)
+            d = shield.filter(0.5, 0.6 * math.sin(k / 15), 0.05, pose)
+            t2 = time.perf_counter()
+            cast.append(t1 - t0)
+            call.append(t2 - t1)
+            actions[d.action] = actions.get(d.action, 0) + 1
+            if d.motions:
+                end = d.motions[-1].end
+                pose = Pose(end.x, end.y, math.remainder(end.theta, 2 * math.pi))
+        name = f"{count} rays ({count // 2} deg)"
+        rows.append(f"| {name}: add_scan + filter | {calls} | {_ms(call, 2)} | {_p95(call, 2)} |\n"
+                    f"| {name}: ray casting the scan alone | {calls} | {_ms(cast, 2)} | {_p95(cast, 2)} |\n")
+        notes.append(f"{name}: {', '.join(f'{k} {v}' for k, v in sorted(actions.items()))}, "
+                     f"shield / ray-cast median {np.median(call) / np.median(cast):.1f}x")
+    return ("| shield (0.5 deg lidar, 5 m; 20 Hz commands) | calls | median ms | p95 ms |\n|---|---:|---:|---:|\n"
+            + "".join(rows) + "decisions: " + "; ".join(notes))
 
 
 def run(repeats: int = 10, monitor_repeats: int = 200, seed: int = 7, progress: bool = True,
