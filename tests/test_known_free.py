@@ -152,16 +152,17 @@ def test_the_sector_box_holds_the_sector():
 
 
 def test_a_full_circle_marks_the_same_cells_as_two_whole_passes(monkeypatch):
-    """The second pass of a full-circle scan looks only near the seam behind the sensor: on random worlds and
-    poses it marks exactly the cells that two passes over the whole range box mark (the seam's own cells
-    included: the first pass alone leaves some)."""
+    """The second pass of a full-circle scan looks only where the first cannot mark: on random worlds, poses
+    and ray starts it marks exactly the cells that two passes over the whole range box mark (the seam's own
+    cells included: the first pass alone leaves some)."""
     from rawsafe.planning.sensing import Lidar
 
     rng = np.random.default_rng(4)
-    lidar = Lidar(angle_min=-math.pi, angle_increment=math.radians(0.5), count=720, range_max=5.0)
-    sensor = RangeSensor(lidar=lidar)
     seam_cells = 0
-    for _ in range(6):
+    for k in range(9):              # rays from -pi (the seam behind), from 0 (a LaserScan's: in front), from 2
+        lidar = Lidar(angle_min=(-math.pi, 0.0, 2.0)[k % 3], angle_increment=math.radians(0.5), count=720,
+                      range_max=5.0)
+        sensor = RangeSensor(lidar=lidar)
         world = World((-12, -12, 12, 12), tuple(Circle(rng.uniform(-8, 8, 2), float(rng.uniform(0.3, 1.2)))
                                                  for _ in range(25)))
         pose = Pose(*rng.uniform(-3, 3, 2), float(rng.uniform(-math.pi, math.pi)))
@@ -171,7 +172,7 @@ def test_a_full_circle_marks_the_same_cells_as_two_whole_passes(monkeypatch):
             known = KnownFree((-12, -12, 12, 12), 0.1)
             if whole:
                 real = known._add_wedges
-                monkeypatch.setattr(known, "_add_wedges", lambda *a, sector=None: real(*a))
+                monkeypatch.setattr(known, "_add_wedges", lambda *a, sector=None, real=real: real(*a))
             known.add_scan(pose.position, pose.theta, lidar.ray_angles, ranges, 5.0, full_circle=True)
             maps.append(known.known.copy())
         front = KnownFree((-12, -12, 12, 12), 0.1)

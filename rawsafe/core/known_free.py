@@ -144,14 +144,17 @@ class KnownFree:
                                                 f"sensor assumption's width {self.assumption.min_width * 100:g} cm")
         added = self._add_wedges(sensor, float(heading), angles, np.minimum(rho, max_range), float(max_range))
         if full_circle:
-            # The second pass differs from the first only for cells whose bearings touch the seam behind (the
-            # first cannot mark them); a cell marked by neither is 30 deg wide at most, so only the sector
-            # within _MAX_SPAN_RAD of the seam is looked at again (the same cells are marked either way).
+            # The first pass marks only cells whose bearings (wrapped to [-pi, pi)) lie within the rays'
+            # span; elsewhere both passes take the same wedges' minima and decide alike.  A cell that can be
+            # marked spans 30 deg at most, so the second pass need only look within _SEAM_SECTOR_RAD of the
+            # directions the first pass does not cover (the same cells are marked either way).
             behind = np.argsort(angles % (2 * math.pi))
-            back = float(heading) + math.pi
-            added += self._add_wedges(sensor, back, angles[behind] % (2 * math.pi) - math.pi,
+            covered = (float(heading) + max(float(angles[0]), -math.pi),
+                       float(heading) + min(float(angles[-1]), math.pi))
+            sector = (covered[1] - _SEAM_SECTOR_RAD, covered[0] + 2 * math.pi + _SEAM_SECTOR_RAD)
+            added += self._add_wedges(sensor, float(heading) + math.pi, angles[behind] % (2 * math.pi) - math.pi,
                                       np.minimum(rho[behind], max_range), float(max_range),
-                                      sector=(back - _SEAM_SECTOR_RAD, back + _SEAM_SECTOR_RAD))
+                                      sector=sector if sector[1] - sector[0] < 2 * math.pi - 0.1 else None)
         return added
 
     def _add_wedges(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, rho: np.ndarray,
