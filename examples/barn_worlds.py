@@ -5,7 +5,8 @@
 For every ``--every``-th ``world_N.world`` of the BARN dataset (Perille et al., 2020; the worlds of
 github.com/Daffan/the-barn-challenge, MIT licence): a sound-mode episode with the Clearpath Jackal's footprint
 from its start (-2.25, 3) facing +y to its goal (-2.25, 13), then ``rawsafe verify --require sound`` on the
-log.  Prints one line per world and the totals: reached, collisions (ground truth), logs certified.
+log (``--robot-radius R``: a round robot instead).
+Prints one line per world and the totals: reached, collisions (ground truth), logs certified.
 """
 
 from __future__ import annotations
@@ -20,13 +21,14 @@ from pathlib import Path
 JACKAL = "[[0.254, 0.215], [0.254, -0.215], [-0.254, -0.215], [-0.254, 0.215]]"
 
 
-def run(world: str, out: str, kinematics: str) -> dict:
+def run(world: str, out: str, kinematics: str, robot_radius: float | None = None) -> dict:
     import contextlib
     import io
 
     from rawsafe.cli import main
 
-    args = ["run", "--world", world, "--footprint", JACKAL, "--start", "-2.25", "3", "90", "--goal", "-2.25", "13",
+    body = ["--footprint", JACKAL] if robot_radius is None else ["--robot-radius", str(robot_radius)]
+    args = ["run", "--world", world, *body, "--start", "-2.25", "3", "90", "--goal", "-2.25", "13",
             "--kinematics", kinematics, "--quiet", "--out", out]
     with contextlib.redirect_stdout(io.StringIO()) as printed, contextlib.redirect_stderr(io.StringIO()):
         code = main(args)
@@ -44,6 +46,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("folder")
     ap.add_argument("--every", type=int, default=10)
     ap.add_argument("--kinematics", choices=["car", "diff-drive"], default="car")
+    ap.add_argument("--robot-radius", type=float, help="a round robot of this radius (m) instead of the Jackal")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="rawsafe-barn")
     args = ap.parse_args(argv)
@@ -51,15 +54,17 @@ def main(argv: list[str] | None = None) -> int:
     worlds = [w for w in worlds if int(w.stem.split("_")[1]) % args.every == 0]
     tally, t0 = Counter(), time.time()
     with process_pool(args.workers) as pool, tqdm(total=len(worlds), unit="world") as bar:
-        futures = [pool.submit(run, str(w), str(Path(args.out) / w.stem), args.kinematics) for w in worlds]
+        futures = [pool.submit(run, str(w), str(Path(args.out) / w.stem), args.kinematics, args.robot_radius)
+                   for w in worlds]
         for fut in as_completed(futures):
             r = fut.result()
             tally[r["status"]] += 1
             tally["logs certified"] += r["certified"]
             bar.write(f"{r['world']:>10}  {r['status']:<12} {'certified' if r['certified'] else 'NOT certified'}")
             bar.update()
-    print(f"{len(worlds)} BARN worlds ({args.kinematics}): " + ", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
-          + f"; {time.time() - t0:.0f} s")
+    robot = "Jackal" if args.robot_radius is None else f"disc {args.robot_radius:g} m"
+    counts = ", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
+    print(f"{len(worlds)} BARN worlds ({robot}, {args.kinematics}): {counts}; {time.time() - t0:.0f} s")
     return 0 if tally["collided"] == 0 and tally["logs certified"] == len(worlds) else 1
 
 

@@ -324,7 +324,7 @@ class Planner:
             raise _Stop("no safe motion (Delta-T = 0)")
         now = self._value(pose)
         if best is not None and best_value[0] < now - PROGRESS_M:
-            return best
+            return self._finish_turn(best)
         with watch.stage("policy"):
             plan = self.maneuvers.plan(pose)
         if plan:
@@ -333,7 +333,7 @@ class Planner:
                 self.plan = _rest_of_plan(plan, found[2])
                 return found
         if best is not None:
-            return best
+            return self._finish_turn(best)
         for m in self.primitives(pose):
             found = self._certified([m], filtered, watch)
             if found is not None:
@@ -348,6 +348,16 @@ class Planner:
             if found is not None:
                 return found
         raise _Stop(f"no certified motion toward any of the {len(order)} best waypoints, no manoeuvre, no way back")
+
+    def _finish_turn(self, found):
+        """A differential-drive base that turned only part of the way to its waypoint keeps turning to it next
+        cycle (its turn and line become the plan, certified afresh then), rather than choosing anew half-turned
+        -- which made it turn back and forth in tight spots."""
+        waypoint, _, executed = found[:3]
+        if self.config.kinematics == Kinematics.DIFF_DRIVE and isinstance(executed[-1], TurnMotion):
+            end = executed[-1].end
+            self.plan = _turn_then_drive(end, end.to_local(np.array([waypoint[:2]]))[0])
+        return found
 
     def _value(self, pose: Pose) -> float:
         """What the memory policy's map says a pose is worth (m; lower is better), heading included."""
