@@ -15,6 +15,7 @@ from . import (
     arc_cover,
     congruence,
     disc_sweep,
+    error_bounds,
     known_free,
     level_gap,
     metric_gap,
@@ -30,7 +31,7 @@ from ._core import Claim, ProofFailed
 
 CLAIMS: tuple[Claim, ...] = tuple(m.CLAIM for m in (
     row_operations, congruence, level_gap, positive_radius, metric_gap, vertex_sufficiency, motion_segments,
-    occlusion, overlap, known_free, arc_cover, swept_region, disc_sweep))
+    occlusion, overlap, known_free, arc_cover, swept_region, disc_sweep, error_bounds))
 
 __all__ = ["CLAIMS", "Claim", "Outcome", "ProofFailed", "run_all", "format_table"]
 

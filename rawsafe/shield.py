@@ -18,11 +18,13 @@ episode log that ``rawsafe verify`` certifies (the planner's :class:`~rawsafe.io
   differential-drive step, and any simulator integrating with one explicit Euler step).
 
 **What it assumes** (stated in the log): the start region is free, the obstacles meet the sensor assumption
-S, each scan is taken where the robot is, and the plant executes the sent command exactly.  The pose given
-with each call must be the end of the last certified motion (to POSE_TOLERANCE: the plant's own float
-integration); a larger difference -- slip, re-localisation -- is beyond what this shield certifies yet, so it
-stops and stays stopped, saying why.  Speed limits, braking and latency are not part of the argument: the
-robot is taken to execute each command exactly and to stop when told.
+S, each scan is taken where the robot is, and the plant executes the sent command exactly -- or, with error
+``bounds`` (rawsafe.core.bounds.ErrorBounds: pose, range and path-tracking errors), that the truth is within
+them: scans are believed only that far inside their free sectors, bodies are grown for every motion, and a
+call may give a re-localised pose up to the jump the bounds allow from where the last certified motion ended
+(recorded as such; the verifier checks it).  Without bounds the pose given with each call must be that end
+(to POSE_TOLERANCE: the plant's own float integration).  A larger difference stops the shield for good,
+saying why.  Braking and latency are not part of the argument yet: the robot is taken to stop when told.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .core.bounds import EXACT, ErrorBounds
 from .core.checks import Check
 from .core.footprint import Footprint, Pose
 from .core.known_free import KnownFree, SensorAssumption
@@ -80,7 +83,9 @@ class Shield:
     """A command shield for a robot with ``footprint``, ``lidar`` and a ``plant``, starting at ``start``.
 
     ``start_region_radius`` (m): the disc about the start assumed free (default the footprint's circumradius
-    plus two cells: the cells the body touches must lie in it, since a scan marks no cell at the sensor);
+    plus two cells: the cells the body touches must lie in it, since a scan marks no cell at the sensor;
+    under ``bounds`` the body's growth too, and at least the distance within which a cell grown by the scan
+    margin spans more than 30 deg from the sensor);
     ``assumption`` the sensor assumption S (default 20 deg, 5 cm); ``cell`` (m) the known-free grid's cell,
     ``extent`` (x0, y0, x1, y1 in m) its extent (default the start +- 50 m); ``no_return`` what a ray without
     a return means (``"unknown"`` by default, the cautious reading; ``"free"``: nothing within range_max);
@@ -109,7 +114,7 @@ class Shield:
                  limits: Sequence[float] | None = None, goal: Sequence[float] | None = None,
                  goal_tolerance: float = 0.5,
                  log: Callable[[bytes], None] | None = None, signer: Signer | None = None,
-                 policy: str = "shielded controller") -> None:
+                 policy: str = "shielded controller", bounds: ErrorBounds = EXACT) -> None:
         require_type(footprint, Footprint, "footprint")
         require_type(lidar, Lidar, "lidar")
         require_type(start, Pose, "start")
@@ -131,12 +136,13 @@ class Shield:
             self.limits = (lo_v, hi_v, lo_w, hi_w)
         assumption = assumption or SensorAssumption()
         self.trusted_range = lidar.trusted(assumption.min_width)
-        radius = footprint.circumradius + 2 * cell if start_region_radius is None else \
-            as_scalar(start_region_radius, "start_region_radius", low=0.0, high=1e3)
+        radius = _default_start_radius(footprint, lidar, self.trusted_range, cell, bounds) \
+            if start_region_radius is None else as_scalar(start_region_radius, "start_region_radius", low=0.0, high=1e3)
         reach = DEFAULT_REACH_M
         box = tuple(extent) if extent is not None else (start.x - reach, start.y - reach, start.x + reach,
                                                          start.y + reach)
-        self.known = KnownFree(box, as_scalar(cell, "cell", low=0.0, low_open=True, high=10.0), assumption)
+        self.known = KnownFree(box, as_scalar(cell, "cell", low=0.0, low_open=True, high=10.0), assumption, bounds)
+        self.bounds, self._travel, self.relocalised = bounds, 0.0, 0
         self.known.add_disc(start.position, radius)
         self.pose, self.lost, self.steps = start, "", 0
         self._scan: np.ndarray | None = None
@@ -171,7 +177,8 @@ class Shield:
         if self._scan is not None:
             self._record([], "")                                       # the previous scan, without a motion
         origin, heading = self.lidar.sensor_pose(self.pose)
-        self.known.add_scan(origin, heading, self.lidar.ray_angles, rho, self.trusted_range, self.lidar.full_circle)
+        self.known.add_scan(origin, heading, self.lidar.ray_angles, rho, self.trusted_range, self.lidar.full_circle,
+                            float(np.hypot(*self.lidar.offset[:2])))
         self._scan = rho
 
     # ------------------------------------------------------------------ commands
@@ -277,6 +284,7 @@ class Shield:
         return Decision(0.0, 0.0, 0.0, "stop", 0.0, (), check, reason)
 
     def _record(self, motions: list[Motion], note: str) -> None:
+        self._travel = sum(m.length for m in motions if not isinstance(m, TurnMotion))
         if self._chain:
             ranges = self._scan if self._scan is not None else np.zeros(len(self.lidar.ray_angles))
             self._chain.step(self.pose, motions, ranges=ranges.tolist(), info={"note": note} if note else {})
@@ -284,13 +292,35 @@ class Shield:
         self.steps += 1
 
     def _at(self, pose: Pose, where: str) -> bool:
-        """Whether the given pose is where the last certified motion ended (to POSE_TOLERANCE); once it was not,
-        never again (``lost`` says why)."""
+        """Whether the given pose is where the last certified motion ended (to POSE_TOLERANCE) or, under error
+        bounds, a re-localisation within the jump they allow from it (then the shield's pose is the given one);
+        once it was neither, never again (``lost`` says why)."""
         require_type(pose, Pose, "pose")
-        gap = max(math.hypot(pose.x - self.pose.x, pose.y - self.pose.y),
-                  abs(math.remainder(pose.theta - self.pose.theta, 2 * math.pi)))
+        moved = math.hypot(pose.x - self.pose.x, pose.y - self.pose.y)
+        turned = abs(math.remainder(pose.theta - self.pose.theta, 2 * math.pi))
+        gap = max(moved, turned)
+        travel = 0.0 if self._scan is not None else self._travel       # a pending scan is a step without motion
+        if gap > POSE_TOLERANCE and not self.lost and not self.bounds.exact \
+                and moved <= self.bounds.jump_m(travel) and turned <= self.bounds.jump_rad:
+            if self._scan is not None:
+                self._record([], "")                # the scan pending belongs to the pose before the jump
+            self.pose, self.relocalised, self._travel = pose, self.relocalised + 1, 0.0
+            return True
         if gap > POSE_TOLERANCE and not self.lost:
             self.lost = (f"{where}: the robot is at {pose.as_tuple()}, {gap:.3g} m/rad from where the certified "
-                         f"motion ended ({self.pose.as_tuple()}): the plant did not execute it (pose error is not "
-                         "part of this shield's argument); stopped for good")
+                         f"motion ended ({self.pose.as_tuple()}): more than the stated bounds allow "
+                         f"({self.bounds.describe()}); stopped for good")
         return not self.lost
+
+
+def _default_start_radius(footprint: Footprint, lidar: Lidar, trusted_range: float, cell: float,
+                          bounds: ErrorBounds) -> float:
+    """The start region the shield assumes free unless told: the body (grown under bounds) and two cells, and
+    the near zone no scan marks -- a square of side s spans 30 deg or more within s / (sqrt 2 sin 15 deg) of
+    the sensor, s the cell grown by the scan margin on each side."""
+    body = footprint.circumradius + bounds.motion_margin(footprint.circumradius, 0.0) + 2 * cell
+    if bounds.exact:
+        return body
+    offset = float(np.hypot(*lidar.offset[:2]))
+    side = cell + 2 * bounds.scan_margin(offset, trusted_range)
+    return max(body, side / (math.sqrt(2) * math.sin(math.radians(15))) + offset + cell)

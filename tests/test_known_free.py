@@ -172,7 +172,8 @@ def test_a_full_circle_marks_the_same_cells_as_two_whole_passes(monkeypatch):
             known = KnownFree((-12, -12, 12, 12), 0.1)
             if whole:
                 real = known._add_wedges
-                monkeypatch.setattr(known, "_add_wedges", lambda *a, sector=None, real=real: real(*a))
+                monkeypatch.setattr(known, "_add_wedges",
+                                    lambda *a, sector=None, grow=0.0, real=real: real(*a, grow=grow))
             known.add_scan(pose.position, pose.theta, lidar.ray_angles, ranges, 5.0, full_circle=True)
             maps.append(known.known.copy())
         front = KnownFree((-12, -12, 12, 12), 0.1)

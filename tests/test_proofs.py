@@ -13,6 +13,7 @@ from proofs import (
     arc_cover,
     congruence,
     disc_sweep,
+    error_bounds,
     known_free,
     level_gap,
     metric_gap,
@@ -63,6 +64,17 @@ def _unclamped(c, a, b):
     return (a[0] + t * dx - c[0]) ** 2 + (a[1] + t * dy - c[1]) ** 2
 
 
+class _no_lever_arm:
+    def __init__(self, pose_m, pose_rad, tracking_m):
+        self.pose_m, self.tracking_m = pose_m, tracking_m
+
+    def scan_margin(self, offset, reach):
+        return self.pose_m
+
+    def motion_margin(self, circumradius, length):
+        return self.pose_m + self.tracking_m
+
+
 MUTATIONS = {
     "row_operations: a sign in the first row operation": lambda: row_operations.check(_flipped_row_ops()),
     "congruence: centre +P^-1 q/2": lambda: congruence.check(centre_sign=1),
@@ -79,6 +91,7 @@ MUTATIONS = {
     "swept_region: the chord's midpoint instead of the tangents' meeting point": lambda: swept_region.check(
         tangent=lambda c, p, q, cos: ((p[0] + q[0]) / 2, (p[1] + q[1]) / 2)),
     "disc_sweep: the projection not clamped to the segment": lambda: disc_sweep.check(distance=_unclamped),
+    "error_bounds: the heading error's lever arm left out": lambda: error_bounds.check(bounds=_no_lever_arm),
     "known_free: half the corner reach": lambda: known_free.check(
         penetration=lambda chord: chord / (4 * math.tan(math.radians(20) / 2))),
 }

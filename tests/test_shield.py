@@ -72,7 +72,7 @@ def test_a_plant_that_did_something_else_stops_it_for_good():
     s.add_scan([math.inf] * 720, Pose(0.0, 0.0, 0.0))
     assert s.filter(0.5, 0.0, 0.2, Pose(0.0, 0.0, 0.0)).action == "pass"
     d = s.filter(0.5, 0.0, 0.2, Pose(0.11, 0.0, 0.0))                 # 1 cm past the certified 0.1 m
-    assert d.action == "stop" and "did not execute it" in d.reason and s.lost
+    assert d.action == "stop" and "more than the stated bounds allow" in d.reason and s.lost
     assert s.filter(0.5, 0.0, 0.2, Pose(0.1, 0.0, 0.0)).action == "stop"   # and it stays stopped
     s.add_scan([math.inf] * 720, Pose(0.11, 0.0, 0.0))               # a scan from elsewhere is not added
     s.close()

@@ -72,9 +72,11 @@ import numpy as np
 
 from ..errors import InvalidArgument
 from . import strict_json
+from .bounds import BOUND_FIELDS, EXACT, ErrorBounds
 from .certificate import verify_certificate
 from .footprint import Disc, Footprint, Pose
 from .known_free import KnownFree, SensorAssumption
+from .motion import TurnMotion
 from .motion_check import POSE_ROUNDING_M
 from .schema import array, ellipse_field, json_object, motion_field, number, one_of, pose_field, show, typed
 
@@ -280,7 +282,8 @@ def _header(r: dict) -> dict:
                                                   "hashed a re-encoding of their parsed values and are not verified "
                                                   "any more: record the episode again)")
     mode = one_of(r.get("mode"), "record 0.mode", MODES)
-    d = json_object(r, "record 0", base | (sound if mode == "sound" else set()))
+    d = json_object(r, "record 0", base | (sound if mode == "sound" else set()),
+                    {"bounds"} if mode == "sound" else set())
     if d["units"] != UNITS:
         raise InvalidArgument("record 0.units", f"must be {UNITS}, got {show(d['units'])}")
     typed(d["policy"], "record 0.policy", str)
@@ -332,7 +335,7 @@ def _sound_header(d: dict) -> dict:
                                                                f"{MAX_SCAN_BOX_CELLS}")
     return {"assumptions": {"start_region": {"centre": array(reg["centre"], "record 0.assumptions.start_region.centre",
                                                              (2,)), "radius": radius},
-                            "sensor": SensorAssumption(alpha, width)},
+                            "sensor": SensorAssumption(alpha, width), "bounds": _bounds_field(d.get("bounds"))},
             "sensor": {"ray_angles": angles, "max_range": max_range,
                        "full_circle": typed(s["full_circle"], "record 0.sensor.full_circle", bool),
                        "offset": array(s["offset"], "record 0.sensor.offset", (2,))},
@@ -435,12 +438,20 @@ def _signature_problems(signatures: list[tuple[int, dict]], signer: str | None,
 
 
 def _continuity_problems(header: dict, steps: list[dict], final: dict, last: int) -> list[str]:
+    """Each motion starts where the one before ended; a step starts there too or, under stated pose bounds,
+    re-localised: within the jump the bounds allow after the motions since the step before."""
     out = []
     tol = heading_tolerance(header["footprint"])
-    here = header["start"]
+    bounds = header.get("assumptions", {}).get("bounds", EXACT)
+    here, travel = header["start"], 0.0
     for s in steps:
-        if not _same_pose(s["pose"], here, tol):
-            out.append(f"{s['field']}: the step starts at {_tuple(s['pose'])}, the robot is at {_tuple(here)}")
+        if not _same_pose(s["pose"], here, tol) and not _jump_allowed(s["pose"], here, bounds, travel, tol):
+            allowed = "" if bounds.exact else (f" (more than the re-localisation the stated bounds allow: "
+                                                f"{bounds.jump_m(travel)!r} m, {bounds.jump_rad!r} rad)")
+            out.append(f"{s['field']}: the step starts at {_tuple(s['pose'])}, the robot is at {_tuple(here)}"
+                       + allowed)
+        here = s["pose"]
+        travel = sum(m.length for m in s["motions"] if not isinstance(m, TurnMotion))
         for i, m in enumerate(s["motions"]):
             if not _same_pose(m.start, here, tol):
                 out.append(f"{s['field']}: motion {i} starts at {_tuple(m.start)}, the robot is at {_tuple(here)}")
@@ -449,6 +460,14 @@ def _continuity_problems(header: dict, steps: list[dict], final: dict, last: int
         out.append(f"record {last}: the final pose {_tuple(final['pose'])} is not where the last motion ended, "
                    f"{_tuple(here)}")
     return out
+
+
+def _jump_allowed(pose: Pose, here: Pose, bounds: ErrorBounds, travel: float, tol: float) -> bool:
+    """A re-localised step: within jump_m(travel) of where the robot was and jump_rad (+ tol) of its heading."""
+    if bounds.exact:
+        return False
+    return (math.hypot(pose.x - here.x, pose.y - here.y) <= bounds.jump_m(travel)
+            and abs(math.remainder(pose.theta - here.theta, 2 * math.pi)) <= bounds.jump_rad + tol)
 
 
 def _outcome_problems(header: dict, final: dict, last: int) -> list[str]:
@@ -474,17 +493,27 @@ def _argument(mode: str, header: dict, steps: list[dict], fp: Footprint) -> tupl
             f"obstacles are convex pieces with corner angles >= {sensor.min_corner_angle!r} rad "
             f"({math.degrees(sensor.min_corner_angle):.6g} deg), each at least {sensor.min_width!r} m wide "
             "(sensor assumption S)",
-            "each scan was taken at its step's pose, from the sensor offset stated, and its ranges are exact")
+            _scan_assumption(header["assumptions"]["bounds"]))
     if mode == "paper":
         return _paper_problems(steps, fp), ("H1: every obstacle inside each ellipse was sensed (not checked; the "
                                             "paper's argument needs it)",)
     return [], ()
 
 
+def _scan_assumption(bounds: ErrorBounds) -> str:
+    if bounds.exact:
+        return ("each scan was taken at its step's pose, from the sensor offset stated, and its ranges are exact; "
+                "each motion was driven as recorded (exact pose and ranges, the path followed exactly)")
+    return (f"each step's true pose is within {bounds.pose_m!r} m and {bounds.pose_rad!r} rad of its recorded pose, "
+            f"each range within {bounds.range_m!r} m of the truth, each executed path within {bounds.tracking_m!r} m "
+            "of the recorded motion (stated error bounds)")
+
+
 def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> list[str]:
     grid, sensor, region = header["grid"], header["sensor"], header["assumptions"]["start_region"]
     try:
-        known = KnownFree(tuple(grid["extent"]), grid["cell"], header["assumptions"]["sensor"])
+        known = KnownFree(tuple(grid["extent"]), grid["cell"], header["assumptions"]["sensor"],
+                          header["assumptions"]["bounds"])
     except InvalidArgument as exc:
         raise InvalidArgument(f"record 0.known_free_grid.{exc.field}", str(exc).split(": ", 1)[-1]) from None
     known.add_disc(region["centre"], region["radius"])
@@ -493,7 +522,7 @@ def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> list[str]
         pose = s["pose"]
         try:
             known.add_scan(_sensor_at(pose, sensor), pose.theta, sensor["ray_angles"], s["ranges"], sensor["max_range"],
-                           sensor["full_circle"])
+                           sensor["full_circle"], float(np.hypot(*sensor["offset"])))
         except InvalidArgument as exc:
             out.append(f"{s['field']}: the scan cannot be added: {exc}")
             return out
@@ -526,6 +555,14 @@ def _contradictions(header: dict, steps: list[dict], known: KnownFree) -> list[s
         pose = s["pose"]
         bearing = pose.theta + sensor["ray_angles"][hit]
         p = _sensor_at(pose, sensor) + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
+        bounds = header["assumptions"]["bounds"]
+        if not bounds.exact:            # the true return lies within the bounds of the recorded one
+            t = bounds.scan_margin(float(np.hypot(*sensor["offset"])), sensor["max_range"]) + bounds.range_m \
+                + HIT_TOLERANCE_M
+            in_disc = np.hypot(*(p - region["centre"]).T) < region["radius"] - t
+            in_known, ij = _deep_in_known(known, p, t), np.floor((p - (x0, y0)) / h).astype(np.int64)
+            out += _contradiction_lines(s, hit, p, in_disc, in_known, ij)
+            continue
         in_disc = np.hypot(*(p - region["centre"]).T) < region["radius"] - HIT_TOLERANCE_M
         in_known = np.zeros(len(p), dtype=bool)
         ij = np.floor((p - (x0, y0)) / h).astype(np.int64)
@@ -537,12 +574,33 @@ def _contradictions(header: dict, steps: list[dict], known: KnownFree) -> list[s
                 near[ok] = known.known[c[ok, 0], c[ok, 1]]
                 ij[near & ~in_known] = c[near & ~in_known]
                 in_known |= near
-        rays = np.flatnonzero(hit)
-        for k in np.flatnonzero(in_disc | in_known)[:3]:
-            where = "inside the stated start region" if in_disc[k] else f"in cell {tuple(ij[k].tolist())}, which " \
-                                                                         "a scan showed free"
-            out.append(f"{s['field']}: ray {int(rays[k])} records a return at {tuple(p[k].tolist())}, {where} "
-                       "(contradictory evidence)")
+        out += _contradiction_lines(s, hit, p, in_disc, in_known, ij)
+    return out
+
+
+def _deep_in_known(known: KnownFree, p: np.ndarray, t: float) -> np.ndarray:
+    """Mask: every cell meeting the square [p - t, p + t] is known free (so is the disc B(p, t))."""
+    h, origin = known.cell, known.origin
+    lo = np.floor((p - t - origin) / h).astype(np.int64)
+    hi = np.floor((p + t - origin) / h).astype(np.int64)
+    inside = (lo >= 0).all(axis=1) & (hi < known.known.shape).all(axis=1)
+    out = inside.copy()
+    for a in range(int((hi - lo)[:, 0].max(initial=0)) + 1):
+        for b in range(int((hi - lo)[:, 1].max(initial=0)) + 1):
+            c = np.minimum(lo + (a, b), hi)
+            c[~inside] = 0
+            out &= known.known[c[:, 0], c[:, 1]]
+    return out
+
+
+def _contradiction_lines(s: dict, hit: np.ndarray, p: np.ndarray, in_disc: np.ndarray, in_known: np.ndarray,
+                         ij: np.ndarray) -> list[str]:
+    out, rays = [], np.flatnonzero(hit)
+    for k in np.flatnonzero(in_disc | in_known)[:3]:
+        where = "inside the stated start region" if in_disc[k] else f"in cell {tuple(ij[k].tolist())}, which " \
+                                                                     "a scan showed free"
+        out.append(f"{s['field']}: ray {int(rays[k])} records a return at {tuple(p[k].tolist())}, {where} "
+                   "(contradictory evidence)")
     return out
 
 
@@ -575,8 +633,25 @@ def _claims(header: dict, header_steps: list[dict], executed: int) -> tuple[tupl
                               + f", {float(gaps.min())!r} to {float(gaps.max())!r} rad apart"
                               + f", trusted to {sensor['max_range']!r} m, full circle {sensor['full_circle']}, "
                                 f"at {tuple(sensor['offset'].tolist())!r} m in the body frame"),
-                   ("known-free grid", f"extent {grid['extent'].tolist()!r} m, cell {grid['cell']!r} m")]
+                   ("known-free grid", f"extent {grid['extent'].tolist()!r} m, cell {grid['cell']!r} m"),
+                   ("error bounds", header["assumptions"]["bounds"].describe()),
+                   ("re-localisations", _relocalisations(header, header_steps))]
     return tuple(claims)
+
+
+def _relocalisations(header: dict, steps: list[dict]) -> str:
+    """How many steps start away from where the last motion ended, and the largest such jump."""
+    here, jumps = header["start"], []
+    for s in steps:
+        p = s["pose"]
+        gap = (math.hypot(p.x - here.x, p.y - here.y), abs(math.remainder(p.theta - here.theta, 2 * math.pi)))
+        if gap[0] > 0 or gap[1] > heading_tolerance(header["footprint"]):
+            jumps.append(gap)
+        here = s["motions"][-1].end if s["motions"] else p
+    if not jumps:
+        return "none"
+    return (f"{len(jumps)}, the largest {max(j[0] for j in jumps)!r} m and {max(j[1] for j in jumps)!r} rad "
+            "(each within what the stated bounds allow, or reported above)")
 
 
 def _paper_problems(steps: list[dict], fp: Footprint) -> list[str]:
@@ -629,6 +704,14 @@ def _one_valid(by_kind: dict, kind: str, where: str, out: list[str]) -> dict | N
 def _ellipse_of(cert: dict, key: str) -> tuple:
     e = ellipse_field(cert[key], key)
     return tuple(e.P.ravel().tolist()) + tuple(e.q.tolist()) + (e.r,)
+
+
+def _bounds_field(value) -> ErrorBounds:
+    """The header's stated error bounds {pose_m, pose_rad, range_m, tracking_m}; absent: none (the exact robot)."""
+    if value is None:
+        return EXACT
+    d = json_object(value, "record 0.bounds", set(BOUND_FIELDS))
+    return ErrorBounds(**{k: number(d[k], f"record 0.bounds.{k}") for k in BOUND_FIELDS})
 
 
 def _footprint_field(value) -> Footprint:

@@ -44,10 +44,12 @@ import numpy as np
 
 from ..errors import InvalidArgument
 from . import exact, sweep
+from .bounds import EXACT, ErrorBounds
 from .checks import Check
 from .ellipse import Ellipse
 from .footprint import Footprint
-from .motion import Motion, prefix
+from .motion import Motion, TurnMotion, prefix
+from .validate import require_type
 
 #: Cells are marked known only this far (m) inside a free disc or sector: far above the rounding of the
 #: float corner positions and distances (coordinates <= 1e4 m: ~1e-11 m), so the exact cell is inside.
@@ -57,8 +59,10 @@ MARGIN_M = 1e-6
 ANGLE_MARGIN_RAD = 1e-9
 #: Cells whose bearing span from the sensor exceeds this are not marked from a scan (they sit at the sensor).
 _MAX_SPAN_RAD = math.radians(30.0)
-#: A full circle's second pass looks at the cells within this of the seam behind the sensor
+#: A full circle's second pass looks at the cells within this of the directions its first does not cover
 _SEAM_SECTOR_RAD = _MAX_SPAN_RAD + 0.01
+#: which way each of a cell's corners (as _cells_in_box orders them) moves when the cell is grown
+_CORNER_SIGNS = np.array([[-1.0, -1.0], [1.0, -1.0], [-1.0, 1.0], [1.0, 1.0]])[:, None, :]
 #: The float filter of ellipse_clear bounds f on a cell about its float centre m by f(m) - |grad f(m)|_1 rho
 #: with rho = this x the cell side: > 1/sqrt 2 (the half-diagonal) plus the rounding of m.
 _HALF_DIAGONAL = 0.71
@@ -82,11 +86,14 @@ class SensorAssumption:
 
 
 class KnownFree:
-    """A square grid of ``cell`` metres over ``extent`` = (xmin, ymin, xmax, ymax), world frame."""
+    """A square grid of ``cell`` metres over ``extent`` = (xmin, ymin, xmax, ymax), world frame; scans and
+    motions are decided under the stated error ``bounds`` (rawsafe.core.bounds; none by default)."""
 
     def __init__(self, extent: tuple[float, float, float, float], cell: float = 0.1,
-                 assumption: SensorAssumption = SensorAssumption()) -> None:
+                 assumption: SensorAssumption = SensorAssumption(), bounds: ErrorBounds = EXACT) -> None:
         x0, y0, x1, y1 = (float(v) for v in extent)
+        require_type(bounds, ErrorBounds, "bounds")
+        self.bounds = bounds
         if not (x1 > x0 and y1 > y0 and cell > 0):
             raise InvalidArgument("extent", f"must be (xmin, ymin, xmax, ymax) with min < max, got {extent!r}")
         self.extent, self.origin, self.cell, self.assumption = (x0, y0, x1, y1), np.array([x0, y0]), float(cell), \
@@ -115,11 +122,13 @@ class KnownFree:
         self._mark(i, j, (dist >= MARGIN_M).all(axis=(0, 2)))
 
     def add_scan(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, ranges: np.ndarray,
-                 max_range: float, full_circle: bool = False) -> int:
+                 max_range: float, full_circle: bool = False, sensor_offset_m: float = 0.0) -> int:
         """Mark the cells a scan from ``sensor`` (m, world frame) looking along ``heading`` (rad) shows free:
         rays at ``ray_angles`` (rad about the heading, increasing), ``ranges`` (m) per ray, inf where nothing
         was hit within ``max_range``.  ``full_circle``: the rays go all the way round (a 360 deg lidar), so
         the scan is added a second time with the seam between the last and the first ray in front.
+        Under error bounds the ranges are shortened by the range bound and a cell must lie the scan margin
+        inside the free sectors (``sensor_offset_m``: the sensor's distance from the reference point, m).
 
         Raises InvalidArgument when the rays are farther apart at ``max_range`` than the sensor assumption's
         width (an obstacle could hide between them).  Returns the number of newly known cells.
@@ -142,7 +151,9 @@ class KnownFree:
         if widest > self.assumption.min_width:
             raise InvalidArgument("ray_angles", f"rays {widest * 100:.2f} cm apart at {max_range:g} m exceed the "
                                                 f"sensor assumption's width {self.assumption.min_width * 100:g} cm")
-        added = self._add_wedges(sensor, float(heading), angles, np.minimum(rho, max_range), float(max_range))
+        rho = np.maximum(np.minimum(rho, max_range) - self.bounds.range_m, 0.0)
+        grow = self.bounds.scan_margin(abs(float(sensor_offset_m)), float(max_range))
+        added = self._add_wedges(sensor, float(heading), angles, rho, float(max_range), grow=grow)
         if full_circle:
             # The first pass marks only cells whose bearings (wrapped to [-pi, pi)) lie within the rays'
             # span; elsewhere both passes take the same wedges' minima and decide alike.  A cell that can be
@@ -153,12 +164,12 @@ class KnownFree:
                        float(heading) + min(float(angles[-1]), math.pi))
             sector = (covered[1] - _SEAM_SECTOR_RAD, covered[0] + 2 * math.pi + _SEAM_SECTOR_RAD)
             added += self._add_wedges(sensor, float(heading) + math.pi, angles[behind] % (2 * math.pi) - math.pi,
-                                      np.minimum(rho[behind], max_range), float(max_range),
-                                      sector=sector if sector[1] - sector[0] < 2 * math.pi - 0.1 else None)
+                                      rho[behind], float(max_range),
+                                      sector=sector if sector[1] - sector[0] < 2 * math.pi - 0.1 else None, grow=grow)
         return added
 
     def _add_wedges(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, rho: np.ndarray,
-                    max_range: float, sector: tuple[float, float] | None = None) -> int:
+                    max_range: float, sector: tuple[float, float] | None = None, grow: float = 0.0) -> int:
         dphi = np.diff(ray_angles)
         if (dphi <= 0).any():
             raise InvalidArgument("ray_angles", "must increase")
@@ -167,7 +178,7 @@ class KnownFree:
         radius = np.maximum((d - depth / np.cos(dphi / 2)) * np.cos(dphi / 2) - MARGIN_M, 0.0)
         box = _sector_box(sensor, *(sector or (heading + ray_angles[0], heading + ray_angles[-1])), max_range)
         i, j, corners = self._cells_in_box(*box, unknown_only=True)     # known cells stay known
-        rel = corners - sensor
+        rel = corners - sensor + grow * _CORNER_SIGNS        # a cell grown by the scan margin must be inside
         # cells whose every corner lies clearly beyond the largest free radius cannot be marked: dropped before
         # the bearings (a squared-distance test 1e-9 wide of it, so no cell that could be marked is dropped)
         near = (rel[..., 0] ** 2 + rel[..., 1] ** 2).max(axis=0) <= float(radius.max()) ** 2 * (1 + 1e-9) + 1e-12
@@ -307,7 +318,8 @@ class KnownFree:
         margin is a lower bound (m) of the distance to the nearest unknown cell considered."""
         margin, h = math.inf, Fraction(self.cell)
         ox, oy = Fraction(float(self.origin[0])), Fraction(float(self.origin[1]))
-        radius = footprint.core_radius
+        travel = sum(m.length for m in motions if not isinstance(m, TurnMotion))
+        radius = footprint.core_radius + self.bounds.motion_margin(footprint.circumradius, travel)
         shape = self.known.shape
         for i, m in enumerate(motions):
             pieces = sweep.swept_points_float(footprint, m)

@@ -26,6 +26,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..core.bounds import BOUND_FIELDS
 from ..core.episode import FORMAT, SIGNATURE_CONTEXT, UNITS, VERSION, encode_record
 from ..core.footprint import Disc, Footprint, Pose
 from ..core.known_free import KnownFree
@@ -82,6 +83,7 @@ class EpisodeLog:
             rec["sensor"] = {"ray_angles": _plain(ray_angles), "max_range": float(max_range),
                              "full_circle": bool(full_circle), "offset": _plain(sensor_offset)}
             rec["known_free_grid"] = {"extent": _plain(known.extent), "cell": float(known.cell)}
+            rec["bounds"] = {k: float(getattr(known.bounds, k)) for k in BOUND_FIELDS}
         self._seal(rec)
 
     def step(self, pose: Pose, motions: Sequence[Motion], *, ranges: Sequence[float] | None = None,

@@ -1,0 +1,58 @@
+"""Claim: the margins of rawsafe.core.bounds cover every robot within the stated pose, range and tracking bounds.
+
+The rigid motion T(y) = R(d)(y - p) + p' (|p' - p| <= e_p, |d| <= e_th) takes the recorded pose to the true one.
+
+1. |R(d) v - v|^2 = (2 - 2 cos d) |v|^2 and 2 - 2 cos d <= d^2 (h(d) = d^2 - 2 + 2 cos d has h(0) = h'(0) = 0
+   and h'' = 2 - 2 cos d >= 0, and h is even), so |T(y) - y| <= e_p + e_th |y - p|.
+2. A scan's free sector S lies within |offset| + max_range of p; T^-1 moves a point x of S by at most
+   e_p + e_th (|x - p'|) <= e_p + e_th (|offset| + max_range + e_p) = scan_margin: if B(x, scan_margin) lies
+   in S then T^-1(x) does, so x lies in T(S), the truly free region.  Ranges shortened by the range bound
+   delta stay at most the true distance to the first obstacle.
+3. The swept body lies within circumradius + L of p (L the motion's translational length), so T moves it
+   at most e_p + e_th (circumradius + L) and tracking adds e_t: motion_margin.  The code's margins are
+   compared with these on sample bounds (they may only be larger).
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from rawsafe.core.bounds import ErrorBounds
+
+from ._core import Claim, require, require_identity, require_nonnegative
+
+
+def check(bounds: type = ErrorBounds) -> None:
+    d = sp.Symbol("d", real=True)
+    vx, vy = sp.symbols("v_x v_y", real=True)
+    R = sp.Matrix([[sp.cos(d), -sp.sin(d)], [sp.sin(d), sp.cos(d)]])
+    v = sp.Matrix([vx, vy])
+    w = R * v - v
+    require_identity(sp.simplify(w.dot(w)), (2 - 2 * sp.cos(d)) * (vx**2 + vy**2), "|R(d) v - v|^2")
+    h = d**2 - 2 + 2 * sp.cos(d)
+    require_identity(h.subs(d, 0), 0, "h(0) = 0")
+    require_identity(sp.diff(h, d).subs(d, 0), 0, "h'(0) = 0")
+    require_identity(sp.diff(h, d, 2) / 2, 2 * sp.sin(d / 2) ** 2, "h'' / 2 = 1 - cos d = 2 sin^2(d / 2)")
+    require_nonnegative(2 * sp.sin(d / 2) ** 2, "... >= 0")
+    require_identity(h.subs(d, -d), h, "h is even")
+    for e_p, e_th, e_t, offset, reach, circ, length in ((0.05, 0.0175, 0.02, 0.1, 5.0, 0.36, 1.0),
+                                                        (0.0, 0.1, 0.0, 0.0, 30.0, 1.0, 0.0),
+                                                        (0.3, 0.0, 0.5, 0.7, 2.0, 0.2, 4.0)):
+        b = bounds(pose_m=e_p, pose_rad=e_th, tracking_m=e_t)
+        q = sp.Rational
+        need_scan = q(e_p) + q(e_th) * (q(offset) + q(reach) + q(e_p))
+        need_motion = q(e_p) + q(e_th) * (q(circ) + q(length)) + q(e_t)
+        require(bool(q(b.scan_margin(offset, reach)) >= need_scan), f"scan_margin covers {b}")
+        require(bool(q(b.motion_margin(circ, length)) >= need_motion), f"motion_margin covers {b}")
+
+
+CLAIM = Claim(
+    name="error_bounds",
+    statement="Within the stated pose bounds a point moves at most e_p + e_th |y - p|, so the scan and motion "
+              "margins keep every certified cell and swept body truly free.",
+    symbols="|R(d) v - v| <= |d| |v|; scan_margin >= e_p + e_th (|o| + R + e_p); "
+            "motion_margin >= e_p + e_th (rho + L) + e_t",
+    check=check,
+    assumptions=("the true pose is within the bounds at each step", "the plant executes the motion from the true "
+                 "pose, within e_t"),
+)

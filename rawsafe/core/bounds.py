@@ -1,0 +1,92 @@
+"""Stated error bounds: what the sound argument allows between the robot rawsafe reasons about and the real one.
+
+The sound mode replays scans at recorded poses; a real robot knows its pose and ranges only to within some
+error, and follows a commanded path only to within some error.  With bounds stated, every certificate holds
+for every robot within them (proofs/error_bounds.py):
+
+* **pose** (``pose_m`` e_p, ``pose_rad`` e_th): the true pose at the start of each step is within e_p of the
+  recorded position and e_th of the recorded heading.  The rigid motion T taking the recorded pose to the true
+  one moves a point y by at most e_p + e_th |y - p| (|R(d) v - v| = 2 |sin(d / 2)| |v| <= |d| |v|), p the
+  recorded position.
+* **range** (``range_m`` delta): each range is within delta of the true distance along its ray (a "no
+  return" means nothing closer than max_range - delta).
+* **tracking** (``tracking_m`` e_t): the executed path stays within e_t of the commanded one, as the plant
+  executes it from the true pose.
+
+The argument's two changes (rawsafe.core.known_free):
+
+* a scan shows free only what its free sectors, computed from ranges shortened by delta, keep at least
+  ``scan_margin`` = e_p + e_th (|offset| + max_range + e_p) inside them: the true free region is T(S), and a
+  point x with B(x, scan_margin) inside S has T^-1(x) in S;
+* a motion is certified with the body grown by ``motion_margin`` = e_p + e_th (circumradius + L) + e_t, L the
+  motion's length: every point of the swept body lies within circumradius + L of the start position, so T
+  moves it at most e_p + e_th (circumradius + L), and tracking adds e_t.
+
+Re-localisation: a step may start away from where the last motion ended, by at most ``jump_m`` (2 e_p +
+e_th L + e_t: the estimate within e_p of the truth, the truth within e_p + e_th L + e_t of the dead-reckoned
+end) and ``jump_rad`` (2 e_th); a larger jump proves a bound false.  All zero is the exact robot: exact pose
+and ranges, a path followed exactly.  numpy-free; standard library only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .validate import as_scalar
+
+#: the largest bound accepted (m; rad): beyond it nothing could be certified anyway
+MAX_BOUND = 10.0
+#: the fields, in the order the log's header writes them
+BOUND_FIELDS = ("pose_m", "pose_rad", "range_m", "tracking_m")
+
+
+@dataclass(frozen=True)
+class ErrorBounds:
+    """Bounds on the pose (m, rad), range (m) and path-tracking (m) errors the sound argument allows."""
+
+    pose_m: float = 0.0
+    pose_rad: float = 0.0
+    range_m: float = 0.0
+    tracking_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in BOUND_FIELDS:
+            object.__setattr__(self, name, as_scalar(getattr(self, name), f"bounds.{name}", low=0.0,
+                                                     high=MAX_BOUND))
+
+    @property
+    def exact(self) -> bool:
+        """No error allowed: the robot is where the log says, its ranges exact, its path as commanded."""
+        return self == EXACT
+
+    def scan_margin(self, sensor_offset_m: float, max_range: float) -> float:
+        """How far (m) inside a scan's free sectors a cell must lie: e_p + e_th (|offset| + max_range + e_p)."""
+        return _up(self.pose_m + self.pose_rad * (sensor_offset_m + max_range + self.pose_m))
+
+    def motion_margin(self, circumradius: float, length: float) -> float:
+        """How far (m) the body is grown for a motion of ``length`` (m or rad for a turn on the spot, whose
+        swept body stays within the circumradius): e_p + e_th (circumradius + length) + e_t."""
+        return _up(self.pose_m + self.pose_rad * (circumradius + length) + self.tracking_m)
+
+    def jump_m(self, length: float) -> float:
+        """How far (m) a re-localised step may start from where a motion of ``length`` (m) ended."""
+        return _up(2 * self.pose_m + self.pose_rad * length + self.tracking_m)
+
+    @property
+    def jump_rad(self) -> float:
+        return 2 * self.pose_rad
+
+    def describe(self) -> str:
+        if self.exact:
+            return "exact pose and ranges, the path followed exactly"
+        return (f"pose error <= {self.pose_m!r} m and {self.pose_rad!r} rad, range error <= {self.range_m!r} m, "
+                f"path tracking error <= {self.tracking_m!r} m")
+
+
+#: the exact robot (no error allowed): the default everywhere
+EXACT = ErrorBounds()
+
+
+def _up(x: float) -> float:
+    """A margin computed in floats, raised far above its few roundings (relative 1e-15)."""
+    return x * (1 + 1e-12) if x > 0 else 0.0

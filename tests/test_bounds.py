@@ -1,0 +1,161 @@
+"""Stated error bounds: what the known-free map believes and what a motion is certified for, when the pose,
+the ranges and the path are known only to within bounds (rawsafe.core.bounds)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from rawsafe import Circle, Footprint, InvalidArgument, LineMotion, Pose, Shield, World, verify_episode
+from rawsafe.core import bounds as bounds_module
+from rawsafe.core.bounds import ErrorBounds
+from rawsafe.core.known_free import KnownFree
+from rawsafe.planning.sensing import Lidar, RangeSensor
+from rawsafe.world import obstacle_distance
+
+LIDAR = Lidar(angle_min=-math.pi, angle_increment=math.radians(0.5), count=720, range_max=5.0)
+TYPICAL = ErrorBounds(pose_m=0.05, pose_rad=math.radians(1.0), range_m=0.03, tracking_m=0.02)
+
+
+def _perturbed(rng, pose: Pose, b: ErrorBounds) -> Pose:
+    """A pose within the bounds of ``pose`` (on their edge half the time: the worst case is at the edge)."""
+    angle, scale = rng.uniform(0, 2 * math.pi), 1.0 if rng.random() < 0.5 else rng.random()
+    return Pose(pose.x + scale * b.pose_m * math.cos(angle), pose.y + scale * b.pose_m * math.sin(angle),
+                pose.theta + rng.choice([-1, 1]) * (1.0 if rng.random() < 0.5 else rng.random()) * b.pose_rad)
+
+
+def _wrongly_free(world, known) -> int:
+    """Known cells whose centre lies in an obstacle or within half a cell's diagonal of one (they meet it)."""
+    i, j = np.nonzero(known.known)
+    centres = known.origin + known.cell * (np.stack([i, j], 1) + 0.5)
+    return int((obstacle_distance(world, centres) < known.cell * math.sqrt(0.5)).sum())
+
+
+def _scan_fields(seed):
+    rng = np.random.default_rng(seed)
+    for _ in range(8):
+        world = World((-12, -12, 12, 12), tuple(Circle(rng.uniform(-7, 7, 2), float(rng.uniform(0.2, 0.8)))
+                                                 for _ in range(30)))
+        believed = Pose(*rng.uniform(-1, 1, 2), float(rng.uniform(-math.pi, math.pi)))
+        if obstacle_distance(world, believed.position[None])[0] < 1.0:
+            continue
+        yield rng, world, believed
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_scans_taken_within_the_bounds_mark_only_free_cells(seed):
+    """The scan is taken at a true pose within the bounds of the recorded one, its ranges off by up to the
+    range bound; the map built from the recorded pose under the bounds marks no cell that meets an obstacle,
+    while the exact map (no bounds) from the same evidence does -- the bounds are what makes it sound."""
+    exact_wrong = 0
+    for rng, world, believed in _scan_fields(seed):
+        true = _perturbed(rng, believed, TYPICAL)
+        ranges = RangeSensor(lidar=LIDAR).ranges(world, true)
+        ranges = ranges + rng.choice([-1, 1], len(ranges)) * TYPICAL.range_m * rng.random(len(ranges))
+        ranges = np.maximum(ranges, 0.0)
+        for b in (TYPICAL, ErrorBounds()):
+            known = KnownFree((-12, -12, 12, 12), 0.1, bounds=b)
+            origin, heading = LIDAR.sensor_pose(believed)
+            known.add_scan(origin, heading, LIDAR.ray_angles, ranges, LIDAR.trusted(0.05), True)
+            wrong = _wrongly_free(world, known)
+            if b is TYPICAL:
+                assert wrong == 0 and known.known.sum() > 500
+            else:
+                exact_wrong += wrong
+    assert exact_wrong > 0
+
+
+def test_the_lever_arm_of_the_heading_error_is_needed(monkeypatch):
+    """Mutation: with the heading error's lever arm left out of the scan margin, scans from poses 1 deg off
+    mark cells that meet obstacles."""
+    monkeypatch.setattr(ErrorBounds, "scan_margin", lambda self, offset, max_range: self.pose_m)
+    wrong = 0
+    for seed in range(3):
+        for rng, world, believed in _scan_fields(seed):
+            true = _perturbed(rng, believed, ErrorBounds(pose_m=0.0, pose_rad=TYPICAL.pose_rad))
+            known = KnownFree((-12, -12, 12, 12), 0.1, bounds=ErrorBounds(pose_rad=TYPICAL.pose_rad))
+            origin, heading = LIDAR.sensor_pose(believed)
+            known.add_scan(origin, heading, LIDAR.ray_angles, RangeSensor(lidar=LIDAR).ranges(world, true),
+                           LIDAR.trusted(0.05), True)
+            wrong += _wrongly_free(world, known)
+    assert wrong > 0
+
+
+def test_a_motion_is_certified_for_every_pose_within_the_bounds():
+    """Under bounds the body is grown by e_p + e_th (circumradius + L) + e_t: a line certified from the recorded
+    pose, driven from any pose within the bounds (and tracked within e_t), stays in the known cells; without the
+    growth a motion that grazes the unknown is certified although a robot within the bounds leaves them."""
+    known = KnownFree((-5, -5, 5, 5), 0.05, bounds=TYPICAL)
+    known.known[1:-1, 1:-1] = True
+    known.known[:, 105:] = False                          # unknown from y = 0.25 m up
+    body = Footprint.rectangle(0.4, 0.3, 0.2)              # half-width 0.15 m
+    m = LineMotion(Pose(-1.0, 0.0, 0.0), 2.0)
+    T, kept, check = known.clear_duration(body, [m], 2.0)
+    margin = TYPICAL.motion_margin(body.circumradius, T)
+    assert check.passed and 1.0 < T < 2.0 and 0.15 + margin <= 0.25
+    exact = KnownFree((-5, -5, 5, 5), 0.05)
+    exact.known[:] = known.known
+    assert exact.motion_clear(body, [m]).passed           # the exact robot may drive it all
+    rng = np.random.default_rng(2)
+    for _ in range(200):                                   # robots within the bounds, along the certified prefix
+        start = _perturbed(rng, kept[0].start, TYPICAL)
+        for s in np.linspace(0, T, 30):
+            p = Pose(start.x + s * math.cos(start.theta), start.y + s * math.sin(start.theta), start.theta)
+            corners = body.at(p)
+            corners[:, 1] += TYPICAL.tracking_m
+            assert corners[:, 1].max() <= 0.25
+
+
+def test_bounds_are_typed_and_described():
+    assert ErrorBounds().exact and ErrorBounds().describe().startswith("exact pose and ranges")
+    assert "pose error <= 0.05 m" in TYPICAL.describe()
+    for bad in ({"pose_m": -0.1}, {"range_m": math.nan}, {"pose_rad": 11.0}, {"tracking_m": "1"}):
+        with pytest.raises(InvalidArgument, match="bounds"):
+            ErrorBounds(**bad)
+    assert bounds_module.EXACT.jump_m(3.0) == 0.0
+
+
+def _bounded_shield(lines, **kw):
+    return Shield(Footprint.rectangle(0.4, 0.3, 0.2), LIDAR, Pose(0.0, 0.0, 0.0), no_return="free",
+                  log=lines.append, bounds=TYPICAL, **kw)
+
+
+def test_a_shield_under_bounds_accepts_re_localisation_and_its_log_verifies():
+    """Re-localised poses within the jump the bounds allow are taken (and recorded); the log verifies and
+    states the bounds; a log whose header drops the bounds, or a jump beyond them, is refused."""
+    lines = []
+    s = _bounded_shield(lines)
+    pose = Pose(0.0, 0.0, 0.0)
+    for k in range(12):
+        s.add_scan([math.inf] * 720, pose)
+        d = s.filter(0.5, 0.2, 0.2, pose)
+        assert d.certified and not s.lost
+        end = d.motions[-1].end
+        pose = Pose(end.x + 0.02 * (-1) ** k, end.y + 0.01, end.theta + 0.01 * (-1) ** k)   # re-localised
+    s.close()
+    assert s.relocalised >= 10
+    v = verify_episode(lines)
+    claims = dict(v.claims)
+    assert v.verdict == "certified", v.problems
+    assert "pose error <= 0.05 m" in claims["error bounds"] and claims["re-localisations"].startswith("1")
+    records = [json.loads(line) for line in lines]
+    from property_tests.episode_mutations import as_lines, reseal
+
+    del records[0]["bounds"]                               # the same log claimed for the exact robot
+    assert verify_episode(as_lines(reseal(records))).verdict == "violated"
+    far = [json.loads(line) for line in lines]
+    far[3]["pose"][0] += 0.2                               # a jump of 20 cm: beyond 2 e_p + e_th L + e_t
+    assert verify_episode(as_lines(reseal(far))).verdict == "violated"
+
+
+def test_a_jump_beyond_the_bounds_stops_the_shield():
+    lines = []
+    s = _bounded_shield(lines)
+    s.add_scan([math.inf] * 720, Pose(0.0, 0.0, 0.0))
+    d = s.filter(0.5, 0.0, 0.2, Pose(0.0, 0.0, 0.0))
+    assert d.certified
+    d = s.filter(0.5, 0.0, 0.2, Pose(0.1 + 0.2, 0.0, 0.0))
+    assert d.action == "stop" and "more than the stated bounds allow" in d.reason and s.lost
+    s.close()
+    assert verify_episode(lines).verdict == "certified"
