@@ -175,7 +175,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     try:
         sc = with_params(sc, footprint=args.footprint, robot_radius=args.robot_radius,
                          turning_radius=args.turning_radius, kinematics=args.kinematics, lidar=_lidar_param(args),
-                         min_width=args.min_width)
+                         min_width=args.min_width, bounds=_bounds_param(args, sc.params.get("bounds")))
     except InvalidArgument as exc:
         raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     weights = None
@@ -197,6 +197,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
         from .signing import Signer
 
         signer = Signer.from_file(args.sign)
+    error = None
+    if args.simulate_error:
+        from .planning.simulated_error import SimulatedError
+
+        error = SimulatedError.parse(args.simulate_error)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "steps.jsonl"
@@ -208,10 +213,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         try:
             result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=lambda _: bar.update(), log=write,
-                                 policy=weights, signer=signer)
+                                 policy=weights, signer=signer, error=error)
         except InvalidArgument as exc:   # the world or the start breaks what the mode assumes
             raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy),
+               "bounds": cfg.bounds.describe(), **({"simulated_error": error.describe()} if error else {}),
                "robot": {"footprint_m": cfg.footprint.vertices.tolist(), "kinematics": str(cfg.kinematics),
                          **({"turning_radius_m": cfg.turning_radius} if cfg.kinematics == "car" else {})},
                **({"weights": str(args.weights)} if args.weights else {}), **result.summary()}
@@ -220,11 +226,27 @@ def _cmd_run(args: argparse.Namespace) -> int:
                        title=f"{cfg.mode.upper()} {sc.name}: {result.status}, {result.path_length:.1f} m")
     print(f"rawsafe run: {path} ({cfg.mode} mode, {cfg.policy} policy)")
     print(f"  robot    {_describe_robot(cfg)}")
+    if cfg.mode == "sound":
+        print(f"  bounds   {cfg.bounds.describe()}")
+    if error is not None:
+        print(f"  errors   simulated: {error.describe()}")
     print(f"  status   {result.status} ({result.reason}) after {len(result.steps)} steps, "
           f"{result.path_length:.2f} m driven")
     print(f"  timing   {summary['step_ms_mean']:.0f} +- {summary['step_ms_sd']:.0f} ms per step")
     print(f"  wrote    {log_path}, {out / 'summary.json'}, {png}")
     return EXIT_OK if result.status == "reached" else EXIT_VIOLATION
+
+
+def _bounds_param(args: argparse.Namespace, given: dict | None) -> dict | None:
+    """The scenario's ``bounds`` parameter with --pose-error, --range-error and --tracking-error over it."""
+    out = dict(given or {})
+    if args.pose_error is not None:
+        out["pose_m"], out["pose_deg"] = args.pose_error
+    if args.range_error is not None:
+        out["range_m"] = args.range_error
+    if args.tracking_error is not None:
+        out["tracking_m"] = args.tracking_error
+    return out or None
 
 
 def _lidar_param(args: argparse.Namespace) -> dict | None:
@@ -439,6 +461,16 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--trusted-range", type=float, default=None,
                    help="how far the known-free map believes a scan (m; default: the largest range at which the "
                         "rays meet the sensor assumption)")
+    p.add_argument("--pose-error", type=float, nargs=2, metavar=("E_P_M", "E_THETA_DEG"), default=None,
+                   help="stated bound of the localisation error (m, deg): certificates hold for every pose within it, "
+                        "and a step may re-localise within it")
+    p.add_argument("--range-error", type=float, default=None, metavar="M",
+                   help="stated bound of each range's error (m)")
+    p.add_argument("--tracking-error", type=float, default=None, metavar="M",
+                   help="stated bound of the path-tracking error (m): the executed path within it of the commanded")
+    p.add_argument("--simulate-error", default=None, metavar="SPEC",
+                   help="the simulated robot errs: 'pose=E_P,E_THETA_DEG range=M tracking=M seed=K [worst]' (its "
+                        "scans and collisions at its true pose; the planner and the log see the believed one)")
     p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), default=None)
     p.add_argument("--unknown", choices=["occupied", "free"], default="occupied",
                    help="ROS map cells of unknown occupancy (default: occupied)")
@@ -461,9 +493,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("fuzz", help="hypothesis campaign of a named property; saves replayable counterexamples")
-    p.add_argument("--property", choices=["filter", "degenerate", "step", "episode", "faults"], default="episode",
+    p.add_argument("--property", choices=["filter", "degenerate", "step", "episode", "faults", "errors"],
+                   default="episode",
                    help="degenerate: scenes with an obvious ellipse the structured solver must answer; faults: random "
-                        "fault schedules of the sensor, filter and policy (default: episode)")
+                        "fault schedules of the sensor, filter and policy; errors: pose, range and tracking errors "
+                        "within the stated typical bounds (5 cm / 1 deg, 3 cm, 2 cm), must never collide (default: "
+                        "episode)")
     p.add_argument("--mode", choices=MODE_CHOICES, default=Mode.SOUND.value,
                    help="planner mode (paper or raw = the paper-faithful RAW; default sound)")
     p.add_argument("--examples", type=int, default=100, help="examples in total (default 100)")

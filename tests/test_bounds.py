@@ -159,3 +159,44 @@ def test_a_jump_beyond_the_bounds_stops_the_shield():
     assert d.action == "stop" and "more than the stated bounds allow" in d.reason and s.lost
     s.close()
     assert verify_episode(lines).verdict == "certified"
+
+
+def test_episodes_with_errors_inside_the_stated_bounds_are_certified_and_without_bounds_are_not():
+    """The default world with the simulated robot erring (worst case) within the typical bounds: it reaches the
+    goal, its log (re-localisations included) certifies; the same errors with no bounds stated make a log the
+    verifier refuses (its steps jump)."""
+    from dataclasses import replace
+
+    from rawsafe.io import load_scenario
+    from rawsafe.io.scenario import default_scenario_path
+    from rawsafe.planning import PlannerConfig, run_episode
+    from rawsafe.planning.simulated_error import SimulatedError
+
+    sc = load_scenario(default_scenario_path())
+    error = SimulatedError(0.05, math.radians(1.0), 0.03, 0.02, seed=3, worst=True)
+    for bounds, verdict in ((TYPICAL, "certified"), (ErrorBounds(), "violated")):
+        lines = []
+        res = run_episode(sc.world, sc.start, sc.goal, replace(PlannerConfig.from_scenario(sc), bounds=bounds),
+                          log=lines.append, error=error)
+        assert res.status != "collided" and verify_episode(lines).verdict == verdict
+        if bounds is TYPICAL:
+            assert res.status == "reached"
+            true_end, logged = res.trajectory[-1], json.loads(lines[-1])["pose"]
+            assert 0 < math.hypot(true_end.x - logged[0], true_end.y - logged[1]) <= 0.05 + 0.0175 + 0.02 + 1e-9
+
+
+def test_the_command_line_states_bounds_and_simulates_errors(tmp_path, capsys):
+    from rawsafe.cli import main
+
+    out = tmp_path / "o"
+    assert main(["run", "--quiet", "--out", str(out), "--pose-error", "0.05", "1", "--range-error", "0.03",
+                 "--simulate-error", "pose=0.05,1 range=0.03 seed=2"]) == 0
+    printed = capsys.readouterr().out
+    assert "bounds   pose error <= 0.05 m" in printed and "errors   simulated: random errors up to 0.05 m" in printed
+    assert main(["verify", str(out / "steps.jsonl"), "--require", "sound"]) == 0
+    assert "error bounds: pose error <= 0.05 m" in capsys.readouterr().out
+    assert main(["run", "--quiet", "--out", str(out)]) == 0
+    assert "bounds   exact pose and ranges, the path followed exactly, instant stop" in capsys.readouterr().out
+    for bad in (["--pose-error", "-1", "0"], ["--range-error", "nan"], ["--simulate-error", "pose=1"],
+                ["--simulate-error", "speed=2"]):
+        assert main(["run", "--quiet", "--out", str(tmp_path / "x"), *bad]) == 2, bad

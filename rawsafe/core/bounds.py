@@ -25,11 +25,13 @@ The argument's two changes (rawsafe.core.known_free):
 Re-localisation: a step may start away from where the last motion ended, by at most ``jump_m`` (2 e_p +
 e_th L + e_t: the estimate within e_p of the truth, the truth within e_p + e_th L + e_t of the dead-reckoned
 end) and ``jump_rad`` (2 e_th); a larger jump proves a bound false.  All zero is the exact robot: exact pose
-and ranges, a path followed exactly.  numpy-free; standard library only.
+and ranges, a path followed exactly.  Braking and latency are not modelled yet: the robot is taken to stop
+the instant a motion ends.  numpy-free; standard library only.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .validate import as_scalar
@@ -77,10 +79,11 @@ class ErrorBounds:
         return 2 * self.pose_rad
 
     def describe(self) -> str:
+        """The bounds in words, exactly (braking is not modelled yet: every argument takes an instant stop)."""
         if self.exact:
-            return "exact pose and ranges, the path followed exactly"
-        return (f"pose error <= {self.pose_m!r} m and {self.pose_rad!r} rad, range error <= {self.range_m!r} m, "
-                f"path tracking error <= {self.tracking_m!r} m")
+            return "exact pose and ranges, the path followed exactly, instant stop"
+        return (f"pose error <= {self.pose_m!r} m and {self.pose_rad!r} rad ({math.degrees(self.pose_rad):.4g} deg), "
+                f"range error <= {self.range_m!r} m, path tracking error <= {self.tracking_m!r} m, instant stop")
 
 
 #: the exact robot (no error allowed): the default everywhere

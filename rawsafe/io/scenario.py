@@ -42,8 +42,8 @@ from ..world import World, validate_start_goal, world_from_dict, world_to_dict
 
 _PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
            "sensor_resolution_deg", "mode", "backend", "initial_free_radius", "start_free_margin", "footprint",
-           "robot_radius", "turning_radius", "kinematics", "lidar", "min_width", "policy", "candidates", "min_step",
-           "paper_min_step"}
+           "robot_radius", "turning_radius", "kinematics", "lidar", "min_width", "bounds", "policy", "candidates",
+           "min_step", "paper_min_step"}
 _INTEGER_PARAMS = {"max_steps", "candidates"}
 #: the planner's kinematics (rawsafe.planning.config.Kinematics)
 KINEMATICS = ("car", "diff-drive")
@@ -136,7 +136,8 @@ def scenario_footprint(params: dict) -> Footprint:
 
 def _check_params(params: dict) -> None:
     """Types of the parameter overrides (ranges are checked where the planner configuration is built)."""
-    for key in sorted(_PARAMS & set(params) - {"mode", "backend", "policy", "footprint", "kinematics", "lidar"}):
+    for key in sorted(_PARAMS & set(params) - {"mode", "backend", "policy", "footprint", "kinematics", "lidar",
+                                                "bounds"}):
         value = params[key]
         if key in _INTEGER_PARAMS:
             if isinstance(value, bool) or not isinstance(value, int):
@@ -152,6 +153,10 @@ def _check_params(params: dict) -> None:
                 or set(lidar) - keys:
             raise InvalidArgument("params.lidar", f"must be an object with angle_min, angle_increment, count, "
                                                   f"range_max (and range_min, offset, trusted_range), got {lidar!r}")
+    if "bounds" in params:
+        from ..planning.config import bounds_from_params
+
+        bounds_from_params(params["bounds"])
     if params.get("kinematics", "car") not in KINEMATICS:
         raise InvalidArgument("params.kinematics", f"must be 'car' or 'diff-drive', got {params['kinematics']!r}")
     if "mode" in params:

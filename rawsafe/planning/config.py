@@ -7,8 +7,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 
+from ..core.bounds import EXACT, ErrorBounds
 from ..core.footprint import Footprint, Pose
 from ..core.known_free import SensorAssumption
+from ..core.validate import require_type
 from ..errors import InvalidArgument
 from ..filter.api import DEFAULT_BACKEND, Backend
 from ..filter.grid import FieldOfView
@@ -98,6 +100,9 @@ class PlannerConfig:
     #: wall-clock seconds a cycle's filter may take; a later answer is not used (paper mode: stop; sound mode:
     #: no ellipse to rank by).  None: no deadline, so that an episode does not depend on the machine's load
     solver_deadline: float | None = None
+    #: sound mode: the pose, range and path-tracking errors the certificates allow (rawsafe.core.bounds);
+    #: the default is the exact robot
+    bounds: ErrorBounds = EXACT
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", Mode.parse(self.mode))
@@ -137,6 +142,7 @@ class PlannerConfig:
                 raise InvalidArgument(name, f"must be callable or None, got {getattr(self, name)!r}")
         if self.lidar is not None and not isinstance(self.lidar, Lidar):
             raise InvalidArgument("lidar", f"must be a rawsafe.planning.Lidar or None, got {self.lidar!r}")
+        require_type(self.bounds, ErrorBounds, "bounds")
         d = self.solver_deadline
         if d is not None and (isinstance(d, bool) or not isinstance(d, (int, float)) or not d > 0):
             raise InvalidArgument("solver_deadline", f"must be None or a number of seconds > 0, got {d!r}")
@@ -151,7 +157,8 @@ class PlannerConfig:
         """Radius (m) of the disc about the start assumed free."""
         if self.initial_free_radius is not None:
             return float(self.initial_free_radius)
-        return self.footprint.circumradius + self.start_free_margin
+        grown = self.bounds.motion_margin(self.footprint.circumradius, 0.0)
+        return self.footprint.circumradius + grown + self.start_free_margin
 
     def assumptions(self, start: Pose) -> dict:
         """What the mode's safety claim rests on, stated for the summary and the step log (units in the keys).
@@ -168,6 +175,7 @@ class PlannerConfig:
                     "holds_if": "everything inside each ellipse was sensed"}
         a = self.sensor_assumption
         return {"claim": "every executed motion's swept body lies in cells shown free",
+                "error_bounds": self.bounds.describe(),
                 "start_region": {"centre_m": [start.x, start.y], "radius_m": self.start_region_radius,
                                  "stated_by": "initial_free_radius" if self.initial_free_radius is not None
                                  else "footprint circumradius + start_free_margin"},
@@ -193,6 +201,8 @@ class PlannerConfig:
             p["lidar"] = Lidar(**{**d, **({"offset": tuple(d["offset"])} if "offset" in d else {})})
             if not {"fov_radius", "dr", "fov_half_angle_deg", "dtheta_deg"} & set(p):   # waypoints where it sees
                 fov = p["lidar"].waypoint_fov(p.get("sensor_assumption", SensorAssumption()).min_width)
+        if "bounds" in p:
+            p["bounds"] = bounds_from_params(p.pop("bounds"))
         for key in ("fov_radius", "dr", "fov_half_angle_deg", "dtheta_deg", "footprint", "robot_radius"):
             p.pop(key, None)
         res = math.radians(p.pop("sensor_resolution_deg", 0.5))
@@ -202,3 +212,16 @@ class PlannerConfig:
         p.pop("policy", None)
         return cls(mode=chosen, policy=chosen_policy, fov=fov, sensor_resolution=res,
                    footprint=scenario_footprint(scenario.params), **p)
+
+
+def bounds_from_params(d: object) -> ErrorBounds:
+    """A scenario's ``params.bounds`` {pose_m, pose_deg, range_m, tracking_m} (each optional, default 0) as
+    ErrorBounds."""
+    if not isinstance(d, dict) or set(d) - {"pose_m", "pose_deg", "range_m", "tracking_m"}:
+        raise InvalidArgument("params.bounds", f"must be an object with pose_m, pose_deg, range_m, tracking_m, "
+                                               f"got {d!r}")
+    deg = d.get("pose_deg", 0.0)
+    if isinstance(deg, bool) or not isinstance(deg, (int, float)):
+        raise InvalidArgument("params.bounds.pose_deg", f"must be a number of degrees, got {deg!r}")
+    return ErrorBounds(pose_m=d.get("pose_m", 0.0), pose_rad=math.radians(deg), range_m=d.get("range_m", 0.0),
+                       tracking_m=d.get("tracking_m", 0.0))

@@ -48,7 +48,8 @@ from .navigation import MemoryPolicy, NavigationMap
 from .policy import LinearPolicy, features, shipped_policy
 from .records import EpisodeResult, EpisodeStatus, StepRecord, Stopwatch
 from .reeds_shepp import shortest_path
-from .sensing import NoReturn, RangeSensor, Sensor, check_scan
+from .sensing import NoReturn, RangeScan, RangeSensor, Sensor, check_scan
+from .simulated_error import ErrorModel, SimulatedError
 
 #: Delta-T ends this far (m of path) short of a waypoint that is not the goal (paper Lemma 3).
 SHORT_OF_WAYPOINT_M = 0.05
@@ -218,7 +219,7 @@ class Planner:
         if self.known is not None:
             origin, heading = self.sensor.lidar.sensor_pose(pose)
             self.known.add_scan(origin, heading, self.sensor.ray_angles, ranges, self.config.trusted_range,
-                                self.sensor.lidar.full_circle)
+                                self.sensor.lidar.full_circle, float(np.hypot(*self.sensor.lidar.offset[:2])))
         scan = Scan(ranges, self.sensor.points(pose, hits))
         if self.nav is not None:
             self.nav.add_hits(pose.to_world(scan.points))
@@ -295,6 +296,8 @@ class Planner:
         primitive; backing out along the last driven motion.  Returns (waypoint, dt, motions, ellipse
         verdict or None, known-free check or None)."""
         cfg = self.config
+        if self.plan and not _chained(pose, self.plan):     # re-localised since: the plan starts elsewhere
+            self.plan = []
         if self.plan:
             found = self._certified(self.plan, filtered, watch)
             self.plan = _rest_of_plan(self.plan, found[2]) if found is not None else []
@@ -424,13 +427,21 @@ class Planner:
 
 def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig | None = None,
                 policy: LinearPolicy | None = None, on_step: Callable[[StepRecord], None] | None = None,
-                log: Callable[[bytes], None] | None = None, signer: Signer | None = None) -> EpisodeResult:
+                log: Callable[[bytes], None] | None = None, signer: Signer | None = None,
+                error: SimulatedError | None = None) -> EpisodeResult:
     """Run one RAW (or AWGS) episode from ``start`` to ``goal`` (world frame, metres).  ``on_step`` receives
     each cycle's record, ``log`` each line (bytes, without its newline) of the episode log
-    (rawsafe.core.episode) as it is sealed; a ``signer`` (rawsafe.signing) signs the log."""
+    (rawsafe.core.episode) as it is sealed; a ``signer`` (rawsafe.signing) signs the log.  ``error``
+    (rawsafe.planning.simulated_error): the simulated robot errs by that much -- the scans, the motions and the
+    ground truth use its true pose, the planner and the log its believed one (the trajectory is the true one)."""
     planner = Planner(world, start, goal, config, policy)
     cfg = planner.config
     pose, traj, steps, length = start, [start], [], 0.0
+    true, logged_end = start, start             # the true pose; where the last recorded motion ended
+    errors = ErrorModel(error, world) if error is not None else None
+    if errors is not None:
+        read = planner.read
+        planner.read = lambda believed, k: _with_range_error(read(true, k), errors)
     previous: Ellipse | None = None
     assumptions = cfg.assumptions(start)
     chain = EpisodeLog(log, signer=signer) if log is not None else None
@@ -444,12 +455,12 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
     def end(status: EpisodeStatus, reason: str, hit: Pose | None = None) -> EpisodeResult:
         result = EpisodeResult(status, reason, tuple(steps), tuple(traj), length, hit, assumptions, planner.known)
         if chain:
-            chain.final(pose, str(status), reason, {"path_length_m": length, "collision_pose": None if hit is None
-                                                    else list(hit.as_tuple())})
+            chain.final(logged_end, str(status), reason, {"path_length_m": length, "collision_pose": None if hit is
+                                                          None else list(hit.as_tuple())})
         return result
 
     for k in range(cfg.max_steps):
-        if math.hypot(*(planner.goal - pose.position)) <= cfg.goal_tolerance:
+        if math.hypot(*(planner.goal - logged_end.position)) <= cfg.goal_tolerance:
             return end(EpisodeStatus.REACHED, "within goal tolerance")
         cyc = planner.cycle(k, pose, previous)
         if k == 0:
@@ -462,21 +473,31 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
             chain.step(Pose(*rec.pose), cyc.motions, ranges=cyc.ranges if cfg.mode == Mode.SOUND else None,
                        certificates=rec.certificates if cfg.mode == Mode.PAPER else (),
                        info={k: getattr(rec, k) for k in _LOGGED_INFO})
+        logged_end = pose                       # the step's (re-localised) pose, until a motion moves it
         if cyc.stop:
             return end(EpisodeStatus.STOPPED_SAFE, cyc.stop)
-        hit = motion_collides(world, cfg.footprint, list(cyc.motions))
-        length += sum(m.distance for m in cyc.motions)
+        driven = list(cyc.motions) if errors is None else errors.executed(list(cyc.motions), pose, true)
+        hit = motion_collides(world, cfg.footprint, driven)
+        length += sum(m.distance for m in driven)
         last = cyc.motions[-1].end
-        pose = Pose(last.x, last.y, math.remainder(last.theta, 2 * math.pi))
+        pose = logged_end = Pose(last.x, last.y, math.remainder(last.theta, 2 * math.pi))
+        if errors is not None:
+            end_true = driven[-1].end
+            true = Pose(end_true.x, end_true.y, math.remainder(end_true.theta, 2 * math.pi))
+            pose = errors.believed(true)
         if hit is not None:
             traj.append(hit)
             return end(EpisodeStatus.COLLIDED, "ground truth: the body touched an obstacle", hit)
-        traj.append(pose)
+        traj.append(true if errors is not None else pose)
         previous = cyc.ellipse
         w = cfg.oscillation_window
         if len(traj) > w and max(math.hypot(p.x - pose.x, p.y - pose.y) for p in traj[-w:]) < cfg.oscillation_radius:
             return end(EpisodeStatus.OSCILLATION, f"stayed within {cfg.oscillation_radius} m for {w} steps")
     return end(EpisodeStatus.STEP_LIMIT, f"{cfg.max_steps} steps")
+
+
+def _with_range_error(scan: RangeScan, errors: ErrorModel) -> RangeScan:
+    return replace(scan, ranges=errors.ranges(scan.ranges))
 
 
 def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerConfig,
@@ -516,7 +537,7 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
     around_goal = sensing + KNOWN_FREE_PAD_M        # the goal's surroundings, however few the steps
     known = KnownFree((min(start.x - reach, goal[0] - around_goal), min(start.y - reach, goal[1] - around_goal),
                        max(start.x + reach, goal[0] + around_goal), max(start.y + reach, goal[1] + around_goal)),
-                      cfg.known_free_cell, assumption)
+                      cfg.known_free_cell, assumption, cfg.bounds)
     known.add_disc(start.position, radius)
     return known
 

@@ -106,6 +106,11 @@ def _strategy(c: Campaign):
     if c.level == "step":
         return scenarios(mode=mode, max_steps=2, random_footprint=True, random_sensor=True,
                          start_clearance=1.5 if mode == Mode.SOUND else 0.8).map(lambda s: s.to_dict())
+    if c.level == "errors":
+        from hypothesis import strategies as st
+
+        return st.fixed_dictionaries({"scenario": scenarios(mode=Mode.SOUND, max_steps=c.max_steps).map(
+            lambda s: s.to_dict()), "seed": st.integers(0, 2**31 - 1), "worst": st.booleans()})
     if c.level == "faults":
         from hypothesis import strategies as st
 
@@ -127,6 +132,11 @@ def _evaluate(c: Campaign, doc: dict) -> tuple[list[str], str | None]:
         return check(scene_from_dict(doc)[0]), None
     from ..io.scenario import scenario_from_dict
 
+    if c.level == "errors":
+        from .properties import errors_property
+
+        violations, summary = errors_property(scenario_from_dict(doc["scenario"]), doc["seed"], doc["worst"])
+        return violations, summary["status"]
     if c.level == "faults":
         from .faults import faults_property
 

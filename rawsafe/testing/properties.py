@@ -43,7 +43,9 @@ from ..planning.records import EpisodeStatus
 from ..world import motion_collides
 
 #: the properties rawsafe fuzz runs (``faults``: rawsafe.testing.faults)
-PROPERTIES = ("filter", "degenerate", "step", "episode", "faults")
+PROPERTIES = ("filter", "degenerate", "step", "episode", "faults", "errors")
+#: the bounds the errors property states: 5 cm and 1 deg of pose, 3 cm of range, 2 cm of path tracking
+TYPICAL_BOUNDS = {"pose_m": 0.05, "pose_deg": 1.0, "range_m": 0.03, "tracking_m": 0.02}
 #: The end states a safe episode may have (collided is a violation).
 EPISODE_STATUSES = tuple(s for s in EpisodeStatus if s != EpisodeStatus.COLLIDED)
 MOTION_SAMPLE_M = 0.01
@@ -205,3 +207,34 @@ def episode_property(sc: Scenario, mode: str | None = None) -> tuple[list[str], 
             elif not s.safe and _outcomes(v.checks) != _outcomes(c.get("checks", [])):
                 out.append(f"step {s.step}: the recorded {c.get('kind')} verdict is not reproduced")
     return out, {"status": str(res.status), "steps": len(res.steps), "length_m": res.path_length, "reason": res.reason}
+
+
+def errors_property(sc: Scenario, seed: int, worst: bool, scale: float = 1.0) -> tuple[list[str], dict]:
+    """The errors property: the sound planner states TYPICAL_BOUNDS and the simulated robot errs by ``scale``
+    times them (random, or worst-case-seeking), its scans and collisions judged at its true pose.  Within the
+    bounds (scale <= 1) a collision or a log that does not verify is a violation; beyond them the outcome is
+    only reported (the summary's status) -- how often that collides is what the bounds are for."""
+    import math
+
+    from ..core.episode import verify_episode
+    from ..planning.config import bounds_from_params
+    from ..planning.simulated_error import SimulatedError
+
+    bounds = bounds_from_params(TYPICAL_BOUNDS)
+    cfg = PlannerConfig.from_scenario(sc, "sound")
+    cfg = type(cfg)(**{**{f: getattr(cfg, f) for f in cfg.__dataclass_fields__}, "bounds": bounds})
+    error = SimulatedError(scale * bounds.pose_m, scale * bounds.pose_rad, scale * bounds.range_m,
+                           scale * bounds.tracking_m, seed=seed, worst=worst)
+    lines: list[bytes] = []
+    res = run_episode(sc.world, sc.start, sc.goal, cfg, log=lines.append, error=error)
+    verdict = verify_episode(lines).verdict
+    out = []
+    if scale <= 1.0:
+        if res.status == EpisodeStatus.COLLIDED:
+            out.append(f"ground-truth collision at {res.collision_pose.as_tuple()} after {len(res.steps)} steps "
+                       f"with {error.describe()} inside the stated bounds")
+        if verdict != "certified":
+            out.append(f"the log with errors inside its stated bounds is {verdict}")
+    return out, {"status": str(res.status), "steps": len(res.steps), "length_m": res.path_length,
+                 "reason": res.reason, "verdict": verdict, "scale": scale, "worst": worst,
+                 "pose_error_deg": math.degrees(error.pose_rad)}
