@@ -10,6 +10,12 @@ answer is what IR-SIM executes, and IR-SIM's own collision check judges it.  Uns
 drives into the obstacles.  Prints per world the outcome with and without the shield, and whether the
 shield's episode log verifies (``rawsafe verify --require sound``); exit 1 on any shielded collision or a log
 that does not verify.
+
+With errors (``--pose-noise E_P E_DEG``: the pose the shield is given is IR-SIM's true one plus a uniform
+error within that, as a localiser's; ``--range-std S``: IR-SIM's own lidar noise) the shield is told the
+bounds (``--bounds E_P E_DEG RANGE_M``; by default the pose noise and 6 S) and certifies for every robot within
+them: it takes each re-localised pose, and IR-SIM's collision check judges the true one.  Noise beyond the
+bounds shows as re-localisation jumps larger than they allow: the shield stops for good, saying so.
 """
 
 from __future__ import annotations
@@ -23,11 +29,13 @@ from pathlib import Path
 import numpy as np
 
 from rawsafe import Footprint, Lidar, Pose, Shield
+from rawsafe.core.bounds import EXACT, ErrorBounds
 from rawsafe.core.episode import verify_episode
 
 LENGTH, WIDTH = 0.4, 0.3          # the robot's rectangle (m), its reference point at the centre
 STEPS = 300
 BEHAVIOUR = ["dash"]              # IR-SIM's controller: "dash" (straight at the goal) or "rvo" (velocity obstacles)
+RANGE_STD = [0.0]                 # IR-SIM's lidar noise (m)
 
 
 def world_yaml(rng: np.random.Generator) -> str:
@@ -64,13 +72,16 @@ robot:
         range_max: 4
         angle_range: {2 * math.pi!r}
         number: 721
-        noise: False
+        noise: {RANGE_STD[0] > 0}
+        std: {RANGE_STD[0]}
 obstacle:
 """ + "\n".join(obstacles) + "\n"
 
 
-def episode(path: Path, shielded: bool, log: list[bytes] | None) -> dict:
-    """One IR-SIM episode of the dash controller, shielded or not."""
+def episode(path: Path, shielded: bool, log: list[bytes] | None, pose_noise: tuple[float, float] = (0.0, 0.0),
+            bounds: ErrorBounds = EXACT, seed: int = 0) -> dict:
+    """One IR-SIM episode of the controller, shielded or not; the shield sees poses off by up to ``pose_noise``
+    (m, rad) and is told ``bounds``."""
     import irsim
 
     env = irsim.make(str(path), display=False, log_level="ERROR")
@@ -80,11 +91,17 @@ def episode(path: Path, shielded: bool, log: list[bytes] | None) -> dict:
                   count=len(scan["ranges"]), range_min=float(scan["range_min"]), range_max=float(scan["range_max"]))
     x, y, th = (float(v) for v in robot.state.ravel()[:3])
     shield = Shield(Footprint.rectangle(LENGTH, WIDTH, LENGTH / 2), lidar, Pose(x, y, th), plant="line-then-turn",
-                    no_return="free", start_region_radius=0.4, goal=[10.0, 10.0], limits=(-1.0, 1.0, -1.5, 1.5),
-                    log=log.append if log is not None else None, policy="IR-SIM dash") if shielded else None
-    out = {"collided": False, "reached": False, "stops": 0, "slowed": 0}
-    for _ in range(STEPS):
-        pose = Pose(*(float(v) for v in robot.state.ravel()[:3]))
+                    no_return="free", start_region_radius=0.4 if bounds.exact else None, goal=[10.0, 10.0],
+                    limits=(-1.0, 1.0, -1.5, 1.5), log=log.append if log is not None else None,
+                    policy="IR-SIM dash", bounds=bounds) \
+        if shielded else None
+    out = {"collided": False, "reached": False, "stops": 0, "slowed": 0, "lost": ""}
+    rng, stuck = np.random.default_rng(seed), 0
+    for k in range(STEPS):
+        true = Pose(*(float(v) for v in robot.state.ravel()[:3]))
+        angle, r = rng.uniform(0, 2 * math.pi), pose_noise[0] * math.sqrt(rng.random())
+        pose = true if k == 0 else Pose(true.x + r * math.cos(angle), true.y + r * math.sin(angle),
+                                        true.theta + rng.uniform(-1, 1) * pose_noise[1])
         proposal = robot.obj_behavior.gen_vel(robot.ego_object, robot.external_objects).ravel()
         v, w = float(proposal[0]), float(proposal[1])
         if shield is not None:
@@ -92,8 +109,10 @@ def episode(path: Path, shielded: bool, log: list[bytes] | None) -> dict:
             d = shield.filter(v, w, env.step_time, pose)
             v, w = d.v, d.w
             out["stops"] += d.action == "stop"
+            stuck = stuck + 1 if d.action == "stop" else 0
             out["slowed"] += d.action in ("slow", "turn")
             if d.action == "stop" and shield.lost:
+                out["lost"] = shield.lost
                 break
         env.step(np.array([[v], [w]]))
         if robot.collision:
@@ -102,7 +121,7 @@ def episode(path: Path, shielded: bool, log: list[bytes] | None) -> dict:
         if robot.arrive:
             out["reached"] = True
             break
-        if shield is not None and out["stops"] > 30:        # stuck: the dash controller keeps pushing
+        if stuck > 30:                      # stuck: 3 s of stops (the dash controller keeps pushing)
             break
     if shield is not None:
         shield.close("reached" if out["reached"] else "stopped-safe", "IR-SIM episode ended")
@@ -122,9 +141,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--controller", choices=["dash", "rvo"], default="dash", help="IR-SIM's behaviour")
     ap.add_argument("--out", default=None, help="folder for the shielded logs (default: a temporary one)")
+    ap.add_argument("--pose-noise", type=float, nargs=2, default=(0.0, 0.0), metavar=("E_P", "E_DEG"),
+                    help="the shield's pose off IR-SIM's by a uniform error within E_P m and E_DEG deg")
+    ap.add_argument("--range-std", type=float, default=0.0, help="IR-SIM's lidar noise, its std (m)")
+    ap.add_argument("--bounds", type=float, nargs=3, default=None, metavar=("E_P", "E_DEG", "RANGE_M"),
+                    help="the bounds the shield is told (default: the pose noise and 6 range-std)")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     BEHAVIOUR[0] = args.controller
+    RANGE_STD[0] = args.range_std
+    noise = (args.pose_noise[0], math.radians(args.pose_noise[1]))
+    b = args.bounds or (args.pose_noise[0], args.pose_noise[1], 6 * args.range_std)
+    bounds = ErrorBounds(pose_m=b[0], pose_rad=math.radians(b[1]), range_m=b[2])
     out = Path(args.out or tempfile.mkdtemp(prefix="rawsafe-irsim-"))
     out.mkdir(parents=True, exist_ok=True)
     totals = {"unshielded collisions": 0, "shielded collisions": 0, "shielded reached": 0, "logs certified": 0}
@@ -133,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
         world.write_text(world_yaml(rng))
         plain = episode(world, False, None)
         lines: list[bytes] = []
-        shielded = episode(world, True, lines)
+        shielded = episode(world, True, lines, noise, bounds, seed=args.seed * 1000 + k)
         (out / f"world_{k}.jsonl").write_bytes(b"".join(line + b"\n" for line in lines))
         verdict = verify_episode(lines).verdict
         totals["unshielded collisions"] += plain["collided"]
@@ -141,8 +169,10 @@ def main(argv: list[str] | None = None) -> int:
         totals["shielded reached"] += shielded["reached"]
         totals["logs certified"] += verdict == "certified"
         tqdm.write(f"world {k:2d}: unshielded {_outcome(plain)}; shielded {_outcome(shielded)} ({shielded['slowed']} "
-                   f"slowed, {shielded['stops']} stops), log {verdict}")
-    print(f"{args.worlds} IR-SIM worlds: " + ", ".join(f"{k} {v}" for k, v in totals.items()) + f"; logs in {out}")
+                   f"slowed, {shielded['stops']} stops), log {verdict}"
+                   + (f"; {shielded['lost'][:90]}" if shielded["lost"] else ""))
+    print(f"{args.worlds} IR-SIM worlds ({args.controller}; {bounds.describe()}): "
+          + ", ".join(f"{k} {v}" for k, v in totals.items()) + f"; logs in {out}")
     return 0 if totals["shielded collisions"] == 0 and totals["logs certified"] == args.worlds else 1
 
 

@@ -259,23 +259,35 @@ class Shield:
         the check of the unscaled command; 0 when even s = SCALE_RESOLUTION is refused (then no s is tried:
         for the arc plant a longer command's motion contains the shorter one's)."""
         motions = self.motions(v, w, dt)
-        full = self.known.motion_clear(self.footprint, motions)
+        full = self._clear(motions)
         if full.passed:
             return 1.0, (motions, full), full
         motions = self.motions(v * SCALE_RESOLUTION, w * SCALE_RESOLUTION, dt)
-        check = self.known.motion_clear(self.footprint, motions)
+        check = self._clear(motions)
         if not check.passed:        # the shortest is refused: for the arc plant every longer one contains it
             return 0.0, None, full
         lo, hi, best = SCALE_RESOLUTION, 1.0, (motions, check)
         while hi - lo > SCALE_RESOLUTION:
             mid = 0.5 * (lo + hi)
             motions = self.motions(v * mid, w * mid, dt)
-            check = self.known.motion_clear(self.footprint, motions)
+            check = self._clear(motions)
             if check.passed:
                 lo, best = mid, (motions, check)
             else:
                 hi = mid
         return lo, best, full
+
+    def _clear(self, motions: list[Motion]) -> Check:
+        """The known-free check of ``motions``; under error bounds also room at their end for the next call's
+        re-localised pose (a check that fails there is returned failed: that command is not taken)."""
+        check = self.known.motion_clear(self.footprint, motions)
+        if not check.passed or self.bounds.exact:
+            return check
+        travel = sum(m.length for m in motions if not isinstance(m, TurnMotion))
+        room = self.bounds.jump_m(travel) + self.bounds.jump_rad * self.footprint.circumradius
+        rest = self.known.motion_clear(self.footprint, [LineMotion(motions[-1].end, 0.0)], extra=room)
+        return check if rest.passed else Check(check.name, False, -0.0, check.unit, True,
+                                               f"no room to re-localise at its end ({rest.detail})")
 
     def _stop(self, reason: str) -> Decision:
         check = self.known.motion_clear(self.footprint, [LineMotion(self.pose, 0.0)])
@@ -321,6 +333,7 @@ def _default_start_radius(footprint: Footprint, lidar: Lidar, trusted_range: flo
     body = footprint.circumradius + bounds.motion_margin(footprint.circumradius, 0.0) + 2 * cell
     if bounds.exact:
         return body
-    offset = float(np.hypot(*lidar.offset[:2]))
-    side = cell + 2 * bounds.scan_margin(offset, trusted_range)
-    return max(body, side / (math.sqrt(2) * math.sin(math.radians(15))) + offset + cell)
+    offset, near = float(np.hypot(*lidar.offset[:2])), trusted_range
+    for _ in range(8):                  # the margin grows with the distance: its fixed point, from above
+        near = min(near, (cell + 2 * bounds.scan_margin(offset, near)) / (math.sqrt(2) * math.sin(math.radians(15))))
+    return max(body, near + offset + cell)

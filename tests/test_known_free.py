@@ -173,7 +173,7 @@ def test_a_full_circle_marks_the_same_cells_as_two_whole_passes(monkeypatch):
             if whole:
                 real = known._add_wedges
                 monkeypatch.setattr(known, "_add_wedges",
-                                    lambda *a, sector=None, grow=0.0, real=real: real(*a, grow=grow))
+                                    lambda *a, sector=None, offset=0.0, real=real: real(*a, offset=offset))
             known.add_scan(pose.position, pose.theta, lidar.ray_angles, ranges, 5.0, full_circle=True)
             maps.append(known.known.copy())
         front = KnownFree((-12, -12, 12, 12), 0.1)

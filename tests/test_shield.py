@@ -96,7 +96,8 @@ def test_limits_and_bad_input():
 
 def test_the_shield_in_irsim_around_its_own_controllers():
     """examples/shield_in_irsim.py: IR-SIM (an independent simulator) and its dash controller, which drives
-    into obstacles unshielded; shielded, no collision, and every log verifies."""
+    into obstacles unshielded; shielded, no collision, and every log verifies -- with pose and range errors
+    too."""
     pytest.importorskip("irsim")
     import sys
     from pathlib import Path
@@ -106,3 +107,6 @@ def test_the_shield_in_irsim_around_its_own_controllers():
 
     assert shield_in_irsim.main(["--worlds", "3", "--controller", "dash"]) == 0
     assert shield_in_irsim.main(["--worlds", "2", "--controller", "rvo", "--seed", "1"]) == 0
+    # a localiser's pose error and IR-SIM's own lidar noise, within the bounds the shield is told
+    assert shield_in_irsim.main(["--worlds", "2", "--controller", "dash", "--pose-noise", "0.03", "0.6",
+                                 "--range-std", "0.005"]) == 0

@@ -16,8 +16,9 @@ for every robot within them (proofs/error_bounds.py):
 The argument's two changes (rawsafe.core.known_free):
 
 * a scan shows free only what its free sectors, computed from ranges shortened by delta, keep at least
-  ``scan_margin`` = e_p + e_th (|offset| + max_range + e_p) inside them: the true free region is T(S), and a
-  point x with B(x, scan_margin) inside S has T^-1(x) in S;
+  ``scan_margin`` = e_p + e_th (|offset| + d + e_p) inside them, d the distance from the sensor of the cell's
+  farthest corner: the true free region is T(S), and a point x with B(x, scan_margin) inside S has T^-1(x)
+  in S (T^-1 moves x at most e_p + e_th |x - p'|, |x - p'| <= |offset| + d + e_p);
 * a motion is certified with the body grown by ``motion_margin`` = e_p + e_th (circumradius + L) + e_t, L the
   motion's length: every point of the swept body lies within circumradius + L of the start position, so T
   moves it at most e_p + e_th (circumradius + L), and tracking adds e_t.
@@ -61,9 +62,10 @@ class ErrorBounds:
         """No error allowed: the robot is where the log says, its ranges exact, its path as commanded."""
         return self == EXACT
 
-    def scan_margin(self, sensor_offset_m: float, max_range: float) -> float:
-        """How far (m) inside a scan's free sectors a cell must lie: e_p + e_th (|offset| + max_range + e_p)."""
-        return _up(self.pose_m + self.pose_rad * (sensor_offset_m + max_range + self.pose_m))
+    def scan_margin(self, sensor_offset_m, distance):
+        """How far (m) inside a scan's free sectors a point at up to ``distance`` (m; a number or an array) from
+        the sensor must lie: e_p + e_th (|offset| + distance + e_p)."""
+        return _up(self.pose_m + self.pose_rad * (sensor_offset_m + distance + self.pose_m))
 
     def motion_margin(self, circumradius: float, length: float) -> float:
         """How far (m) the body is grown for a motion of ``length`` (m or rad for a turn on the spot, whose
@@ -90,6 +92,6 @@ class ErrorBounds:
 EXACT = ErrorBounds()
 
 
-def _up(x: float) -> float:
-    """A margin computed in floats, raised far above its few roundings (relative 1e-15)."""
-    return x * (1 + 1e-12) if x > 0 else 0.0
+def _up(x):
+    """A margin computed in floats (a number or an array), raised far above its few roundings (relative 1e-15)."""
+    return x * (1 + 1e-12)

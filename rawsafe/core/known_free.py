@@ -152,8 +152,8 @@ class KnownFree:
             raise InvalidArgument("ray_angles", f"rays {widest * 100:.2f} cm apart at {max_range:g} m exceed the "
                                                 f"sensor assumption's width {self.assumption.min_width * 100:g} cm")
         rho = np.maximum(np.minimum(rho, max_range) - self.bounds.range_m, 0.0)
-        grow = self.bounds.scan_margin(abs(float(sensor_offset_m)), float(max_range))
-        added = self._add_wedges(sensor, float(heading), angles, rho, float(max_range), grow=grow)
+        offset = abs(float(sensor_offset_m))
+        added = self._add_wedges(sensor, float(heading), angles, rho, float(max_range), offset=offset)
         if full_circle:
             # The first pass marks only cells whose bearings (wrapped to [-pi, pi)) lie within the rays'
             # span; elsewhere both passes take the same wedges' minima and decide alike.  A cell that can be
@@ -165,11 +165,12 @@ class KnownFree:
             sector = (covered[1] - _SEAM_SECTOR_RAD, covered[0] + 2 * math.pi + _SEAM_SECTOR_RAD)
             added += self._add_wedges(sensor, float(heading) + math.pi, angles[behind] % (2 * math.pi) - math.pi,
                                       rho[behind], float(max_range),
-                                      sector=sector if sector[1] - sector[0] < 2 * math.pi - 0.1 else None, grow=grow)
+                                      sector=sector if sector[1] - sector[0] < 2 * math.pi - 0.1 else None,
+                                      offset=offset)
         return added
 
     def _add_wedges(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, rho: np.ndarray,
-                    max_range: float, sector: tuple[float, float] | None = None, grow: float = 0.0) -> int:
+                    max_range: float, sector: tuple[float, float] | None = None, offset: float = 0.0) -> int:
         dphi = np.diff(ray_angles)
         if (dphi <= 0).any():
             raise InvalidArgument("ray_angles", "must increase")
@@ -178,7 +179,11 @@ class KnownFree:
         radius = np.maximum((d - depth / np.cos(dphi / 2)) * np.cos(dphi / 2) - MARGIN_M, 0.0)
         box = _sector_box(sensor, *(sector or (heading + ray_angles[0], heading + ray_angles[-1])), max_range)
         i, j, corners = self._cells_in_box(*box, unknown_only=True)     # known cells stay known
-        rel = corners - sensor + grow * _CORNER_SIGNS        # a cell grown by the scan margin must be inside
+        rel = corners - sensor
+        if not self.bounds.exact:           # the cell grown by its scan margin (its farthest point's lever arm)
+            reach = np.sqrt((rel[..., 0] ** 2 + rel[..., 1] ** 2).max(axis=0)) * (1 + 1e-12)
+            margin = np.broadcast_to(np.asarray(self.bounds.scan_margin(offset, reach), float), reach.shape)
+            rel = rel + margin[None, :, None] * _CORNER_SIGNS
         # cells whose every corner lies clearly beyond the largest free radius cannot be marked: dropped before
         # the bearings (a squared-distance test 1e-9 wide of it, so no cell that could be marked is dropped)
         near = (rel[..., 0] ** 2 + rel[..., 1] ** 2).max(axis=0) <= float(radius.max()) ** 2 * (1 + 1e-9) + 1e-12
@@ -308,18 +313,19 @@ class KnownFree:
 
 
     # ------------------------------------------------------------------ motions inside known-free cells
-    def motion_clear(self, footprint: Footprint, motions: Sequence[Motion]) -> Check:
+    def motion_clear(self, footprint: Footprint, motions: Sequence[Motion], extra: float = 0.0) -> Check:
         """Check ``motion_in_known_free``: the region the body sweeps along ``motions`` meets no unknown cell,
         so it lies in known-free cells (they tile the plane), decided exactly: the sweep polygons of
         :mod:`rawsafe.core.sweep` (grown by a :class:`~rawsafe.core.footprint.Disc`'s radius), against each
         unknown cell in their box, by float filters with an error bound (clearly apart, clearly meeting) and
         by exact rational tests where they cannot decide.  The cells considered are those meeting the
         polygons' boxes widened by the radius and SEPARATION_M; a box reaching the grid's edge fails.  The
-        margin is a lower bound (m) of the distance to the nearest unknown cell considered."""
+        margin is a lower bound (m) of the distance to the nearest unknown cell considered.  ``extra`` (m) grows
+        the body further (a planner leaving room to re-localise: more margin, never less)."""
         margin, h = math.inf, Fraction(self.cell)
         ox, oy = Fraction(float(self.origin[0])), Fraction(float(self.origin[1]))
         travel = sum(m.length for m in motions if not isinstance(m, TurnMotion))
-        radius = footprint.core_radius + self.bounds.motion_margin(footprint.circumradius, travel)
+        radius = footprint.core_radius + self.bounds.motion_margin(footprint.circumradius, travel) + max(extra, 0.0)
         shape = self.known.shape
         for i, m in enumerate(motions):
             pieces = sweep.swept_points_float(footprint, m)

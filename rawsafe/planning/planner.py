@@ -418,11 +418,32 @@ class Planner:
         cfg = self.config
         if cfg.mode == Mode.SOUND:
             dt, kept, check = self.known.clear_duration(cfg.footprint, motions, budget)
+            if not cfg.bounds.exact and dt > 0:
+                dt, kept = self._room_to_relocalise(motions, dt, kept)
             return dt, [m for m in kept if m.length > 0] if dt > 0 else [], None, check
         if cfg.mode == Mode.AWGS:
             return budget, prefix(motions, budget), None, None
         dt, verdict = safe_duration(filtered.ellipse, cfg.footprint, motions, t_max=budget)
         return dt, list(verdict.inputs["motions"]) if verdict.safe else [], verdict, None
+
+
+    def _room_to_relocalise(self, motions: list[Motion], dt: float, kept: list[Motion]):
+        """Under error bounds the next step may start a re-localisation away from this one's end: the longest
+        prefix (to 1 cm) whose end leaves the body room for that jump in known-free cells, so that the next
+        cycle can certify anything at all (the certificate itself is the clear_duration check already made)."""
+        b, fp = self.config.bounds, self.config.footprint
+        room = b.jump_m(dt) + b.jump_rad * fp.circumradius
+
+        def fits(t: float) -> bool:
+            return self.known.motion_clear(fp, [LineMotion(prefix(motions, t)[-1].end, 0.0)], extra=room).passed
+
+        if fits(dt):
+            return dt, kept
+        lo, hi = 0.0, dt
+        while hi - lo > 0.01:
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+        return (lo, prefix(motions, lo)) if lo > 0 else (0.0, [])
 
 
 def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig | None = None,
