@@ -246,6 +246,8 @@ def _bounds_param(args: argparse.Namespace, given: dict | None) -> dict | None:
         out["range_m"] = args.range_error
     if args.tracking_error is not None:
         out["tracking_m"] = args.tracking_error
+    if args.max_decel is not None:
+        out["decel"] = args.max_decel
     return out or None
 
 
@@ -466,6 +468,9 @@ def main(argv: list[str] | None = None) -> int:
                         "and a step may re-localise within it")
     p.add_argument("--range-error", type=float, default=None, metavar="M",
                    help="stated bound of each range's error (m)")
+    p.add_argument("--max-decel", type=float, default=None, metavar="M_S2",
+                   help="the deceleration the robot can always brake with (m/s^2): every certified motion leaves "
+                        "its stopping motion in known-free space (default: an instant stop)")
     p.add_argument("--tracking-error", type=float, default=None, metavar="M",
                    help="stated bound of the path-tracking error (m): the executed path within it of the commanded")
     p.add_argument("--simulate-error", default=None, metavar="SPEC",

@@ -123,6 +123,10 @@ class Shield:
         if kinematics not in ("diff-drive", "car"):
             raise InvalidArgument("kinematics", f"must be 'diff-drive' or 'car', got {kinematics!r}")
         self.footprint, self.lidar, self.plant, self.kinematics = footprint, lidar, plant, kinematics
+        require_type(bounds, ErrorBounds, "bounds")
+        if bounds.decel > 0 and plant != "arc":
+            raise InvalidArgument("bounds.decel", "braking is certified for the \"arc\" plant (it brakes along the "
+                                                  f"motion it executes); the {plant!r} plant's stop is not modelled")
         self.turning_radius = as_scalar(turning_radius, "turning_radius", low=MIN_TURNING_RADIUS_M, high=1e3)
         self.no_return = NoReturn(no_return)
         self.limits = None
@@ -194,7 +198,7 @@ class Shield:
             v = min(max(v, self.limits[0]), self.limits[1])
             w = min(max(w, self.limits[2]), self.limits[3])
         decision = self._decide(v, w, dt)
-        self._record(list(decision.motions), decision.reason)
+        self._record(list(decision.motions), decision.reason, decision.v, decision.w)
         if decision.motions:
             end = decision.motions[-1].end
             self.pose = Pose(end.x, end.y, math.remainder(end.theta, 2 * math.pi))
@@ -259,28 +263,31 @@ class Shield:
         the check of the unscaled command; 0 when even s = SCALE_RESOLUTION is refused (then no s is tried:
         for the arc plant a longer command's motion contains the shorter one's)."""
         motions = self.motions(v, w, dt)
-        full = self._clear(motions)
+        full = self._clear(motions, v, w)
         if full.passed:
             return 1.0, (motions, full), full
         motions = self.motions(v * SCALE_RESOLUTION, w * SCALE_RESOLUTION, dt)
-        check = self._clear(motions)
+        check = self._clear(motions, v * SCALE_RESOLUTION, w * SCALE_RESOLUTION)
         if not check.passed:        # the shortest is refused: for the arc plant every longer one contains it
             return 0.0, None, full
         lo, hi, best = SCALE_RESOLUTION, 1.0, (motions, check)
         while hi - lo > SCALE_RESOLUTION:
             mid = 0.5 * (lo + hi)
             motions = self.motions(v * mid, w * mid, dt)
-            check = self._clear(motions)
+            check = self._clear(motions, v * mid, w * mid)
             if check.passed:
                 lo, best = mid, (motions, check)
             else:
                 hi = mid
         return lo, best, full
 
-    def _clear(self, motions: list[Motion]) -> Check:
-        """The known-free check of ``motions``; under error bounds also room at their end for the next call's
-        re-localised pose (a check that fails there is returned failed: that command is not taken)."""
-        check = self.known.motion_clear(self.footprint, motions)
+    def _clear(self, motions: list[Motion], v: float, w: float) -> Check:
+        """The known-free check of ``motions`` (with their stopping motion from the command's speed, when the
+        bounds state braking: what the log records and the verifier checks); under error bounds also room at
+        their end for the next call's re-localised pose (a check that fails there is returned failed: that
+        command is not taken)."""
+        stop = self.bounds.stopping_motion(motions[-1], _speed(motions, v, w))
+        check = self.known.motion_clear(self.footprint, motions + ([stop] if stop is not None else []))
         if not check.passed or self.bounds.exact:
             return check
         travel = sum(m.length for m in motions if not isinstance(m, TurnMotion))
@@ -295,11 +302,13 @@ class Shield:
             self._record([], reason)
         return Decision(0.0, 0.0, 0.0, "stop", 0.0, (), check, reason)
 
-    def _record(self, motions: list[Motion], note: str) -> None:
+    def _record(self, motions: list[Motion], note: str, v: float = 0.0, w: float = 0.0) -> None:
         self._travel = sum(m.length for m in motions if not isinstance(m, TurnMotion))
         if self._chain:
             ranges = self._scan if self._scan is not None else np.zeros(len(self.lidar.ray_angles))
-            self._chain.step(self.pose, motions, ranges=ranges.tolist(), info={"note": note} if note else {})
+            speed = _speed(motions, v, w) if motions and self.bounds.decel > 0 else None
+            self._chain.step(self.pose, motions, ranges=ranges.tolist(), info={"note": note} if note else {},
+                             speed=speed)
         self._scan = None
         self.steps += 1
 
@@ -323,6 +332,11 @@ class Shield:
                          f"motion ended ({self.pose.as_tuple()}): more than the stated bounds allow "
                          f"({self.bounds.describe()}); stopped for good")
         return not self.lost
+
+
+def _speed(motions: list[Motion], v: float, w: float) -> float:
+    """The rate at the end of ``motions``: |w| (rad/s) after a turn on the spot, else |v| (m/s)."""
+    return abs(w) if motions and isinstance(motions[-1], TurnMotion) else abs(v)
 
 
 def _default_start_radius(footprint: Footprint, lidar: Lidar, trusted_range: float, cell: float,

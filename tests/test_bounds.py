@@ -200,3 +200,52 @@ def test_the_command_line_states_bounds_and_simulates_errors(tmp_path, capsys):
     for bad in (["--pose-error", "-1", "0"], ["--range-error", "nan"], ["--simulate-error", "pose=1"],
                 ["--simulate-error", "speed=2"]):
         assert main(["run", "--quiet", "--out", str(tmp_path / "x"), *bad]) == 2, bad
+
+
+def test_a_braking_shield_leaves_its_stopping_distance_in_known_free_space():
+    """With braking stated (1 m/s^2), a shield driving at 1 m/s toward the end of what it has seen stops
+    accepting the full command 0.5 m (v^2 / 2a) earlier than an instant-stop shield; each step records its
+    speed, and the log verifies.  The same log claimed with weaker braking (a longer stopping motion), or
+    with a speed stripped, does not."""
+    from property_tests.episode_mutations import as_lines, reseal
+
+    lidar = Lidar(angle_min=-math.pi / 2, angle_increment=math.radians(0.5), count=361, range_max=4.0)
+    ends = {}
+    for decel in (0.0, 1.0):
+        lines = []
+        s = Shield(Footprint.rectangle(0.4, 0.3, 0.2), lidar, Pose(0.0, 0.0, 0.0), no_return="free",
+                   log=lines.append, bounds=ErrorBounds(decel=decel))
+        s.add_scan([math.inf] * 361, Pose(0.0, 0.0, 0.0))          # free up to 4 m ahead, nothing more seen
+        pose, passed = Pose(0.0, 0.0, 0.0), 0.0
+        for _ in range(80):
+            d = s.filter(1.0, 0.0, 0.05, pose)
+            if d.action != "pass":
+                break
+            pose, passed = d.motions[-1].end, d.motions[-1].end.x
+        s.close()
+        ends[decel] = passed
+        assert verify_episode(lines).verdict == "certified"
+        if decel:
+            records = [json.loads(line) for line in lines]
+            speeds = [r["speed"] for r in records if r["record"] == "step" and r["executed"]]
+            assert len(speeds) > 10 and speeds.count(1.0) == len(speeds) - 1 and 0 < speeds[-1] < 1   # then slowed
+            weaker = [dict(r) for r in records]
+            weaker[0]["bounds"] = {**weaker[0]["bounds"], "decel": 0.5}
+            assert verify_episode(as_lines(reseal(weaker))).verdict == "violated"
+            stripped = [{k: v for k, v in r.items() if k != "speed"} for r in records]
+            assert verify_episode(as_lines(reseal(stripped))).verdict == "violated"
+    assert ends[0.0] - ends[1.0] == pytest.approx(0.5, abs=0.06), ends
+    with pytest.raises(InvalidArgument, match="arc"):
+        Shield(Footprint.rectangle(0.4, 0.3, 0.2), lidar, Pose(0.0, 0.0, 0.0), plant="line-then-turn",
+               bounds=ErrorBounds(decel=1.0))
+
+
+def test_the_planner_with_braking_certifies_its_stopping_motions(tmp_path):
+    from rawsafe.cli import main
+
+    out = tmp_path / "b"
+    assert main(["run", "--quiet", "--out", str(out), "--max-decel", "0.5"]) == 0
+    records = [json.loads(line) for line in (out / "steps.jsonl").read_text().splitlines()]
+    assert records[0]["bounds"]["decel"] == 0.5
+    assert all(r["speed"] == 1.0 for r in records if r["record"] == "step" and r["executed"])
+    assert main(["verify", str(out / "steps.jsonl"), "--require", "sound"]) == 0

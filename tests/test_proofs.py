@@ -65,14 +65,29 @@ def _unclamped(c, a, b):
 
 
 class _no_lever_arm:
-    def __init__(self, pose_m, pose_rad, tracking_m):
+    def __init__(self, pose_m=0.0, pose_rad=0.0, tracking_m=0.0, decel=0.0):
         self.pose_m, self.tracking_m = pose_m, tracking_m
+        self.real = __import__("rawsafe.core.bounds", fromlist=["ErrorBounds"]).ErrorBounds(decel=decel)
+
+    def stopping_motion(self, last, speed):
+        return self.real.stopping_motion(last, speed)
 
     def scan_margin(self, offset, reach):
         return self.pose_m
 
     def motion_margin(self, circumradius, length):
         return self.pose_m + self.tracking_m
+
+
+class _half_stop(_no_lever_arm):
+    def __init__(self, pose_m=0.0, pose_rad=0.0, tracking_m=0.0, decel=0.0):
+        from rawsafe.core.bounds import ErrorBounds
+
+        self.real = ErrorBounds(pose_m=pose_m, pose_rad=pose_rad, tracking_m=tracking_m, decel=decel)
+        self.scan_margin, self.motion_margin = self.real.scan_margin, self.real.motion_margin
+
+    def stopping_motion(self, last, speed):
+        return self.real.stopping_motion(last, speed / 2 ** 0.5)
 
 
 MUTATIONS = {
@@ -92,6 +107,7 @@ MUTATIONS = {
         tangent=lambda c, p, q, cos: ((p[0] + q[0]) / 2, (p[1] + q[1]) / 2)),
     "disc_sweep: the projection not clamped to the segment": lambda: disc_sweep.check(distance=_unclamped),
     "error_bounds: the heading error's lever arm left out": lambda: error_bounds.check(bounds=_no_lever_arm),
+    "error_bounds: half the stopping distance": lambda: error_bounds.check(bounds=_half_stop),
     "known_free: half the corner reach": lambda: known_free.check(
         penetration=lambda chord: chord / (4 * math.tan(math.radians(20) / 2))),
 }

@@ -26,8 +26,9 @@ The argument's two changes (rawsafe.core.known_free):
 Re-localisation: a step may start away from where the last motion ended, by at most ``jump_m`` (2 e_p +
 e_th L + e_t: the estimate within e_p of the truth, the truth within e_p + e_th L + e_t of the dead-reckoned
 end) and ``jump_rad`` (2 e_th); a larger jump proves a bound false.  All zero is the exact robot: exact pose
-and ranges, a path followed exactly.  Braking and latency are not modelled yet: the robot is taken to stop
-the instant a motion ends.  numpy-free; standard library only.
+and ranges, a path followed exactly, an instant stop.  Braking (``decel``): every certified motion leaves
+its stopping motion, recorded speed^2 / 2 decel along the same line, arc or turn, in known-free space.
+Latency is not modelled yet.  numpy-free; standard library only.
 """
 
 from __future__ import annotations
@@ -35,27 +36,47 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .motion import ArcMotion, LineMotion, Motion, TurnMotion
 from .validate import as_scalar
 
 #: the largest bound accepted (m; rad): beyond it nothing could be certified anyway
 MAX_BOUND = 10.0
 #: the fields, in the order the log's header writes them
-BOUND_FIELDS = ("pose_m", "pose_rad", "range_m", "tracking_m")
+BOUND_FIELDS = ("pose_m", "pose_rad", "range_m", "tracking_m", "decel")
+#: the largest braking deceleration accepted (m/s^2)
+MAX_DECEL = 1e3
 
 
 @dataclass(frozen=True)
 class ErrorBounds:
-    """Bounds on the pose (m, rad), range (m) and path-tracking (m) errors the sound argument allows."""
+    """Bounds on the pose (m, rad), range (m) and path-tracking (m) errors the sound argument allows, and the
+    deceleration ``decel`` (m/s^2; rad/s^2 for a turn on the spot) the robot can always brake with: 0 means
+    it stops the instant a motion ends; > 0, every certified motion must leave its stopping motion
+    (``stopping_motion``) inside known-free space too, so the robot stays safe if every later cycle fails."""
 
     pose_m: float = 0.0
     pose_rad: float = 0.0
     range_m: float = 0.0
     tracking_m: float = 0.0
+    decel: float = 0.0
 
     def __post_init__(self) -> None:
         for name in BOUND_FIELDS:
             object.__setattr__(self, name, as_scalar(getattr(self, name), f"bounds.{name}", low=0.0,
-                                                     high=MAX_BOUND))
+                                                     high=MAX_DECEL if name == "decel" else MAX_BOUND))
+
+    def stopping_motion(self, last: Motion, speed: float) -> Motion | None:
+        """Where the robot goes braking from ``speed`` (m/s; rad/s for a turn) at the end of ``last``: the same
+        line, arc or turn continued by speed^2 / (2 decel) (constant deceleration a from v covers
+        v t - a t^2 / 2, largest at t = v / a: v^2 / 2a); None when braking is not modelled (decel 0)."""
+        if not self.decel > 0:
+            return None
+        d = _up(speed * speed / (2 * self.decel))
+        if isinstance(last, LineMotion):
+            return LineMotion(last.end, d, last.gear)
+        if isinstance(last, TurnMotion):
+            return TurnMotion(last.end, d, last.turn)
+        return ArcMotion(last.end, d, last.gear, last.steer, last.turning_radius)
 
     @property
     def exact(self) -> bool:
@@ -81,11 +102,12 @@ class ErrorBounds:
         return 2 * self.pose_rad
 
     def describe(self) -> str:
-        """The bounds in words, exactly (braking is not modelled yet: every argument takes an instant stop)."""
-        if self.exact:
-            return "exact pose and ranges, the path followed exactly, instant stop"
+        """The bounds in words, exactly."""
+        stop = f"braking at >= {self.decel!r} m/s^2" if self.decel > 0 else "instant stop"
+        if self == ErrorBounds(decel=self.decel):
+            return f"exact pose and ranges, the path followed exactly, {stop}"
         return (f"pose error <= {self.pose_m!r} m and {self.pose_rad!r} rad ({math.degrees(self.pose_rad):.4g} deg), "
-                f"range error <= {self.range_m!r} m, path tracking error <= {self.tracking_m!r} m, instant stop")
+                f"range error <= {self.range_m!r} m, path tracking error <= {self.tracking_m!r} m, {stop}")
 
 
 #: the exact robot (no error allowed): the default everywhere

@@ -347,7 +347,7 @@ def _step(r: dict, field: str, mode: str, header: dict) -> dict:
         raise InvalidArgument(f"{field}.record", f"must be \"step\" (between the header and the final record), "
                                                  f"got {show(r['record'])}")
     keys = _LINK | {"pose", "executed", "motions", "certificates", "info"} | ({"ranges"} if mode == "sound" else set())
-    d = json_object(r, field, keys)
+    d = json_object(r, field, keys, {"speed"} if mode == "sound" else set())
     executed = typed(d["executed"], f"{field}.executed", bool)
     raw = d["motions"]
     if not isinstance(raw, list) or bool(raw) != executed:
@@ -360,6 +360,10 @@ def _step(r: dict, field: str, mode: str, header: dict) -> dict:
         raise InvalidArgument(f"{field}.info", f"must be a JSON object, got {show(d['info'])}")
     out = {"pose": pose_field(d["pose"], f"{field}.pose"), "executed": executed, "certificates": certs,
            "motions": [motion_field(m, f"{field}.motions[{i}]") for i, m in enumerate(raw)], "field": field}
+    if "speed" in d:
+        out["speed"] = number(d["speed"], f"{field}.speed")
+        if not 0 <= out["speed"] <= 1e3:
+            raise InvalidArgument(f"{field}.speed", f"must be a speed in [0, 1000] (m/s or rad/s), got {d['speed']!r}")
     if mode == "sound":
         n = len(header["sensor"]["ray_angles"])
         ranges = d["ranges"]
@@ -501,12 +505,17 @@ def _argument(mode: str, header: dict, steps: list[dict], fp: Footprint) -> tupl
 
 
 def _scan_assumption(bounds: ErrorBounds) -> str:
+    braking = (f"; the robot brakes at >= {bounds.decel!r} m/s^2 (rad/s^2 turning) along its last motion from the "
+               "recorded speed" if bounds.decel > 0 else "")
+    if bounds == ErrorBounds(decel=bounds.decel):
+        return ("each scan was taken at its step's pose, from the sensor offset stated, and its ranges are exact; "
+                "each motion was driven as recorded" + braking)
     if bounds.exact:
         return ("each scan was taken at its step's pose, from the sensor offset stated, and its ranges are exact; "
                 "each motion was driven as recorded (exact pose and ranges, the path followed exactly)")
     return (f"each step's true pose is within {bounds.pose_m!r} m and {bounds.pose_rad!r} rad of its recorded pose, "
             f"each range within {bounds.range_m!r} m of the truth, each executed path within {bounds.tracking_m!r} m "
-            "of the recorded motion (stated error bounds)")
+            "of the recorded motion (stated error bounds)" + braking)
 
 
 def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> list[str]:
@@ -527,10 +536,19 @@ def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> list[str]
             out.append(f"{s['field']}: the scan cannot be added: {exc}")
             return out
         if s["executed"]:
-            check = known.motion_clear(fp, s["motions"])
+            bounds = header["assumptions"]["bounds"]
+            motions = list(s["motions"])
+            if bounds.decel > 0:            # passive safety: its stopping motion too
+                if "speed" not in s:
+                    out.append(f"{s['field']}: no speed recorded, so its stopping motion under the stated braking "
+                               "cannot be checked")
+                    continue
+                motions.append(bounds.stopping_motion(motions[-1], s["speed"]))
+            check = known.motion_clear(fp, motions)
             if not check.passed:
                 why = check.detail or f"margin {check.margin:g} m"
-                out.append(f"{s['field']}: motion_in_known_free failed ({why})")
+                out.append(f"{s['field']}: motion_in_known_free failed ({why})"
+                           + (" with its stopping motion" if bounds.decel > 0 else ""))
     return out + _contradictions(header, steps, known)
 
 

@@ -87,15 +87,19 @@ class EpisodeLog:
         self._seal(rec)
 
     def step(self, pose: Pose, motions: Sequence[Motion], *, ranges: Sequence[float] | None = None,
-             certificates: Sequence[dict] = (), info: dict | None = None) -> None:
+             certificates: Sequence[dict] = (), info: dict | None = None, speed: float | None = None) -> None:
         """One cycle from ``pose``: the executed ``motions`` (none: the robot did not move), the scan's
         ``ranges`` (sound mode; m, inf for nothing within range), the mode's certificates, and ``info``
-        (recorded, never verified: numpy values become plain numbers, non-finite ones strings)."""
+        (recorded, never verified: numpy values become plain numbers, non-finite ones strings); ``speed`` (m/s, or
+        rad/s for a turn) at the end of the motions, from which the verifier checks the stopping motion when the
+        header states braking."""
         rec = {"record": "step", "pose": _plain(pose.as_tuple()), "executed": bool(motions),
                "motions": [_plain(motion_to_dict(m)) for m in motions], "certificates": _plain(list(certificates)),
                "info": _plain(dict(info or {}))}
         if ranges is not None:
             rec["ranges"] = [None if math.isinf(r) else float(r) for r in ranges]
+        if speed is not None and motions:
+            rec["speed"] = float(speed)
         self._seal(rec)
         self._unsigned_steps += 1
         if self.signer is not None and self._unsigned_steps >= self.sign_every:

@@ -33,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..core.bounds import ErrorBounds
 from ..core.footprint import Footprint, Pose
 from ..errors import InvalidArgument
 from ..filter.api import Backend
@@ -154,9 +155,7 @@ def _check_params(params: dict) -> None:
             raise InvalidArgument("params.lidar", f"must be an object with angle_min, angle_increment, count, "
                                                   f"range_max (and range_min, offset, trusted_range), got {lidar!r}")
     if "bounds" in params:
-        from ..planning.config import bounds_from_params
-
-        bounds_from_params(params["bounds"])
+        scenario_bounds(params["bounds"])
     if params.get("kinematics", "car") not in KINEMATICS:
         raise InvalidArgument("params.kinematics", f"must be 'car' or 'diff-drive', got {params['kinematics']!r}")
     if "mode" in params:
@@ -274,3 +273,16 @@ def write_suite(suite: Suite, path: str | Path) -> Path:
     p = Path(path)
     p.write_text(json.dumps(suite.to_dict(), indent=1) + "\n")
     return p
+
+
+def scenario_bounds(d: object) -> ErrorBounds:
+    """A scenario's ``params.bounds`` {pose_m, pose_deg, range_m, tracking_m, decel} (each optional, default 0)
+    as ErrorBounds."""
+    if not isinstance(d, dict) or set(d) - {"pose_m", "pose_deg", "range_m", "tracking_m", "decel"}:
+        raise InvalidArgument("params.bounds", f"must be an object with pose_m, pose_deg, range_m, tracking_m, "
+                                               f"decel, got {d!r}")
+    deg = d.get("pose_deg", 0.0)
+    if isinstance(deg, bool) or not isinstance(deg, (int, float)):
+        raise InvalidArgument("params.bounds.pose_deg", f"must be a number of degrees, got {deg!r}")
+    return ErrorBounds(pose_m=d.get("pose_m", 0.0), pose_rad=math.radians(deg), range_m=d.get("range_m", 0.0),
+                       tracking_m=d.get("tracking_m", 0.0), decel=d.get("decel", 0.0))

@@ -14,7 +14,7 @@ from ..core.validate import require_type
 from ..errors import InvalidArgument
 from ..filter.api import DEFAULT_BACKEND, Backend
 from ..filter.grid import FieldOfView
-from ..io.scenario import Scenario, scenario_footprint, scenario_fov
+from ..io.scenario import Scenario, scenario_bounds, scenario_footprint, scenario_fov
 from ..modes import Mode
 from .policy import GOAL_REACHED_M
 from .sensing import Lidar, Sensor
@@ -202,7 +202,7 @@ class PlannerConfig:
             if not {"fov_radius", "dr", "fov_half_angle_deg", "dtheta_deg"} & set(p):   # waypoints where it sees
                 fov = p["lidar"].waypoint_fov(p.get("sensor_assumption", SensorAssumption()).min_width)
         if "bounds" in p:
-            p["bounds"] = bounds_from_params(p.pop("bounds"))
+            p["bounds"] = scenario_bounds(p.pop("bounds"))
         for key in ("fov_radius", "dr", "fov_half_angle_deg", "dtheta_deg", "footprint", "robot_radius"):
             p.pop(key, None)
         res = math.radians(p.pop("sensor_resolution_deg", 0.5))
@@ -213,15 +213,3 @@ class PlannerConfig:
         return cls(mode=chosen, policy=chosen_policy, fov=fov, sensor_resolution=res,
                    footprint=scenario_footprint(scenario.params), **p)
 
-
-def bounds_from_params(d: object) -> ErrorBounds:
-    """A scenario's ``params.bounds`` {pose_m, pose_deg, range_m, tracking_m} (each optional, default 0) as
-    ErrorBounds."""
-    if not isinstance(d, dict) or set(d) - {"pose_m", "pose_deg", "range_m", "tracking_m"}:
-        raise InvalidArgument("params.bounds", f"must be an object with pose_m, pose_deg, range_m, tracking_m, "
-                                               f"got {d!r}")
-    deg = d.get("pose_deg", 0.0)
-    if isinstance(deg, bool) or not isinstance(deg, (int, float)):
-        raise InvalidArgument("params.bounds.pose_deg", f"must be a number of degrees, got {deg!r}")
-    return ErrorBounds(pose_m=d.get("pose_m", 0.0), pose_rad=math.radians(deg), range_m=d.get("range_m", 0.0),
-                       tracking_m=d.get("tracking_m", 0.0))

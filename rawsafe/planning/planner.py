@@ -64,6 +64,8 @@ _LOGGED_INFO = ("step", "n_points", "waypoint", "dt", "ellipse", "solve", "timin
 #: memory policy: the navigation map blocks cells whose centre lies within the body's circumradius plus this (m)
 #: of a sensed obstacle point (routes the whole body clear; the monitor decides what it may actually do)
 BLOCK_MARGIN_M = 0.1
+#: the speed (m/s, rad/s) the planner's motions are driven at: its time budget is their length
+PLANNER_SPEED = 1.0
 
 
 @dataclass(frozen=True)
@@ -419,7 +421,7 @@ class Planner:
         if cfg.mode == Mode.SOUND:
             dt, kept, check = self.known.clear_duration(cfg.footprint, motions, budget)
             if not cfg.bounds.exact and dt > 0:
-                dt, kept = self._room_to_relocalise(motions, dt, kept)
+                dt, kept = self._leaves_room(motions, dt, kept)
             return dt, [m for m in kept if m.length > 0] if dt > 0 else [], None, check
         if cfg.mode == Mode.AWGS:
             return budget, prefix(motions, budget), None, None
@@ -427,15 +429,22 @@ class Planner:
         return dt, list(verdict.inputs["motions"]) if verdict.safe else [], verdict, None
 
 
-    def _room_to_relocalise(self, motions: list[Motion], dt: float, kept: list[Motion]):
-        """Under error bounds the next step may start a re-localisation away from this one's end: the longest
-        prefix (to 1 cm) whose end leaves the body room for that jump in known-free cells, so that the next
-        cycle can certify anything at all (the certificate itself is the clear_duration check already made)."""
+    def _leaves_room(self, motions: list[Motion], dt: float, kept: list[Motion]):
+        """Under stated bounds, the longest prefix (to 1 cm) whose stopping motion (braking from the planner's
+        1 m/s, what the log records and the verifier checks) lies in known-free cells with it, and whose end
+        leaves the body room for the next step's re-localisation jump -- so that the next cycle can certify
+        anything at all."""
         b, fp = self.config.bounds, self.config.footprint
         room = b.jump_m(dt) + b.jump_rad * fp.circumradius
 
         def fits(t: float) -> bool:
-            return self.known.motion_clear(fp, [LineMotion(prefix(motions, t)[-1].end, 0.0)], extra=room).passed
+            driven = [m for m in prefix(motions, t) if m.length > 0]
+            if not driven:
+                return True
+            stop = b.stopping_motion(driven[-1], PLANNER_SPEED)
+            if stop is not None and not self.known.motion_clear(fp, driven + [stop]).passed:
+                return False
+            return room == 0 or self.known.motion_clear(fp, [LineMotion(driven[-1].end, 0.0)], extra=room).passed
 
         if fits(dt):
             return dt, kept
@@ -493,7 +502,8 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
             rec = cyc.record
             chain.step(Pose(*rec.pose), cyc.motions, ranges=cyc.ranges if cfg.mode == Mode.SOUND else None,
                        certificates=rec.certificates if cfg.mode == Mode.PAPER else (),
-                       info={k: getattr(rec, k) for k in _LOGGED_INFO})
+                       info={k: getattr(rec, k) for k in _LOGGED_INFO},
+                       speed=PLANNER_SPEED if cfg.mode == Mode.SOUND and cfg.bounds.decel > 0 else None)
         logged_end = pose                       # the step's (re-localised) pose, until a motion moves it
         if cyc.stop:
             return end(EpisodeStatus.STOPPED_SAFE, cyc.stop)

@@ -217,10 +217,10 @@ def errors_property(sc: Scenario, seed: int, worst: bool, scale: float = 1.0) ->
     import math
 
     from ..core.episode import verify_episode
-    from ..planning.config import bounds_from_params
+    from ..io.scenario import scenario_bounds
     from ..planning.simulated_error import SimulatedError
 
-    bounds = bounds_from_params(TYPICAL_BOUNDS)
+    bounds = scenario_bounds(TYPICAL_BOUNDS)
     cfg = PlannerConfig.from_scenario(sc, "sound")
     cfg = type(cfg)(**{**{f: getattr(cfg, f) for f in cfg.__dataclass_fields__}, "bounds": bounds})
     error = SimulatedError(scale * bounds.pose_m, scale * bounds.pose_rad, scale * bounds.range_m,
