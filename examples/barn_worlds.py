@@ -21,7 +21,11 @@ from pathlib import Path
 JACKAL = "[[0.254, 0.215], [0.254, -0.215], [-0.254, -0.215], [-0.254, 0.215]]"
 
 
-def run(world: str, out: str, kinematics: str, robot_radius: float | None = None) -> dict:
+#: the typical bounds: 5 cm / 1 deg of pose, 3 cm of range, 2 cm of tracking, braking at 1 m/s^2
+TYPICAL_BOUNDS = ["--pose-error", "0.05", "1", "--range-error", "0.03", "--tracking-error", "0.02", "--max-decel", "1"]
+
+
+def run(world: str, out: str, kinematics: str, robot_radius: float | None = None, bounds: bool = False) -> dict:
     import contextlib
     import io
 
@@ -29,7 +33,7 @@ def run(world: str, out: str, kinematics: str, robot_radius: float | None = None
 
     body = ["--footprint", JACKAL] if robot_radius is None else ["--robot-radius", str(robot_radius)]
     args = ["run", "--world", world, *body, "--start", "-2.25", "3", "90", "--goal", "-2.25", "13",
-            "--kinematics", kinematics, "--quiet", "--out", out]
+            "--kinematics", kinematics, "--quiet", "--out", out, *(TYPICAL_BOUNDS if bounds else [])]
     with contextlib.redirect_stdout(io.StringIO()) as printed, contextlib.redirect_stderr(io.StringIO()):
         code = main(args)
         verified = main(["verify", str(Path(out) / "steps.jsonl"), "--require", "sound"]) if code != 2 else 2
@@ -47,6 +51,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--every", type=int, default=10)
     ap.add_argument("--kinematics", choices=["car", "diff-drive"], default="car")
     ap.add_argument("--robot-radius", type=float, help="a round robot of this radius (m) instead of the Jackal")
+    ap.add_argument("--typical-bounds", action="store_true",
+                    help="state 5 cm / 1 deg of pose error, 3 cm of range, 2 cm of tracking, braking at 1 m/s^2")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="rawsafe-barn")
     args = ap.parse_args(argv)
@@ -54,7 +60,8 @@ def main(argv: list[str] | None = None) -> int:
     worlds = [w for w in worlds if int(w.stem.split("_")[1]) % args.every == 0]
     tally, t0 = Counter(), time.time()
     with process_pool(args.workers) as pool, tqdm(total=len(worlds), unit="world") as bar:
-        futures = [pool.submit(run, str(w), str(Path(args.out) / w.stem), args.kinematics, args.robot_radius)
+        futures = [pool.submit(run, str(w), str(Path(args.out) / w.stem), args.kinematics, args.robot_radius,
+                               args.typical_bounds)
                    for w in worlds]
         for fut in as_completed(futures):
             r = fut.result()
@@ -62,7 +69,8 @@ def main(argv: list[str] | None = None) -> int:
             tally["logs certified"] += r["certified"]
             bar.write(f"{r['world']:>10}  {r['status']:<12} {'certified' if r['certified'] else 'NOT certified'}")
             bar.update()
-    robot = "Jackal" if args.robot_radius is None else f"disc {args.robot_radius:g} m"
+    robot = ("Jackal" if args.robot_radius is None else f"disc {args.robot_radius:g} m") + \
+        (", typical bounds" if args.typical_bounds else "")
     counts = ", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
     print(f"{len(worlds)} BARN worlds ({robot}, {args.kinematics}): {counts}; {time.time() - t0:.0f} s")
     return 0 if tally["collided"] == 0 and tally["logs certified"] == len(worlds) else 1

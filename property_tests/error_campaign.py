@@ -25,7 +25,7 @@ SUITES = ("convex", "arbitrary", "corridors", "circles")
 TYPICAL = {"pose_m": 0.05, "pose_deg": 1.0, "range_m": 0.03, "tracking_m": 0.02}
 
 
-def run(suite: str, pair: int, setting: str) -> dict:
+def run(suite: str, pair: int, setting: str, decel: float = 0.0) -> dict:
     from rawsafe.core.episode import verify_episode
     from rawsafe.io import load_suite
     from rawsafe.io.scenario import with_params
@@ -36,7 +36,7 @@ def run(suite: str, pair: int, setting: str) -> dict:
     error = None
     if setting != "exact":
         if not setting.startswith("unbounded"):
-            sc = with_params(sc, bounds=TYPICAL)
+            sc = with_params(sc, bounds={**TYPICAL, "decel": decel})
         scale, worst = float(setting.removeprefix("unbounded").rstrip("w")), setting.endswith("w")
         if scale > 0:
             error = SimulatedError(scale * TYPICAL["pose_m"], scale * math.radians(TYPICAL["pose_deg"]),
@@ -59,9 +59,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--every", type=int, default=1, help="every k-th pair of each suite")
     ap.add_argument("--scales", nargs="+", default=["exact", "0", "1", "1w", "3w", "unbounded1w"])
+    ap.add_argument("--decel", type=float, default=0.0, help="braking stated with the bounds (m/s^2; 0: none)")
     args = ap.parse_args(argv)
-    tasks = [(s, k, g) for s in SUITES for k in range(0, len(load_suite(f"examples/paper_{s}.json").pairs), args.every)
-             for g in args.scales]
+    tasks = [(s, k, g, args.decel) for s in SUITES
+             for k in range(0, len(load_suite(f"examples/paper_{s}.json").pairs), args.every) for g in args.scales]
     tally: dict[str, Counter] = defaultdict(Counter)
     lengths: dict[str, list[float]] = defaultdict(list)
     t0 = time.time()

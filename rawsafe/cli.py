@@ -248,6 +248,8 @@ def _bounds_param(args: argparse.Namespace, given: dict | None) -> dict | None:
         out["tracking_m"] = args.tracking_error
     if args.max_decel is not None:
         out["decel"] = args.max_decel
+    if args.latency is not None:
+        out["latency"] = args.latency
     return out or None
 
 
@@ -471,6 +473,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--max-decel", type=float, default=None, metavar="M_S2",
                    help="the deceleration the robot can always brake with (m/s^2): every certified motion leaves "
                         "its stopping motion in known-free space (default: an instant stop)")
+    p.add_argument("--latency", type=float, default=None, metavar="S",
+                   help="stated latency from a scan to its command taking effect (s; the planner's robot is at "
+                        "rest while it plans, so only the log states it; the shield certifies the motion driven "
+                        "meanwhile)")
     p.add_argument("--tracking-error", type=float, default=None, metavar="M",
                    help="stated bound of the path-tracking error (m): the executed path within it of the commanded")
     p.add_argument("--simulate-error", default=None, metavar="SPEC",

@@ -147,6 +147,7 @@ class Shield:
                                                          start.y + reach)
         self.known = KnownFree(box, as_scalar(cell, "cell", low=0.0, low_open=True, high=10.0), assumption, bounds)
         self.bounds, self._travel, self.relocalised = bounds, 0.0, 0
+        self.latency, self._sent = bounds.latency, (0.0, 0.0)       # the last command sent (v, w)
         self.known.add_disc(start.position, radius)
         self.pose, self.lost, self.steps = start, "", 0
         self._scan: np.ndarray | None = None
@@ -192,13 +193,18 @@ class Shield:
         v = as_scalar(v, "v", low=-1e3, high=1e3)
         w = as_scalar(w, "w", low=-1e3, high=1e3)
         dt = as_scalar(dt, "dt", low=0.0, low_open=True, high=10.0)
+        if not self.latency < dt:
+            raise InvalidArgument("dt", f"must exceed the stated latency {self.latency!r} s (a command takes effect "
+                                        f"that long after its scan), got {dt!r}")
         if not self._at(pose, "filter"):
             return self._stop(self.lost)
         if self.limits is not None:                 # what the plant would do with a command beyond its limits
             v = min(max(v, self.limits[0]), self.limits[1])
             w = min(max(w, self.limits[2]), self.limits[3])
         decision = self._decide(v, w, dt)
-        self._record(list(decision.motions), decision.reason, decision.v, decision.w)
+        rate = (decision.v, decision.w) if decision.action != "stop" else self._sent
+        self._record(list(decision.motions), decision.reason, *rate)
+        self._sent = (decision.v, decision.w)
         if decision.motions:
             end = decision.motions[-1].end
             self.pose = Pose(end.x, end.y, math.remainder(end.theta, 2 * math.pi))
@@ -232,7 +238,16 @@ class Shield:
 
     def motions(self, v: float, w: float, dt: float) -> list[Motion]:
         """What the plant executes for (v, w) held for dt from the current pose."""
-        p = self.pose
+        return self._plant(self.pose, v, w, dt)
+
+    def _lead(self) -> list[Motion]:
+        """What the robot drives before a command sent now takes effect: the last one sent, for the latency."""
+        v, w = self._sent
+        if not self.latency > 0 or max(abs(v), abs(w)) <= ZERO_VELOCITY:
+            return []
+        return self._plant(self.pose, v, w, self.latency)
+
+    def _plant(self, p: Pose, v: float, w: float, dt: float) -> list[Motion]:
         if self.plant == "line-then-turn":
             line = LineMotion(p, abs(v) * dt, 1 if v >= 0 else -1)
             if abs(w) <= ZERO_VELOCITY:
@@ -261,25 +276,33 @@ class Shield:
         """The largest s in (0, 1] (to SCALE_RESOLUTION) whose command (s v, s w) over dt the plant executes
         inside known-free cells, with its motions and check (every answer certified on its own motions), and
         the check of the unscaled command; 0 when even s = SCALE_RESOLUTION is refused (then no s is tried:
-        for the arc plant a longer command's motion contains the shorter one's)."""
-        motions = self.motions(v, w, dt)
-        full = self._clear(motions, v, w)
+        for the arc plant a longer command's motion contains the shorter one's).  The motions are those driven
+        until the next call (see ``_command``)."""
+        full, motions = self._command(v, w, dt)
         if full.passed:
             return 1.0, (motions, full), full
-        motions = self.motions(v * SCALE_RESOLUTION, w * SCALE_RESOLUTION, dt)
-        check = self._clear(motions, v * SCALE_RESOLUTION, w * SCALE_RESOLUTION)
+        check, motions = self._command(v * SCALE_RESOLUTION, w * SCALE_RESOLUTION, dt)
         if not check.passed:        # the shortest is refused: for the arc plant every longer one contains it
             return 0.0, None, full
         lo, hi, best = SCALE_RESOLUTION, 1.0, (motions, check)
         while hi - lo > SCALE_RESOLUTION:
             mid = 0.5 * (lo + hi)
-            motions = self.motions(v * mid, w * mid, dt)
-            check = self._clear(motions, v * mid, w * mid)
+            check, motions = self._command(v * mid, w * mid, dt)
             if check.passed:
                 lo, best = mid, (motions, check)
             else:
                 hi = mid
         return lo, best, full
+
+    def _command(self, v: float, w: float, dt: float) -> tuple[Check, list[Motion]]:
+        """A command's check and the motions driven until the next call.  With a latency the robot first drives
+        the last command for it, then this one; this one holds until the next takes effect, a latency into the
+        next cycle, so what is certified is the lead and this command for the whole dt (and its stopping motion),
+        and what is driven until the next call is the lead and dt - latency of it."""
+        lead = self._lead()
+        start = lead[-1].end if lead else self.pose
+        check = self._clear(lead + self._plant(start, v, w, dt), v, w)
+        return check, lead + self._plant(start, v, w, dt - self.latency)
 
     def _clear(self, motions: list[Motion], v: float, w: float) -> Check:
         """The known-free check of ``motions`` (with their stopping motion from the command's speed, when the
@@ -297,10 +320,11 @@ class Shield:
                                                f"no room to re-localise at its end ({rest.detail})")
 
     def _stop(self, reason: str) -> Decision:
-        check = self.known.motion_clear(self.footprint, [LineMotion(self.pose, 0.0)])
-        if not self.lost:
-            self._record([], reason)
-        return Decision(0.0, 0.0, 0.0, "stop", 0.0, (), check, reason)
+        """Stop.  With a latency the last command still drives for it (certified by the call that sent it, which
+        covered it and its stopping motion); those are the stop's motions."""
+        lead = [] if self.lost else self._lead()
+        check = self.known.motion_clear(self.footprint, lead or [LineMotion(self.pose, 0.0)])
+        return Decision(0.0, 0.0, 0.0, "stop", 0.0, tuple(lead), check, reason)
 
     def _record(self, motions: list[Motion], note: str, v: float = 0.0, w: float = 0.0) -> None:
         self._travel = sum(m.length for m in motions if not isinstance(m, TurnMotion))

@@ -26,10 +26,14 @@ def _perturbed(rng, pose: Pose, b: ErrorBounds) -> Pose:
 
 
 def _wrongly_free(world, known) -> int:
-    """Known cells whose centre lies in an obstacle or within half a cell's diagonal of one (they meet it)."""
+    """Known cells that meet an obstacle: some point of a 6 x 6 grid over the closed cell lies in one."""
     i, j = np.nonzero(known.known)
-    centres = known.origin + known.cell * (np.stack([i, j], 1) + 0.5)
-    return int((obstacle_distance(world, centres) < known.cell * math.sqrt(0.5)).sum())
+    u = np.linspace(0.0, 1.0, 6)
+    offsets = np.stack(np.meshgrid(u, u), -1).reshape(-1, 2)
+    corners = known.origin + known.cell * np.stack([i, j], 1).astype(float)
+    points = (corners[:, None, :] + known.cell * offsets[None]).reshape(-1, 2)
+    inside = obstacle_distance(world, points).reshape(len(i), -1) <= 0
+    return int(inside.any(axis=1).sum())
 
 
 def _scan_fields(seed):
@@ -249,3 +253,59 @@ def test_the_planner_with_braking_certifies_its_stopping_motions(tmp_path):
     assert records[0]["bounds"]["decel"] == 0.5
     assert all(r["speed"] == 1.0 for r in records if r["record"] == "step" and r["executed"])
     assert main(["verify", str(out / "steps.jsonl"), "--require", "sound"]) == 0
+
+
+def test_the_range_bound_is_needed():
+    """Ranges read 20 cm long (the worst a 20 cm bound allows): the map under that bound marks no cell that
+    meets an obstacle; the same scans with the range bound left out do."""
+    wrong = {0.2: 0, 0.0: 0}
+    for seed in range(3):
+        for _rng, world, pose in _scan_fields(seed):
+            ranges = RangeSensor(lidar=LIDAR).ranges(world, pose)
+            ranges = np.where(np.isfinite(ranges), ranges + 0.2, ranges)
+            for delta in wrong:
+                known = KnownFree((-12, -12, 12, 12), 0.1, bounds=ErrorBounds(range_m=delta))
+                origin, heading = LIDAR.sensor_pose(pose)
+                known.add_scan(origin, heading, LIDAR.ray_angles, ranges, LIDAR.trusted(0.05), True)
+                wrong[delta] += _wrongly_free(world, known)
+    assert wrong[0.2] == 0 and wrong[0.0] > 0, wrong
+
+
+def _drive_at_a_wall(latency_told: float, latency: float = 0.05, dt: float = 0.1):
+    """A robot at 1 m/s toward a wall 3 m ahead whose commands take effect ``latency`` s after their scan
+    (the last command drives meanwhile), shielded by a shield told ``latency_told``: how many cycles the
+    plant's own motion left the known-free cells, how far it got, and the log."""
+    lidar = Lidar(angle_min=-math.radians(80), angle_increment=math.radians(0.5), count=321, range_max=4.0)
+    lines = []
+    s = Shield(Footprint.rectangle(0.4, 0.3, 0.2), lidar, Pose(0.0, 0.0, 0.0), no_return="free",
+               log=lines.append, bounds=ErrorBounds(latency=latency_told))
+    x, v_prev, outside = 0.0, 0.0, 0
+    for _ in range(60):
+        angles = lidar.ray_angles
+        ranges = np.where(np.cos(angles) > 0, (3.0 - x) / np.maximum(np.cos(angles), 1e-9), np.inf)
+        s.add_scan(np.minimum(ranges, np.inf), Pose(x, 0.0, 0.0))
+        d = s.filter(1.0, 0.0, dt, Pose(x, 0.0, 0.0))
+        driven = [m for m in (LineMotion(Pose(x, 0.0, 0.0), v_prev * latency),) if m.length > 0]
+        start = driven[-1].end if driven else Pose(x, 0.0, 0.0)
+        driven += [m for m in (LineMotion(start, d.v * (dt - latency)),) if m.length > 0]
+        if driven and not s.known.motion_clear(s.footprint, driven).passed:
+            outside += 1
+        x, v_prev = (driven[-1].end.x if driven else x), d.v
+        if s.lost:
+            break
+    s.close()
+    return outside, x, lines, s
+
+
+def test_a_shield_told_the_latency_certifies_what_a_delayed_plant_drives():
+    """With the latency stated, the delayed plant's every motion stays in known-free cells and the shield's
+    record of it (the last command for the latency, then the new one) is what it drove: the log verifies and
+    states the latency.  Told no latency, the plant is not where the shield's motion ended: it stops for good."""
+    outside, x, lines, s = _drive_at_a_wall(0.05)
+    v = verify_episode(lines)
+    assert outside == 0 and not s.lost and 2.0 < x < 3.0 - 0.2 and v.verdict == "certified"
+    assert "latency <= 0.05 s" in dict(v.claims)["error bounds"]
+    outside, x, _, s = _drive_at_a_wall(0.0)
+    assert s.lost and x < 0.2
+    with pytest.raises(InvalidArgument, match="latency"):
+        _drive_at_a_wall(0.1)                                          # dt must exceed it

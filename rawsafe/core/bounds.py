@@ -28,7 +28,8 @@ e_th L + e_t: the estimate within e_p of the truth, the truth within e_p + e_th 
 end) and ``jump_rad`` (2 e_th); a larger jump proves a bound false.  All zero is the exact robot: exact pose
 and ranges, a path followed exactly, an instant stop.  Braking (``decel``): every certified motion leaves
 its stopping motion, recorded speed^2 / 2 decel along the same line, arc or turn, in known-free space.
-Latency is not modelled yet.  numpy-free; standard library only.
+Latency (``latency``): a command takes effect that long after its scan; the last command drives meanwhile,
+and is part of what the shield certifies and the log records.  numpy-free; standard library only.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from .validate import as_scalar
 #: the largest bound accepted (m; rad): beyond it nothing could be certified anyway
 MAX_BOUND = 10.0
 #: the fields, in the order the log's header writes them
-BOUND_FIELDS = ("pose_m", "pose_rad", "range_m", "tracking_m", "decel")
+BOUND_FIELDS = ("pose_m", "pose_rad", "range_m", "tracking_m", "decel", "latency")
 #: the largest braking deceleration accepted (m/s^2)
 MAX_DECEL = 1e3
 
@@ -59,6 +60,9 @@ class ErrorBounds:
     range_m: float = 0.0
     tracking_m: float = 0.0
     decel: float = 0.0
+    #: s from a scan to the moment the command it justifies takes effect (the shield certifies the last command
+    #: driven meanwhile as part of the motion; the log records what was driven)
+    latency: float = 0.0
 
     def __post_init__(self) -> None:
         for name in BOUND_FIELDS:
@@ -104,7 +108,9 @@ class ErrorBounds:
     def describe(self) -> str:
         """The bounds in words, exactly."""
         stop = f"braking at >= {self.decel!r} m/s^2" if self.decel > 0 else "instant stop"
-        if self == ErrorBounds(decel=self.decel):
+        if self.latency > 0:
+            stop += f", latency <= {self.latency!r} s"
+        if self == ErrorBounds(decel=self.decel, latency=self.latency):
             return f"exact pose and ranges, the path followed exactly, {stop}"
         return (f"pose error <= {self.pose_m!r} m and {self.pose_rad!r} rad ({math.degrees(self.pose_rad):.4g} deg), "
                 f"range error <= {self.range_m!r} m, path tracking error <= {self.tracking_m!r} m, {stop}")

@@ -507,7 +507,7 @@ def _argument(mode: str, header: dict, steps: list[dict], fp: Footprint) -> tupl
 def _scan_assumption(bounds: ErrorBounds) -> str:
     braking = (f"; the robot brakes at >= {bounds.decel!r} m/s^2 (rad/s^2 turning) along its last motion from the "
                "recorded speed" if bounds.decel > 0 else "")
-    if bounds == ErrorBounds(decel=bounds.decel):
+    if bounds == ErrorBounds(decel=bounds.decel, latency=bounds.latency):
         return ("each scan was taken at its step's pose, from the sensor offset stated, and its ranges are exact; "
                 "each motion was driven as recorded" + braking)
     if bounds.exact:

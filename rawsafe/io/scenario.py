@@ -278,11 +278,12 @@ def write_suite(suite: Suite, path: str | Path) -> Path:
 def scenario_bounds(d: object) -> ErrorBounds:
     """A scenario's ``params.bounds`` {pose_m, pose_deg, range_m, tracking_m, decel} (each optional, default 0)
     as ErrorBounds."""
-    if not isinstance(d, dict) or set(d) - {"pose_m", "pose_deg", "range_m", "tracking_m", "decel"}:
+    if not isinstance(d, dict) or set(d) - {"pose_m", "pose_deg", "range_m", "tracking_m", "decel", "latency"}:
         raise InvalidArgument("params.bounds", f"must be an object with pose_m, pose_deg, range_m, tracking_m, "
-                                               f"decel, got {d!r}")
+                                               f"decel, latency, got {d!r}")
     deg = d.get("pose_deg", 0.0)
     if isinstance(deg, bool) or not isinstance(deg, (int, float)):
         raise InvalidArgument("params.bounds.pose_deg", f"must be a number of degrees, got {deg!r}")
     return ErrorBounds(pose_m=d.get("pose_m", 0.0), pose_rad=math.radians(deg), range_m=d.get("range_m", 0.0),
-                       tracking_m=d.get("tracking_m", 0.0), decel=d.get("decel", 0.0))
+                       tracking_m=d.get("tracking_m", 0.0), decel=d.get("decel", 0.0),
+                       latency=d.get("latency", 0.0))
