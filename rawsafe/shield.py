@@ -24,7 +24,10 @@ them: scans are believed only that far inside their free sectors, bodies are gro
 call may give a re-localised pose up to the jump the bounds allow from where the last certified motion ended
 (recorded as such; the verifier checks it).  Without bounds the pose given with each call must be that end
 (to POSE_TOLERANCE: the plant's own float integration).  A larger difference stops the shield for good,
-saying why.  Braking and latency are not part of the argument yet: the robot is taken to stop when told.
+saying why.  Braking (``bounds.decel``, the "arc" plant): every command let through leaves its stopping motion
+in known-free space, so the robot stays safe if the shield is never called again.  Latency
+(``bounds.latency``): a command takes effect that long after its scan; the last one drives meanwhile and is
+certified and recorded with it (a stop drives it too).
 """
 
 from __future__ import annotations

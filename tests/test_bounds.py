@@ -251,7 +251,7 @@ def test_the_planner_with_braking_certifies_its_stopping_motions(tmp_path):
     assert main(["run", "--quiet", "--out", str(out), "--max-decel", "0.5"]) == 0
     records = [json.loads(line) for line in (out / "steps.jsonl").read_text().splitlines()]
     assert records[0]["bounds"]["decel"] == 0.5
-    assert all(r["speed"] == 1.0 for r in records if r["record"] == "step" and r["executed"])
+    assert {r["speed"] for r in records if r["record"] == "step" and r["executed"]} <= {1.0, 0.5, 0.25}
     assert main(["verify", str(out / "steps.jsonl"), "--require", "sound"]) == 0
 
 

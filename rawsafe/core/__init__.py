@@ -8,6 +8,7 @@ verifies as a whole.  ``import rawsafe.core`` loads nothing outside
 this package but :mod:`rawsafe.errors` and :mod:`rawsafe.tolerances` (a test asserts it).
 """
 
+from .bounds import ErrorBounds
 from .certificate import certificate, verify_certificate
 from .checks import BODY_LEVEL, OBSTACLE_LEVEL, SAFE_LEVEL, Check, Verdict, check_step, check_transition
 from .ellipse import Ellipse
@@ -18,6 +19,6 @@ from .motion import ArcMotion, LineMotion, Motion, TurnMotion
 from .motion_check import check_motion, safe_duration
 
 __all__ = ["ArcMotion", "BODY_LEVEL", "Check", "Disc",
-           "Ellipse", "EpisodeVerdict", "Footprint", "KnownFree", "LineMotion",
+           "Ellipse", "ErrorBounds", "EpisodeVerdict", "Footprint", "KnownFree", "LineMotion",
            "Motion", "OBSTACLE_LEVEL", "Pose", "SAFE_LEVEL", "SensorAssumption", "TurnMotion", "Verdict", "certificate",
            "check_motion", "check_step", "check_transition", "safe_duration", "verify_certificate", "verify_episode"]

@@ -66,6 +66,8 @@ _LOGGED_INFO = ("step", "n_points", "waypoint", "dt", "ellipse", "solve", "timin
 BLOCK_MARGIN_M = 0.1
 #: the speed (m/s, rad/s) the planner's motions are driven at: its time budget is their length
 PLANNER_SPEED = 1.0
+#: under stated braking, the speeds it may drive a motion at (m/s, fastest first): slower near the unknown
+PLANNER_SPEEDS = (1.0, 0.5, 0.25)
 
 
 @dataclass(frozen=True)
@@ -429,9 +431,21 @@ class Planner:
         return dt, list(verdict.inputs["motions"]) if verdict.safe else [], verdict, None
 
 
+    def braking_speed(self, driven: list[Motion]) -> float | None:
+        """The fastest of PLANNER_SPEEDS (m/s) at which ``driven`` ends with its stopping motion in known-free
+        cells (the speed the log records and the verifier checks it at): the planner slows near the unknown
+        rather than stopping short of it.  None: not even the slowest; PLANNER_SPEED when braking is not stated."""
+        b, fp = self.config.bounds, self.config.footprint
+        if not b.decel > 0:
+            return PLANNER_SPEED
+        for speed in PLANNER_SPEEDS:
+            if self.known.motion_clear(fp, driven + [b.stopping_motion(driven[-1], speed)]).passed:
+                return speed
+        return None
+
     def _leaves_room(self, motions: list[Motion], dt: float, kept: list[Motion]):
-        """Under stated bounds, the longest prefix (to 1 cm) whose stopping motion (braking from the planner's
-        1 m/s, what the log records and the verifier checks) lies in known-free cells with it, and whose end
+        """Under stated bounds, the longest prefix (to 1 cm) whose stopping motion (braking from one of the
+        planner's speeds, :meth:`braking_speed`) lies in known-free cells with it, and whose end
         leaves the body room for the next step's re-localisation jump -- so that the next cycle can certify
         anything at all."""
         b, fp = self.config.bounds, self.config.footprint
@@ -441,8 +455,7 @@ class Planner:
             driven = [m for m in prefix(motions, t) if m.length > 0]
             if not driven:
                 return True
-            stop = b.stopping_motion(driven[-1], PLANNER_SPEED)
-            if stop is not None and not self.known.motion_clear(fp, driven + [stop]).passed:
+            if self.braking_speed(driven) is None:
                 return False
             return room == 0 or self.known.motion_clear(fp, [LineMotion(driven[-1].end, 0.0)], extra=room).passed
 
@@ -503,7 +516,8 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
             chain.step(Pose(*rec.pose), cyc.motions, ranges=cyc.ranges if cfg.mode == Mode.SOUND else None,
                        certificates=rec.certificates if cfg.mode == Mode.PAPER else (),
                        info={k: getattr(rec, k) for k in _LOGGED_INFO},
-                       speed=PLANNER_SPEED if cfg.mode == Mode.SOUND and cfg.bounds.decel > 0 else None)
+                       speed=planner.braking_speed(list(cyc.motions)) if cyc.motions and cfg.mode == Mode.SOUND
+                       and cfg.bounds.decel > 0 else None)
         logged_end = pose                       # the step's (re-localised) pose, until a motion moves it
         if cyc.stop:
             return end(EpisodeStatus.STOPPED_SAFE, cyc.stop)
