@@ -309,3 +309,20 @@ def test_a_shield_told_the_latency_certifies_what_a_delayed_plant_drives():
     assert s.lost and x < 0.2
     with pytest.raises(InvalidArgument, match="latency"):
         _drive_at_a_wall(0.1)                                          # dt must exceed it
+
+
+def test_the_tracking_bound_is_needed(monkeypatch):
+    """Mutation: with the tracking error left out of the motion growth, the certified line is longer and a
+    robot tracking 2 cm off it (within the bound) leaves the known cells."""
+    known = KnownFree((-5, -5, 5, 5), 0.05, bounds=TYPICAL)
+    known.known[1:-1, 1:-1] = True
+    known.known[:, 105:] = False                          # unknown from y = 0.25 m up
+    body, m = Footprint.rectangle(0.4, 0.3, 0.2), LineMotion(Pose(-1.0, 0.0, 0.0), 2.0)
+    real = ErrorBounds.motion_margin
+    monkeypatch.setattr(ErrorBounds, "motion_margin",
+                        lambda self, circ, length: real(self, circ, length) - self.tracking_m)
+    T, kept, _ = known.clear_duration(body, [m], 2.0)
+    start = Pose(-1.0, 0.0, TYPICAL.pose_rad)             # the worst pose within the bounds, heading up
+    start = Pose(start.x, start.y + TYPICAL.pose_m, start.theta)
+    end = Pose(start.x + T * math.cos(start.theta), start.y + T * math.sin(start.theta), start.theta)
+    assert body.at(end)[:, 1].max() + TYPICAL.tracking_m > 0.25
