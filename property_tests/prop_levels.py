@@ -10,7 +10,13 @@ from hypothesis import strategies as st
 
 from rawsafe.io.scene_file import scene_from_dict
 from rawsafe.testing.faults import fault_schedules, faults_property
-from rawsafe.testing.properties import degenerate_property, episode_property, filter_property, step_property
+from rawsafe.testing.properties import (
+    degenerate_property,
+    episode_property,
+    errors_property,
+    filter_property,
+    step_property,
+)
 from rawsafe.testing.strategies import degenerate_documents, local_scenes, scenarios
 
 
@@ -50,4 +56,12 @@ def test_episode_level_sound(sc):
        st.sampled_from(["memory", "paper"]))
 def test_faults_level(sc, schedule, mode, policy):
     violations, summary = faults_property(sc, schedule, mode, policy)
+    assert violations == [], summary
+
+
+@settings(max_examples=4)
+@given(scenarios(mode="sound", max_steps=10), st.integers(0, 2**31 - 1), st.booleans())
+def test_errors_level(sc, seed, worst):
+    """Pose, range and tracking errors within the stated typical bounds: no collision, the log certifies."""
+    violations, summary = errors_property(sc, seed, worst)
     assert violations == [], summary
