@@ -42,7 +42,7 @@ from .core.bounds import EXACT, ErrorBounds
 from .core.checks import Check
 from .core.footprint import Footprint, Pose
 from .core.known_free import KnownFree, SensorAssumption
-from .core.motion import ArcMotion, LineMotion, Motion, TurnMotion
+from .core.motion import ArcMotion, LineMotion, Motion, TurnMotion, travel
 from .core.validate import as_scalar, require_type
 from .errors import InvalidArgument
 from .io.episode_log import EpisodeLog, Signer
@@ -316,8 +316,7 @@ class Shield:
         check = self.known.motion_clear(self.footprint, motions + ([stop] if stop is not None else []))
         if not check.passed or self.bounds.exact:
             return check
-        travel = sum(m.length for m in motions if not isinstance(m, TurnMotion))
-        room = self.bounds.jump_m(travel) + self.bounds.jump_rad * self.footprint.circumradius
+        room = self.bounds.jump_m(travel(motions)) + self.bounds.jump_rad * self.footprint.circumradius
         rest = self.known.motion_clear(self.footprint, [LineMotion(motions[-1].end, 0.0)], extra=room)
         return check if rest.passed else Check(check.name, False, -0.0, check.unit, True,
                                                f"no room to re-localise at its end ({rest.detail})")
@@ -330,7 +329,7 @@ class Shield:
         return Decision(0.0, 0.0, 0.0, "stop", 0.0, tuple(lead), check, reason)
 
     def _record(self, motions: list[Motion], note: str, v: float = 0.0, w: float = 0.0) -> None:
-        self._travel = sum(m.length for m in motions if not isinstance(m, TurnMotion))
+        self._travel = travel(motions)
         if self._chain:
             ranges = self._scan if self._scan is not None else np.zeros(len(self.lidar.ray_angles))
             speed = _speed(motions, v, w) if motions and self.bounds.decel > 0 else None

@@ -76,7 +76,7 @@ from .bounds import BOUND_FIELDS, EXACT, ErrorBounds
 from .certificate import verify_certificate
 from .footprint import Disc, Footprint, Pose
 from .known_free import KnownFree, SensorAssumption
-from .motion import TurnMotion
+from .motion import travel
 from .motion_check import POSE_ROUNDING_M
 from .schema import array, ellipse_field, json_object, motion_field, number, one_of, pose_field, show, typed
 
@@ -447,15 +447,15 @@ def _continuity_problems(header: dict, steps: list[dict], final: dict, last: int
     out = []
     tol = heading_tolerance(header["footprint"])
     bounds = header.get("assumptions", {}).get("bounds", EXACT)
-    here, travel = header["start"], 0.0
+    here, moved = header["start"], 0.0
     for s in steps:
-        if not _same_pose(s["pose"], here, tol) and not _jump_allowed(s["pose"], here, bounds, travel, tol):
+        if not _same_pose(s["pose"], here, tol) and not _jump_allowed(s["pose"], here, bounds, moved, tol):
             allowed = "" if bounds.exact else (f" (more than the re-localisation the stated bounds allow: "
-                                                f"{bounds.jump_m(travel)!r} m, {bounds.jump_rad!r} rad)")
+                                                f"{bounds.jump_m(moved)!r} m, {bounds.jump_rad!r} rad)")
             out.append(f"{s['field']}: the step starts at {_tuple(s['pose'])}, the robot is at {_tuple(here)}"
                        + allowed)
         here = s["pose"]
-        travel = sum(m.length for m in s["motions"] if not isinstance(m, TurnMotion))
+        moved = travel(s["motions"])
         for i, m in enumerate(s["motions"]):
             if not _same_pose(m.start, here, tol):
                 out.append(f"{s['field']}: motion {i} starts at {_tuple(m.start)}, the robot is at {_tuple(here)}")
@@ -466,11 +466,11 @@ def _continuity_problems(header: dict, steps: list[dict], final: dict, last: int
     return out
 
 
-def _jump_allowed(pose: Pose, here: Pose, bounds: ErrorBounds, travel: float, tol: float) -> bool:
-    """A re-localised step: within jump_m(travel) of where the robot was and jump_rad (+ tol) of its heading."""
+def _jump_allowed(pose: Pose, here: Pose, bounds: ErrorBounds, moved: float, tol: float) -> bool:
+    """A re-localised step: within jump_m(moved) of where the robot was and jump_rad (+ tol) of its heading."""
     if bounds.exact:
         return False
-    return (math.hypot(pose.x - here.x, pose.y - here.y) <= bounds.jump_m(travel)
+    return (math.hypot(pose.x - here.x, pose.y - here.y) <= bounds.jump_m(moved)
             and abs(math.remainder(pose.theta - here.theta, 2 * math.pi)) <= bounds.jump_rad + tol)
 
 

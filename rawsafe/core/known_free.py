@@ -48,7 +48,7 @@ from .bounds import EXACT, ErrorBounds
 from .checks import Check
 from .ellipse import Ellipse
 from .footprint import Footprint
-from .motion import Motion, TurnMotion, prefix
+from .motion import Motion, prefix, travel
 from .validate import require_type
 
 #: Cells are marked known only this far (m) inside a free disc or sector: far above the rounding of the
@@ -324,8 +324,8 @@ class KnownFree:
         the body further (a planner leaving room to re-localise: more margin, never less)."""
         margin, h = math.inf, Fraction(self.cell)
         ox, oy = Fraction(float(self.origin[0])), Fraction(float(self.origin[1]))
-        travel = sum(m.length for m in motions if not isinstance(m, TurnMotion))
-        radius = footprint.core_radius + self.bounds.motion_margin(footprint.circumradius, travel) + max(extra, 0.0)
+        radius = footprint.core_radius + self.bounds.motion_margin(footprint.circumradius, travel(motions)) \
+            + max(extra, 0.0)
         shape = self.known.shape
         for i, m in enumerate(motions):
             pieces = sweep.swept_points_float(footprint, m)

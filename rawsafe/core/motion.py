@@ -244,6 +244,12 @@ class TurnMotion:
 Motion = LineMotion | ArcMotion | TurnMotion
 
 
+def travel(motions: Sequence[Motion]) -> float:
+    """How far (m) a chain of motions moves the reference point along its path: its lines' and arcs' lengths
+    (a turn on the spot moves it nowhere)."""
+    return sum(m.length for m in motions if not isinstance(m, TurnMotion))
+
+
 def prefix(motions: Sequence[Motion], length: float) -> list[Motion]:
     """The first ``length`` metres (= seconds at 1 m/s) of a chain of motions: at least the first motion
     (possibly cut to length 0), ending with the one in which ``length`` runs out."""
