@@ -202,7 +202,7 @@ def test_the_command_line_states_bounds_and_simulates_errors(tmp_path, capsys):
     assert main(["run", "--quiet", "--out", str(out)]) == 0
     assert "bounds   exact pose and ranges, the path followed exactly, instant stop" in capsys.readouterr().out
     for bad in (["--pose-error", "-1", "0"], ["--range-error", "nan"], ["--simulate-error", "pose=1"],
-                ["--simulate-error", "speed=2"]):
+                ["--simulate-error", "speed=2"], ["--simulate-error", "latency=0.1"]):
         assert main(["run", "--quiet", "--out", str(tmp_path / "x"), *bad]) == 2, bad
 
 

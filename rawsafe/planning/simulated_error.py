@@ -61,6 +61,11 @@ class SimulatedError:
                     out["seed"] = int(value)
                 elif key == "worst" and not value:
                     out["worst"] = True
+                elif key == "latency":
+                    raise InvalidArgument("simulate_error", "latency: the planner's robot is at rest while it plans "
+                                                            "(it stops at the end of each motion), so a delay changes "
+                                                            "nothing it drives; a streaming controller's latency is "
+                                                            "the shield's (ErrorBounds(latency=...))")
                 else:
                     raise ValueError
             except ValueError:
