@@ -30,12 +30,17 @@ from rawsafe.core import sweep
 from ._core import Claim, require, require_identity, require_nonnegative
 
 
-def _nearest_on_segment(c, a, b) -> sp.Expr:
-    """min over s in [0, 1] of |a + s (b - a) - c|^2 by the clamped minimiser (proven below)."""
+def _least_on_segment(c, a, b) -> Fraction:
+    """min over s in [0, 1] of |a + s (b - a) - c|^2 from the candidates the identities below leave: the two
+    ends and, when it lies between them, the projection."""
     d = (b[0] - a[0], b[1] - a[1])
+
+    def g(x):
+        return (a[0] + x * d[0] - c[0]) ** 2 + (a[1] + x * d[1] - c[1]) ** 2
+
     dd = d[0] ** 2 + d[1] ** 2
-    t = min(max(((c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1]) / dd, Fraction(0)), Fraction(1))
-    return (a[0] + t * d[0] - c[0]) ** 2 + (a[1] + t * d[1] - c[1]) ** 2
+    t = ((c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1]) / dd if dd else Fraction(0)
+    return min([g(Fraction(0)), g(Fraction(1))] + ([g(t)] if 0 <= t <= 1 else []))
 
 
 def check(distance: Callable = sweep.squared_distance_to_segment) -> None:
@@ -59,8 +64,8 @@ def check(distance: Callable = sweep.squared_distance_to_segment) -> None:
              ((Fraction(5), Fraction(-2, 3)), (Fraction(-1), Fraction(0)), (Fraction(2), Fraction(1, 7))),   # t > 1
              ((Fraction(1), Fraction(1)), (Fraction(2), Fraction(2)), (Fraction(2), Fraction(2)))]            # a = b
     for pc, pa, pb in cases:
-        expected = (sum((pa[i] - pc[i]) ** 2 for i in range(2)) if pa == pb else _nearest_on_segment(pc, pa, pb))
-        require(distance(pc, pa, pb) == expected, f"the code's squared distance from {pc} to [{pa}, {pb}]")
+        require(distance(pc, pa, pb) == _least_on_segment(pc, pa, pb),
+                f"the code's squared distance from {pc} to [{pa}, {pb}]")
 
     # 2. between two segments a + s d and b + u e: convex, and an interior critical point has g = 0
     dx, dy, ex, ey, u = sp.symbols("d_x d_y e_x e_y u", real=True)

@@ -509,10 +509,8 @@ def _scan_assumption(bounds: ErrorBounds) -> str:
                "recorded speed" if bounds.decel > 0 else "")
     if bounds == ErrorBounds(decel=bounds.decel, latency=bounds.latency):
         return ("each scan was taken at its step's pose, from the sensor offset stated, and its ranges are exact; "
-                "each motion was driven as recorded" + braking)
-    if bounds.exact:
-        return ("each scan was taken at its step's pose, from the sensor offset stated, and its ranges are exact; "
-                "each motion was driven as recorded (exact pose and ranges, the path followed exactly)")
+                "each motion was driven as recorded" + (braking or " (exact pose and ranges, the path followed "
+                                                                   "exactly, instant stop)"))
     return (f"each step's true pose is within {bounds.pose_m!r} m and {bounds.pose_rad!r} rad of its recorded pose, "
             f"each range within {bounds.range_m!r} m of the truth, each executed path within {bounds.tracking_m!r} m "
             "of the recorded motion (stated error bounds)" + braking)
