@@ -153,13 +153,16 @@ def _motion_validator(ob):
 
         def __init__(self, si, region, footprint: Footprint, turning_radius: float) -> None:
             super().__init__(si)
-            self.si, self.region, self.footprint, self.turning_radius = si, region, footprint, turning_radius
+            # the space, not si: si owns this validator, and a reference back to si is a cycle the
+            # garbage collector cannot see through OMPL, left alive at exit (nanobind's "leaked instances")
+            self.space = si.getStateSpace()
+            self.region, self.footprint, self.turning_radius = region, footprint, turning_radius
             self.checked = self.certified = 0
 
         def checkMotion(self, s1, s2, *last_valid) -> bool:
             self.checked += 1
             path = shortest_path(pose_of(s1), pose_of(s2), self.turning_radius)
-            ompl_length = self.si.distance(s1, s2)
+            ompl_length = self.space.distance(s1, s2)
             same = abs(path.length - ompl_length) <= LENGTH_AGREEMENT * max(1.0, ompl_length)
             ok = same and self.region.clear(self.footprint, path.motions() or [LineMotion(pose_of(s1), 0.0)])
             if not ok and last_valid:   # the variant that reports how far the motion is valid: not past s1

@@ -93,3 +93,22 @@ def test_a_planner_the_installed_ompl_lacks_is_refused_with_the_list():
     si = certified_space_information(EllipseRegion(Ellipse.from_axes([0.0, 0.0], [3.0, 2.0])), BODY, (-5, -5, 5, 5))
     with pytest.raises(InvalidArgument, match=r"'LazyPRM' is not in the installed OMPL; it offers \[.*'RRTConnect'"):
         plan(si, Pose(0.0, 0.0, 0.0), Pose(1.0, 0.0, 0.0), planner="LazyPRM")
+
+
+def test_a_certified_space_frees_its_ompl_objects_before_exit():
+    """nanobind reports "leaked instances" at exit for OMPL objects still alive; a validator that held its
+    SpaceInformation made a cycle through OMPL that Python's collector cannot see, and every run ended so."""
+    import subprocess
+    import sys
+
+    script = (
+        "from rawsafe import Ellipse, Footprint, Pose\n"
+        "from rawsafe.ompl import EllipseRegion, certified_space_information, plan\n"
+        "region = EllipseRegion(Ellipse.from_axes([0.0, 0.0], [3.0, 2.0]))\n"
+        "si = certified_space_information(region, Footprint.square(1.0), (-5, -5, 5, 5))\n"
+        "print(plan(si, Pose(0.0, 0.0, 0.0), Pose(1.0, 0.0, 0.0), seconds=0.5)[0])\n"
+    )
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split()[-1] == "True"
+    assert "leaked" not in run.stderr, run.stderr
