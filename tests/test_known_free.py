@@ -171,9 +171,8 @@ def test_a_full_circle_marks_the_same_cells_as_two_whole_passes(monkeypatch):
         for whole in (False, True):
             known = KnownFree((-12, -12, 12, 12), 0.1)
             if whole:
-                real = known._add_wedges
-                monkeypatch.setattr(known, "_add_wedges",
-                                    lambda *a, sector=None, offset=0.0, real=real: real(*a, offset=offset))
+                real = known._add_arc
+                monkeypatch.setattr(known, "_add_arc", lambda *a, real=real: real(*a[:5], None, a[6]))
             known.add_scan(pose.position, pose.theta, lidar.ray_angles, ranges, 5.0, full_circle=True)
             maps.append(known.known.copy())
         front = KnownFree((-12, -12, 12, 12), 0.1)
@@ -181,3 +180,31 @@ def test_a_full_circle_marks_the_same_cells_as_two_whole_passes(monkeypatch):
         seam_cells += int((maps[1] & ~front.known).sum())
         assert (maps[0] == maps[1]).all()
     assert seam_cells > 0
+
+
+def test_a_full_circle_marks_the_same_cells_wherever_its_rays_start():
+    """The same 720 rays listed from -pi, from 0 (a LaserScan's, the seam straight ahead) or from 61.5 deg mark
+    the same cells -- the cells across the robot's heading included, which two passes once both left unknown
+    (the first pass's seam lay ahead, the second's wrap of bearings too)."""
+    from rawsafe.planning.sensing import Lidar
+
+    rng = np.random.default_rng(5)
+    inc = math.radians(0.5)
+    for _ in range(4):
+        world = World((-12, -12, 12, 12), tuple(Circle(rng.uniform(-8, 8, 2), float(rng.uniform(0.3, 1.2)))
+                                                 for _ in range(20)))
+        pose = Pose(*rng.uniform(-3, 3, 2), float(rng.uniform(-math.pi, math.pi)))
+        maps = []
+        for first in (-360, 0, 123):
+            lidar = Lidar(angle_min=first * inc, angle_increment=inc, count=720, range_max=5.0)
+            ranges = RangeSensor(lidar=lidar).ranges(world, pose)
+            known = KnownFree((-12, -12, 12, 12), 0.1)
+            known.add_scan(pose.position, pose.theta, lidar.ray_angles, ranges, 5.0, full_circle=True)
+            maps.append(known.known.copy())
+        assert (maps[0] == maps[1]).all() and (maps[0] == maps[2]).all()
+    open_world = KnownFree((-12, -12, 12, 12), 0.1)
+    lds = Lidar(angle_min=0.0, angle_increment=inc, count=720, range_max=5.0)
+    open_world.add_scan(np.array([0.03, 0.02]), 0.7, lds.ray_angles, np.full(720, np.inf), 4.0, full_circle=True)
+    ahead = [open_world.known[tuple(np.floor((d * np.array([math.cos(0.7), math.sin(0.7)]) - open_world.origin)
+                                             / 0.1).astype(int))] for d in np.arange(0.5, 3.9, 0.1)]
+    assert all(ahead)

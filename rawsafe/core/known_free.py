@@ -153,21 +153,24 @@ class KnownFree:
                                                 f"sensor assumption's width {self.assumption.min_width * 100:g} cm")
         rho = np.maximum(np.minimum(rho, max_range) - self.bounds.range_m, 0.0)
         offset = abs(float(sensor_offset_m))
-        added = self._add_wedges(sensor, float(heading), angles, rho, float(max_range), offset=offset)
+        added = self._add_arc(sensor, float(heading), angles, rho, float(max_range), None, offset)
         if full_circle:
-            # The first pass marks only cells whose bearings (wrapped to [-pi, pi)) lie within the rays'
-            # span; elsewhere both passes take the same wedges' minima and decide alike.  A cell that can be
-            # marked spans 30 deg at most, so the second pass need only look within _SEAM_SECTOR_RAD of the
-            # directions the first pass does not cover (the same cells are marked either way).
-            behind = np.argsort(angles % (2 * math.pi))
-            covered = (float(heading) + max(float(angles[0]), -math.pi),
-                       float(heading) + min(float(angles[-1]), math.pi))
-            sector = (covered[1] - _SEAM_SECTOR_RAD, covered[0] + 2 * math.pi + _SEAM_SECTOR_RAD)
-            added += self._add_wedges(sensor, float(heading) + math.pi, angles[behind] % (2 * math.pi) - math.pi,
-                                      rho[behind], float(max_range),
-                                      sector=sector if sector[1] - sector[0] < 2 * math.pi - 0.1 else None,
-                                      offset=offset)
+            # A pass marks no cell across the wedge between its last and first ray (its seam).  The second pass
+            # starts half-way round, so its seam lies opposite; a cell that can be marked spans _MAX_SPAN_RAD
+            # at most, so the second pass need only look within _SEAM_SECTOR_RAD of the first one's seam.
+            k = len(angles) // 2
+            seam = (float(heading) + float(angles[-1]) - _SEAM_SECTOR_RAD,
+                    float(heading) + float(angles[0]) + 2 * math.pi + _SEAM_SECTOR_RAD)
+            added += self._add_arc(sensor, float(heading), np.concatenate([angles[k:], angles[:k] + 2 * math.pi]),
+                                   np.concatenate([rho[k:], rho[:k]]), float(max_range), seam, offset)
         return added
+
+    def _add_arc(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, rho: np.ndarray,
+                 max_range: float, sector: tuple[float, float] | None, offset: float) -> int:
+        """One pass of the rays (spanning less than 2 pi), in the frame of their middle direction: bearings are
+        wrapped to [-pi, pi) about it, so the wrap lies outside the rays' span and splits no wedge."""
+        middle = 0.5 * (float(ray_angles[0]) + float(ray_angles[-1]))
+        return self._add_wedges(sensor, heading + middle, ray_angles - middle, rho, max_range, sector, offset)
 
     def _add_wedges(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, rho: np.ndarray,
                     max_range: float, sector: tuple[float, float] | None = None, offset: float = 0.0) -> int:
