@@ -299,8 +299,9 @@ def _world_scenario(args: argparse.Namespace):
     for item in skipped_summary(skipped):
         print(f"rawsafe run: {world_path}: skipped {item}", file=sys.stderr)
     try:
+        body = {k: v for k, v in (("footprint", args.footprint), ("robot_radius", args.robot_radius)) if v is not None}
         return scenario_from_dict({"name": world_path.stem, "world": world_to_dict(world), "start": args.start,
-                                   "goal": args.goal})
+                                   "goal": args.goal, "params": body})    # the start is checked for this body
     except InvalidArgument as exc:
         raise InvalidArgument(f"{world_path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
 
@@ -447,8 +448,9 @@ def main(argv: list[str] | None = None) -> int:
                         "world's folder, its models folder and GAZEBO_MODEL_PATH)")
     p.add_argument("--footprint", default=None, help="the body as a Nav2 footprint string '[[x, y], ...]' (m, base "
                                                      "frame; default: the scenario's, else the 1 m square)")
-    p.add_argument("--robot-radius", type=float, default=None, help="or a round body of this radius (m; checked as "
-                                                                     "the 16-gon that contains it)")
+    p.add_argument("--robot-radius", type=float, default=None, help="or a round body of this radius (m; the sound "
+                                                                     "mode decides the disc exactly, the paper's "
+                                                                     "ellipse checks its containing 16-gon)")
     p.add_argument("--kinematics", choices=["car", "diff-drive"], default=None,
                    help="car (Reeds-Shepp: lines and arcs) or diff-drive (lines and turns on the spot); default: "
                         "the scenario's, else car")
