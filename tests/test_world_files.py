@@ -215,6 +215,12 @@ def test_sdf_nesting_static_inheritance_includes_and_the_state_block(tmp_path, c
     assert "--bounds" in capsys.readouterr().err
     assert main(["run", "--world", str(tmp_path / "empty.world"), "--bounds", "0", "0", "6", "3", "--start", "1.5",
                  "1.5", "0", "--goal", "4", "1.5", "--quiet", "--out", str(tmp_path / "o")]) == 0
+    near_wall = ["run", "--world", str(tmp_path / "empty.world"), "--bounds", "0", "0", "6", "3", "--start", "1.5",
+                 "0.6", "45", "--goal", "4", "1.5", "--quiet", "--out", str(tmp_path / "w")]
+    capsys.readouterr()
+    assert main(near_wall) == 2 and "puts the body in collision" in capsys.readouterr().err    # the 1 m square
+    small = ["--footprint", "[[-0.205, -0.155], [-0.205, 0.155], [0.077, 0.155], [0.077, -0.155]]"]
+    assert main(near_wall + small) == 0           # the start is checked for the body given, not the default
 
 
 def test_fine_maps_meet_the_sensor_assumption_by_blocks_not_slivers(tmp_path):
