@@ -2,6 +2,7 @@ import math
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from rawsafe import InvalidArgument, Pose, verify_certificate
@@ -163,19 +164,30 @@ def test_stage_timings_do_not_nest(policy):
         pass
 
 
-def test_a_manoeuvre_cut_short_is_not_continued_from_where_it_would_have_ended():
+def test_a_manoeuvre_cut_short_goes_on_from_where_the_robot_stopped():
     # corridors pair 11: at step 3 the certified prefix of a manoeuvre stops inside its first motion; the
-    # rest of the manoeuvre started 29 cm away, and the robot jumped there (the chain check catches it)
+    # rest of the manoeuvre started 29 cm away, and the robot jumped there (the chain check catches it).
+    # A diff-drive base whose 1 s went on turning towards its waypoint lost the line after the turn and chose
+    # anew, turning back and forth between pillars (tb3_sandbox); the rest of the cut motion is kept
     import dataclasses
 
-    from rawsafe.core.motion import ArcMotion, LineMotion
+    from rawsafe.core.motion import ArcMotion, LineMotion, TurnMotion
     from rawsafe.experiments.suites import build_suite
-    from rawsafe.planning.planner import _rest_of_plan
+    from rawsafe.planning.planner import _chained, _rest_of_plan
     from rawsafe.testing.properties import episode_property
 
     a = LineMotion(Pose(0, 0, 0), 0.3)
     b = ArcMotion(a.end, 0.3, 1, 1, 1.0)
-    assert _rest_of_plan([a, b], [a]) == [b] and _rest_of_plan([a, b], [a.truncated(0.2)]) == []
+    assert _rest_of_plan([a, b], [a]) == [b]
+    cut = a.truncated(0.2)
+    rest = _rest_of_plan([a, b], [cut])
+    assert _chained(cut.end, rest) and [type(m) for m in rest] == [LineMotion, ArcMotion]
+    assert [m.length for m in rest] == pytest.approx([0.1, 0.3])
+    assert np.allclose(rest[-1].end.as_tuple(), b.end.as_tuple(), atol=1e-12)
+    turn = TurnMotion(Pose(1, 2, 0.5), 2.0, -1)
+    line = LineMotion(turn.end, 1.5)
+    rest = _rest_of_plan([turn, line], [turn.truncated(1.0)])
+    assert [(type(m), m.length) for m in rest] == [(TurnMotion, 1.0), (LineMotion, 1.5)] and rest[0].turn == -1
     sc = build_suite("corridors").scenario(11)
     violations, summary = episode_property(dataclasses.replace(sc, params={**sc.params, "max_steps": 8}))
     assert violations == [], violations

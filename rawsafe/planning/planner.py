@@ -592,15 +592,19 @@ def _backwards(motions: list[Motion], pose: Pose) -> list[Motion]:
     each starting where the one before ends (so the chain is continuous on the numbers)."""
     out: list[Motion] = []
     for m in reversed(motions):
-        if isinstance(m, LineMotion):
-            r: Motion = LineMotion(pose, m.length, -m.gear)
-        elif isinstance(m, TurnMotion):
-            r = TurnMotion(pose, m.angle, -m.turn)
-        else:
-            r = ArcMotion(pose, m.length, -m.gear, m.steer, m.turning_radius)
-        out.append(r)
-        pose = r.end
+        out.append(_moved(m, pose, m.length, reverse=True))
+        pose = out[-1].end
     return out
+
+
+def _moved(m: Motion, pose: Pose, length: float, reverse: bool = False) -> Motion:
+    """``m``'s kind of motion from ``pose``, ``length`` long (m; a turn's rad), in its gear or the other."""
+    sign = -1 if reverse else 1
+    if isinstance(m, LineMotion):
+        return LineMotion(pose, length, sign * m.gear)
+    if isinstance(m, TurnMotion):
+        return TurnMotion(pose, length, sign * m.turn)
+    return ArcMotion(pose, length, sign * m.gear, m.steer, m.turning_radius)
 
 
 def _turn_then_drive(pose: Pose, waypoint_local: np.ndarray) -> list[Motion]:
@@ -630,10 +634,18 @@ def _chained(pose: Pose, motions: list[Motion]) -> bool:
 
 
 def _rest_of_plan(plan: list[Motion], executed: list[Motion]) -> list[Motion]:
-    """What is left of a manoeuvre after ``executed`` (a prefix of it): nothing when the last executed motion
-    was cut short, since the next one starts where the whole motion ends, not where the robot stopped."""
+    """What is left of a manoeuvre after ``executed`` (a prefix of it, its last motion perhaps cut short by the
+    cycle's time or the known-free check): the rest of the cut motion and the motions after it, each restarted
+    where the one before ends (the chain continuous on the numbers)."""
     k = len(executed)
-    return plan[k:] if executed[-1].length == plan[k - 1].length else []
+    cut, pose = plan[k - 1], executed[-1].end
+    rest = ([_moved(cut, pose, cut.length - executed[-1].length)] if executed[-1].length < cut.length else []) + \
+        plan[k:]
+    out: list[Motion] = []
+    for m in rest:
+        out.append(_moved(m, pose, m.length))
+        pose = out[-1].end
+    return out
 
 
 def _world_frame(local: Ellipse, pose: Pose, cfg: PlannerConfig, sensed: np.ndarray) -> tuple[Ellipse, Verdict]:
