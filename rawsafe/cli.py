@@ -175,7 +175,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     try:
         sc = with_params(sc, footprint=args.footprint, robot_radius=args.robot_radius,
                          turning_radius=args.turning_radius, kinematics=args.kinematics, lidar=_lidar_param(args),
-                         min_width=args.min_width, bounds=_bounds_param(args, sc.params.get("bounds")))
+                         min_width=args.min_width, bounds=_bounds_param(args, sc.params.get("bounds")),
+                         known_free_cell=args.known_cell)
     except InvalidArgument as exc:
         raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     weights = None
@@ -464,6 +465,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="the sensor assumption's width (m; default 0.05): obstacles are convex pieces at least this "
                         "wide, and rays this far apart at most within the trusted range; a grid map meets it with "
                         "its resolution")
+    p.add_argument("--known-cell", type=float, default=None, metavar="M",
+                   help="side of a known-free cell (m; default 0.1, or 0.05 for a body of circumradius under 0.5 m)")
     p.add_argument("--trusted-range", type=float, default=None,
                    help="how far the known-free map believes a scan (m; default: the largest range at which the "
                         "rays meet the sensor assumption)")

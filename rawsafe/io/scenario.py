@@ -44,7 +44,7 @@ from ..world import World, validate_start_goal, world_from_dict, world_to_dict
 _PARAMS = {"max_steps", "dt_max", "goal_tolerance", "fov_radius", "fov_half_angle_deg", "dr", "dtheta_deg",
            "sensor_resolution_deg", "mode", "backend", "initial_free_radius", "start_free_margin", "footprint",
            "robot_radius", "turning_radius", "kinematics", "lidar", "min_width", "bounds", "policy", "candidates",
-           "min_step", "paper_min_step"}
+           "min_step", "paper_min_step", "known_free_cell"}
 _INTEGER_PARAMS = {"max_steps", "candidates"}
 #: the planner's kinematics (rawsafe.planning.config.Kinematics)
 KINEMATICS = ("car", "diff-drive")

@@ -19,6 +19,11 @@ from ..modes import Mode
 from .policy import GOAL_REACHED_M
 from .sensing import Lidar, Sensor
 
+#: the known-free cell (m), and the finer one for a body of circumradius under SMALL_BODY_M (m)
+KNOWN_FREE_CELL_M = 0.1
+FINE_KNOWN_FREE_CELL_M = 0.05
+SMALL_BODY_M = 0.5
+
 
 class Kinematics(StrEnum):
     """How the robot moves: ``car`` (a Reeds–Shepp car: lines and arcs of at least ``turning_radius``, forward
@@ -74,7 +79,10 @@ class PlannerConfig:
     start_free_margin: float = 0.3
     #: ... or, when set, the disc of this radius (m)
     initial_free_radius: float | None = None
-    known_free_cell: float = 0.1
+    #: side (m) of a known-free cell; None: KNOWN_FREE_CELL_M, or FINE_KNOWN_FREE_CELL_M for a body whose
+    #: circumradius is under SMALL_BODY_M (a scan marks a cell only when all of it is shown free, so a gap loses up
+    #: to a cell of width on each side: a small robot, in the narrow gaps it is made for, needs finer cells)
+    known_free_cell: float | None = None
     sensor_assumption: SensorAssumption = SensorAssumption()
     #: sound mode: refuse a world whose obstacles do not meet ``sensor_assumption``
     #: (rawsafe.world.assumption); False drives anyway, and the log says the guarantee was not shown
@@ -143,6 +151,12 @@ class PlannerConfig:
         if self.lidar is not None and not isinstance(self.lidar, Lidar):
             raise InvalidArgument("lidar", f"must be a rawsafe.planning.Lidar or None, got {self.lidar!r}")
         require_type(self.bounds, ErrorBounds, "bounds")
+        cell = self.known_free_cell
+        if cell is None:
+            small = self.footprint.circumradius < SMALL_BODY_M
+            object.__setattr__(self, "known_free_cell", FINE_KNOWN_FREE_CELL_M if small else KNOWN_FREE_CELL_M)
+        elif isinstance(cell, bool) or not isinstance(cell, (int, float)) or not 0.005 <= cell <= 1.0:
+            raise InvalidArgument("known_free_cell", f"must be None or a number of metres in [0.005, 1], got {cell!r}")
         d = self.solver_deadline
         if d is not None and (isinstance(d, bool) or not isinstance(d, (int, float)) or not d > 0):
             raise InvalidArgument("solver_deadline", f"must be None or a number of seconds > 0, got {d!r}")
