@@ -229,6 +229,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"  robot    {_describe_robot(cfg)}")
     if cfg.mode == "sound":
         print(f"  bounds   {cfg.bounds.describe()}")
+        print(f"  known    cells of {cfg.known_free_cell:g} m, obstacles at least "
+              f"{cfg.sensor_assumption.min_width:g} m wide (the sensor assumption)")
     if error is not None:
         print(f"  errors   simulated: {error.describe()}")
     print(f"  status   {result.status} ({result.reason}) after {len(result.steps)} steps, "

@@ -112,3 +112,25 @@ def test_nav2_footprints_as_nav2_reads_them():
     for bad in ("[[0, 0], [1, 0]]", "[[[0, 0]]]", "[[0, 0], [1, 0], [0, 1]", "[[a, 0]]"):
         with pytest.raises(InvalidArgument, match="footprint"):
             Footprint.from_nav2(bad)
+
+
+def test_the_known_free_cell_follows_the_body_unless_given(tmp_path, capsys):
+    """0.1 m cells for the paper's 1 m square, 0.05 m for a body of circumradius under 0.5 m (a TurtleBot3),
+    the cell given (--known-cell, params.known_free_cell) otherwise; the log's grid is the one used."""
+    import json
+
+    from rawsafe import Footprint, InvalidArgument
+    from rawsafe.cli import main
+    from rawsafe.planning import PlannerConfig
+
+    assert PlannerConfig().known_free_cell == 0.1
+    tb3 = Footprint.from_nav2("[[-0.205, -0.155], [-0.205, 0.155], [0.077, 0.155], [0.077, -0.155]]")
+    assert PlannerConfig(footprint=tb3).known_free_cell == 0.05
+    assert PlannerConfig(footprint=tb3, known_free_cell=0.2).known_free_cell == 0.2
+    for bad in (0.0, -0.1, True, "0.1", 2.0):
+        with pytest.raises(InvalidArgument, match="known_free_cell"):
+            PlannerConfig(known_free_cell=bad)
+    assert main(["run", "--known-cell", "0.2", "--quiet", "--out", str(tmp_path)]) == 0
+    assert "cells of 0.2 m" in capsys.readouterr().out
+    header = json.loads((tmp_path / "steps.jsonl").read_text().splitlines()[0])
+    assert header["known_free_grid"]["cell"] == 0.2
