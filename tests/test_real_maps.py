@@ -10,7 +10,6 @@ import pytest
 
 irsim_map = pytest.importorskip("irsim.world.map.image_map_generator")
 
-from rawsafe.cli import main  # noqa: E402
 from rawsafe.core.known_free import SensorAssumption  # noqa: E402
 from rawsafe.io import load_ros_map  # noqa: E402
 from rawsafe.world import sensor_assumption_violations  # noqa: E402
@@ -50,10 +49,23 @@ def test_irsims_maps_read_as_irsim_reads_them(tmp_path, image, resolution):
     assert sensor_assumption_violations(world, SensorAssumption(min_width=resolution)) == []
 
 
-def test_irsims_cave_runs_in_sound_mode_and_its_log_verifies(tmp_path, capsys):
+def test_the_ros_maps_example_drives_a_turtlebot3_in_irsims_cave(tmp_path):
+    """examples/ros_maps.py draws pairs in free space and runs a TurtleBot3 in sound mode, its log verified
+    --require sound (the example's exit 0 says so)."""
+    import importlib.util
+    import subprocess
+    import sys
+
+    spec = importlib.util.spec_from_file_location("ros_maps", Path(__file__).parents[1] / "examples" / "ros_maps.py")
+    ros_maps = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ros_maps)
     yaml = _ros_map(tmp_path, MAPS / "cave.png", 0.1)
-    out = tmp_path / "run"
-    assert main(["run", "--world", str(yaml), "--min-width", "0.1", "--start", "5", "5", "0", "--goal", "25", "5",
-                 "--quiet", "--out", str(out)]) == 0
-    assert "status   reached" in capsys.readouterr().out
-    assert main(["verify", str(out / "steps.jsonl"), "--require", "sound"]) == 0
+    world, _ = load_ros_map(yaml, min_width=0.1)
+    pairs = ros_maps.draw_pairs(world, 3, 1, 0.6, (3.0, 8.0))
+    exact = np.array([[o.contains(p[None])[0] for o in world.obstacles] for s, g in pairs for p in (s, g)])
+    assert len(pairs) == 3 and not exact.any()
+    assert all(3.0 <= np.hypot(*(g - s)) <= 8.0 for s, g in pairs)
+    args = [str(yaml), "--pairs", "1", "--seed", "1", "--min-width", "0.1", "--workers", "1", "--out", str(tmp_path)]
+    run = subprocess.run([sys.executable, spec.origin, *args], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stdout + run.stderr
+    assert "1 episodes on 1 map(s) (TurtleBot3, diff-drive): logs certified 1, reached 1" in run.stdout

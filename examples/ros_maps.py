@@ -1,0 +1,137 @@
+"""ROS maps (map_server YAML + image) in sound mode with a TurtleBot3, on start-goal pairs drawn from free space.
+
+    python3 examples/ros_maps.py MAP.yaml [MAP.yaml ...] --pairs 6 --seed 7 [--min-width M]
+
+For each map: ``--pairs`` start-goal pairs drawn with ``--seed`` among the points of a 0.1 m lattice at least
+``--clearance`` (m) from every blocked cell (occupied or unknown), ``--distance`` (m) apart, start and goal in the
+same connected region of the points that keep the robot's circumscribed disc free (so a path exists for a
+round robot that size); the start heading points at the goal.  Each pair is a ``rawsafe run --world MAP``
+sound-mode episode with a TurtleBot3 Waffle (footprint, diff-drive, its LDS-01's LaserScan geometry and offset),
+then ``rawsafe verify --require sound`` on its log.  ``--min-width`` is the sensor assumption's width: a map
+whose walls are one cell thick meets it at its resolution (the warehouse's 0.03 m, the AWS warehouse's 0.02 m).
+Prints one line per episode and the totals: reached, collisions (ground truth), logs certified.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from collections import Counter
+from concurrent.futures import as_completed
+from pathlib import Path
+
+import numpy as np
+
+#: TurtleBot3 Waffle: footprint (turtlebot3_navigation2's waffle.yaml), LDS-01 scan (360 rays, 0.12-3.5 m)
+#: and its offset from base_link (turtlebot3_waffle.urdf: base_scan at x = -0.064 m)
+TURTLEBOT3 = ["--footprint", "[[-0.205, -0.155], [-0.205, 0.155], [0.077, 0.155], [0.077, -0.155]]",
+              "--kinematics", "diff-drive", "--lidar", "0", "0.017493396", "360", "0.12", "3.5",
+              "--lidar-offset", "-0.064", "0", "0"]
+TURTLEBOT3_CIRCUMRADIUS = math.hypot(0.205, 0.155)
+LATTICE_M = 0.1
+
+
+def draw_pairs(world, count: int, seed: int, clearance: float, distance: tuple[float, float],
+               body_radius: float = TURTLEBOT3_CIRCUMRADIUS) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``count`` (start, goal) points (m) as the module docstring says; fewer when the map has no more.
+
+    Blocked lattice cells: every 0.1 m cell that an obstacle's bounding box overlaps (so no wall thinner than
+    the lattice slips between its points); distances from the cells' centres to the nearest blocked centre
+    less half a cell's diagonal are at most the true clearance."""
+    from scipy import ndimage
+
+    x0, y0, x1, y1 = world.bounds
+    shape = (math.ceil((x1 - x0) / LATTICE_M), math.ceil((y1 - y0) / LATTICE_M))
+    blocked = np.zeros(shape, dtype=bool)
+    blocked[[0, -1], :] = blocked[:, [0, -1]] = True
+    for o in world.obstacles:
+        lo, hi = (o.vertices.min(0), o.vertices.max(0)) if hasattr(o, "vertices") else \
+            (o.centre - o.radius, o.centre + o.radius)
+        (i0, j0), (i1, j1) = np.floor((lo - (x0, y0)) / LATTICE_M), np.floor((hi - (x0, y0)) / LATTICE_M)
+        blocked[max(int(i0), 0):int(i1) + 1, max(int(j0), 0):int(j1) + 1] = True
+    d = ndimage.distance_transform_edt(~blocked) * LATTICE_M - LATTICE_M / math.sqrt(2)
+    centres = np.stack(np.meshgrid(x0 + LATTICE_M * (np.arange(shape[0]) + 0.5),
+                                   y0 + LATTICE_M * (np.arange(shape[1]) + 0.5), indexing="ij"), -1)
+    region, _ = ndimage.label(d > body_radius, structure=np.ones((3, 3)))
+    candidates = np.argwhere(d >= clearance)
+    rng = np.random.default_rng(seed)
+    pairs = []
+    for _ in range(200 * count):
+        if len(pairs) == count or len(candidates) < 2:
+            break
+        a, b = (tuple(c) for c in candidates[rng.choice(len(candidates), 2, replace=False)])
+        s, g = centres[a], centres[b]
+        if region[a] == region[b] and distance[0] <= np.hypot(*(g - s)) <= distance[1]:
+            pairs.append((s, g))
+    return pairs
+
+
+def run(map_yaml: str, start, goal, out: str, min_width: float | None) -> dict:
+    import contextlib
+    import io
+
+    from rawsafe.cli import main
+
+    heading = math.degrees(math.atan2(goal[1] - start[1], goal[0] - start[0]))
+    args = ["run", "--world", map_yaml, *TURTLEBOT3, "--start", f"{start[0]:.2f}", f"{start[1]:.2f}", f"{heading:.1f}",
+            "--goal", f"{goal[0]:.2f}", f"{goal[1]:.2f}", "--quiet", "--out", out,
+            *(["--min-width", str(min_width)] if min_width is not None else [])]
+    with contextlib.redirect_stdout(io.StringIO()) as printed, contextlib.redirect_stderr(io.StringIO()) as errors:
+        code = main(args)
+        verified = main(["verify", str(Path(out) / "steps.jsonl"), "--require", "sound"]) if code != 2 else 2
+    lines = printed.getvalue().splitlines()
+    status = next((ln.split()[1] for ln in lines if ln.strip().startswith("status")), "error")
+    steps = next((ln.split()[1] for ln in lines if ln.strip().startswith("steps")), "?")
+    return {"map": Path(map_yaml).stem, "status": status, "steps": steps, "certified": verified == 0,
+            "command": "rawsafe " + " ".join(f"'{a}'" if " " in a else a for a in args[:-3]),
+            "error": errors.getvalue().strip().splitlines()[-1:] if code == 2 else []}
+
+
+def main(argv: list[str] | None = None) -> int:
+    from tqdm import tqdm
+
+    from rawsafe.io import load_ros_map
+    from rawsafe.parallel import process_pool
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("maps", nargs="+", help="map_server YAML files")
+    ap.add_argument("--pairs", type=int, default=6)
+    ap.add_argument("--seed", type=int, default=7)
+    ap.add_argument("--clearance", type=float, default=0.6,
+                    help="start and goal this far from blocked cells (m; rawsafe run assumes the body's circumradius "
+                         "+ 0.3 m free at the start)")
+    ap.add_argument("--distance", type=float, nargs=2, default=(3.0, 12.0), metavar=("MIN", "MAX"),
+                    help="start-goal distance (m)")
+    ap.add_argument("--min-width", type=float, default=None, help="the sensor assumption's width (m; rawsafe run's)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default="rawsafe-maps")
+    args = ap.parse_args(argv)
+    tasks = []
+    for m in args.maps:
+        world, _ = load_ros_map(m, min_width=args.min_width or 0.05)
+        pairs = draw_pairs(world, args.pairs, args.seed, args.clearance, tuple(args.distance))
+        if len(pairs) < args.pairs:
+            print(f"{m}: only {len(pairs)} pairs meet --clearance and --distance", file=sys.stderr)
+        tasks += [(m, s, g, str(Path(args.out) / f"{Path(m).stem}_{k}")) for k, (s, g) in enumerate(pairs)]
+    tally, t0 = Counter(), time.time()
+    with process_pool(args.workers) as pool, tqdm(total=len(tasks), unit="episode") as bar:
+        futures = [pool.submit(run, m, s, g, out, args.min_width) for m, s, g, out in tasks]
+        for fut in as_completed(futures):
+            r = fut.result()
+            tally[r["status"]] += 1
+            tally["logs certified"] += r["certified"]
+            bar.write(f"{r['map']:>12}  {r['status']:<12} {r['steps']:>4} steps  "
+                      f"{'certified' if r['certified'] else 'NOT certified'}  {' '.join(r['error'])}")
+            if r["status"] != "reached":
+                bar.write(f"              {r['command']}")
+            bar.update()
+    counts = ", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
+    print(f"{len(tasks)} episodes on {len(args.maps)} map(s) (TurtleBot3, diff-drive): {counts}; "
+          f"{time.time() - t0:.0f} s")
+    return 0 if tally["collided"] == 0 and tally["logs certified"] == len(tasks) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
