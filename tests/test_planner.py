@@ -191,3 +191,21 @@ def test_a_manoeuvre_cut_short_goes_on_from_where_the_robot_stopped():
     sc = build_suite("corridors").scenario(11)
     violations, summary = episode_property(dataclasses.replace(sc, params={**sc.params, "max_steps": 8}))
     assert violations == [], violations
+
+
+def test_a_choice_that_returns_to_an_earlier_cycles_pose_is_taken_last():
+    """A diff-drive base in tb3_sandbox turned +1 rad towards a waypoint it could not turn further to, then
+    -1 rad back, for ever (two poses, 40 steps, "oscillation"): a motion ending where an earlier cycle started
+    is chosen only when every other choice does the same."""
+    from rawsafe.planning.planner import Planner, _pose_key
+
+    sc = load_scenario(default_scenario_path())
+    cfg = PlannerConfig.from_scenario(sc)
+    first = Planner(sc.world, sc.start, sc.goal, cfg).cycle(0, sc.start, None)
+    end = first.motions[-1].end
+    again = Planner(sc.world, sc.start, sc.goal, cfg)
+    again.visited.add(_pose_key(end))                    # as if a cycle had started there before
+    other = again.cycle(0, sc.start, None)
+    assert other.motions and _pose_key(other.motions[-1].end) != _pose_key(end)
+    assert _pose_key(Pose(1.0, 2.0, math.pi - 1e-12)) == _pose_key(Pose(1.0, 2.0, -math.pi + 1e-12))
+    assert _pose_key(Pose(1.0, 2.0, 2 * math.pi - 1e-12)) == _pose_key(Pose(1.0, 2.0, 0.0))

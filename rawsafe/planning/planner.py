@@ -142,6 +142,7 @@ class Planner:
         self.known: KnownFree | None = None
         self.nav: NavigationMap | None = None
         self.driven: list[list[Motion]] = []     # the certified motions of each cycle, for backing out
+        self.visited: set[tuple[int, int, int]] = set()   # the poses cycles started at (_pose_key)
         if cfg.mode == Mode.SOUND or cfg.policy == PolicyKind.MEMORY:
             self.known = _known_free_map(world, start, self.goal, cfg, self.sensor.ray_angles)
         self.plan: list[Motion] = []              # the rest of a manoeuvre under way
@@ -178,6 +179,7 @@ class Planner:
                         feasible = np.append(feasible, filtered.result.ellipse(goal_local) < 0)
                     note = filtered.note
             order = self.choose(pose, scan, candidates, goal_local, feasible, watch)
+            self.visited.add(_pose_key(pose))
             waypoint, dt, executed, verdict, kf = self.first_certified(pose, candidates, order, goal_in_fov,
                                                                        filtered, watch)
             if not _chained(pose, executed):
@@ -325,12 +327,12 @@ class Planner:
             if not (dt > 0 and dt >= min(cfg.min_step, budget)):
                 continue
             value = (-math.inf, rank) if is_goal and dt >= budget else (self._value(executed[-1].end), rank)
-            if value < best_value:
+            if (self._returns(executed), value) < (self._returns(best[2]) if best else True, best_value):
                 best, best_value = (waypoint, dt, executed, verdict, kf), value
         if self.nav is None:
             raise _Stop("no safe motion (Delta-T = 0)")
         now = self._value(pose)
-        if best is not None and best_value[0] < now - PROGRESS_M:
+        if best is not None and best_value[0] < now - PROGRESS_M and not self._returns(best[2]):
             return self._finish_turn(best)
         with watch.stage("policy"):
             plan = self.maneuvers.plan(pose)
@@ -339,22 +341,29 @@ class Planner:
             if found is not None:
                 self.plan = _rest_of_plan(plan, found[2])
                 return found
-        if best is not None:
+        if best is not None and not self._returns(best[2]):
             return self._finish_turn(best)
+        waypoint_best = best
         for m in self.primitives(pose):
             found = self._certified([m], filtered, watch)
             if found is not None:
                 value = (self._value(found[2][-1].end), 0)
-                if value < best_value:
+                if (self._returns(found[2]), value) < (self._returns(best[2]) if best else True, best_value):
                     best, best_value = found, value
         if best is not None:
-            return best
+            return self._finish_turn(best) if best is waypoint_best else best
         if self.driven:
             self.nav.mark_stuck(pose.position)
             found = self._certified(_backwards(self.driven.pop(), pose), filtered, watch)
             if found is not None:
                 return found
         raise _Stop(f"no certified motion toward any of the {len(order)} best waypoints, no manoeuvre, no way back")
+
+    def _returns(self, motions: list[Motion]) -> bool:
+        """The motions end where an earlier cycle started (to the millimetre and milliradian): the robot would
+        go round in a loop it has driven before (a diff-drive base turning back and forth between two headings
+        in a tight spot).  Such a choice is taken only when every other choice does the same."""
+        return _pose_key(motions[-1].end) in self.visited
 
     def _finish_turn(self, found):
         """A differential-drive base that turned only part of the way to its waypoint keeps turning to it next
@@ -617,6 +626,12 @@ def _turn_then_drive(pose: Pose, waypoint_local: np.ndarray) -> list[Motion]:
         pose = out[-1].end
     out.append(LineMotion(pose, float(np.hypot(*waypoint_local)), 1))
     return out
+
+
+def _pose_key(pose: Pose) -> tuple[int, int, int]:
+    """A pose rounded to the millimetre and the milliradian (heading modulo 2 pi)."""
+    heading = round(pose.theta % (2 * math.pi) * 1e3)
+    return round(pose.x * 1e3), round(pose.y * 1e3), 0 if heading == round(2 * math.pi * 1e3) else heading
 
 
 def _same_pose(a: Pose, b: Pose) -> bool:
