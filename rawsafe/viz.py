@@ -75,10 +75,13 @@ def plot_episode(world, result, path: str | Path, *, goal=None, fov=None, footpr
     if known is not None:
         from matplotlib.colors import ListedColormap
 
-        gx, gy = known.origin
-        extent = (gx, gx + known.cell * known.known.shape[0], gy, gy + known.cell * known.known.shape[1])
-        ax.imshow(np.where(known.known.T, 1.0, np.nan), origin="lower", extent=extent, interpolation="nearest",
-                  cmap=ListedColormap(["#b7e4c7"]), alpha=0.8, zorder=0)
+        rows, cols = np.nonzero(known.known.any(axis=1))[0], np.nonzero(known.known.any(axis=0))[0]
+        if len(rows):       # only the known cells' box: the grid spans the start +- 150 m
+            cells = known.known[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1]
+            gx, gy = known.origin + known.cell * np.array([rows[0], cols[0]])
+            extent = (gx, gx + known.cell * cells.shape[0], gy, gy + known.cell * cells.shape[1])
+            ax.imshow(np.where(cells.T, 1.0, np.nan), origin="lower", extent=extent, interpolation="nearest",
+                      cmap=ListedColormap(["#b7e4c7"]), alpha=0.8, zorder=0)
         handles.append(Patch(facecolor="#b7e4c7", label="known free at the end"))
     draw_world(ax, world)
     drawn = _spaced(len(result.steps), cycles)
