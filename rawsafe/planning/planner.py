@@ -309,7 +309,7 @@ class Planner:
             self.plan = _rest_of_plan(self.plan, found[2]) if found is not None else []
             if found is not None:
                 return found
-        best, best_value = None, (math.inf, math.inf)
+        best, best_key = None, (True, (math.inf, math.inf))   # (returns to an earlier pose, value, rank)
         for rank, j in enumerate(order):
             is_goal = goal_in_fov and j == len(candidates) - 1
             waypoint, motions, budget = self.path(pose, candidates[j], is_goal, watch)
@@ -327,12 +327,13 @@ class Planner:
             if not (dt > 0 and dt >= min(cfg.min_step, budget)):
                 continue
             value = (-math.inf, rank) if is_goal and dt >= budget else (self._value(executed[-1].end), rank)
-            if (self._returns(executed), value) < (self._returns(best[2]) if best else True, best_value):
-                best, best_value = (waypoint, dt, executed, verdict, kf), value
+            key = (self._returns(executed), value)
+            if key < best_key:
+                best, best_key = (waypoint, dt, executed, verdict, kf), key
         if self.nav is None:
             raise _Stop("no safe motion (Delta-T = 0)")
         now = self._value(pose)
-        if best is not None and best_value[0] < now - PROGRESS_M and not self._returns(best[2]):
+        if best is not None and not best_key[0] and best_key[1][0] < now - PROGRESS_M:
             return self._finish_turn(best)
         with watch.stage("policy"):
             plan = self.maneuvers.plan(pose)
@@ -341,15 +342,15 @@ class Planner:
             if found is not None:
                 self.plan = _rest_of_plan(plan, found[2])
                 return found
-        if best is not None and not self._returns(best[2]):
+        if best is not None and not best_key[0]:
             return self._finish_turn(best)
         waypoint_best = best
         for m in self.primitives(pose):
             found = self._certified([m], filtered, watch)
             if found is not None:
-                value = (self._value(found[2][-1].end), 0)
-                if (self._returns(found[2]), value) < (self._returns(best[2]) if best else True, best_value):
-                    best, best_value = found, value
+                key = (self._returns(found[2]), (self._value(found[2][-1].end), 0))
+                if key < best_key:
+                    best, best_key = found, key
         if best is not None:
             return self._finish_turn(best) if best is waypoint_best else best
         if self.driven:
