@@ -76,16 +76,15 @@ def run(map_yaml: str, start, goal, out: str, min_width: float | None) -> dict:
 
     heading = math.degrees(math.atan2(goal[1] - start[1], goal[0] - start[0]))
     args = ["run", "--world", map_yaml, *TURTLEBOT3, "--start", f"{start[0]:.2f}", f"{start[1]:.2f}", f"{heading:.1f}",
-            "--goal", f"{goal[0]:.2f}", f"{goal[1]:.2f}", "--quiet", "--out", out,
-            *(["--min-width", str(min_width)] if min_width is not None else [])]
+            "--goal", f"{goal[0]:.2f}", f"{goal[1]:.2f}", *(["--min-width", str(min_width)] if min_width else [])]
     with contextlib.redirect_stdout(io.StringIO()) as printed, contextlib.redirect_stderr(io.StringIO()) as errors:
-        code = main(args)
+        code = main([*args, "--quiet", "--out", out])
         verified = main(["verify", str(Path(out) / "steps.jsonl"), "--require", "sound"]) if code != 2 else 2
     lines = printed.getvalue().splitlines()
     status = next((ln.split()[1] for ln in lines if ln.strip().startswith("status")), "error")
     steps = next((ln.split()[1] for ln in lines if ln.strip().startswith("steps")), "?")
     return {"map": Path(map_yaml).stem, "status": status, "steps": steps, "certified": verified == 0,
-            "command": "rawsafe " + " ".join(f"'{a}'" if " " in a else a for a in args[:-3]),
+            "command": "rawsafe " + " ".join(f"'{a}'" if " " in a else a for a in args),
             "error": errors.getvalue().strip().splitlines()[-1:] if code == 2 else []}
 
 
