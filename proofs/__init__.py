@@ -21,6 +21,7 @@ from . import (
     metric_gap,
     motion_segments,
     occlusion,
+    odometry_drift,
     overlap,
     positive_radius,
     row_operations,
@@ -31,7 +32,7 @@ from ._core import Claim, ProofFailed
 
 CLAIMS: tuple[Claim, ...] = tuple(m.CLAIM for m in (
     row_operations, congruence, level_gap, positive_radius, metric_gap, vertex_sufficiency, motion_segments,
-    occlusion, overlap, known_free, arc_cover, swept_region, disc_sweep, error_bounds))
+    occlusion, overlap, known_free, arc_cover, swept_region, disc_sweep, error_bounds, odometry_drift))
 
 __all__ = ["CLAIMS", "Claim", "Outcome", "ProofFailed", "run_all", "format_table"]
 

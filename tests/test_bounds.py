@@ -117,7 +117,7 @@ def test_bounds_are_typed_and_described():
     for bad in ({"pose_m": -0.1}, {"range_m": math.nan}, {"pose_rad": 11.0}, {"tracking_m": "1"}):
         with pytest.raises(InvalidArgument, match="bounds"):
             ErrorBounds(**bad)
-    assert bounds_module.EXACT.jump_m(3.0) == 0.0
+    assert bounds_module.EXACT.jump([LineMotion(Pose(0.0, 0.0, 0.0), 3.0)]) == (0.0, 0.0)
 
 
 def _bounded_shield(lines, **kw):

@@ -23,13 +23,22 @@ The argument's two changes (rawsafe.core.known_free):
   motion's length: every point of the swept body lies within circumradius + L of the start position, so T
   moves it at most e_p + e_th (circumradius + L), and tracking adds e_t.
 
-Re-localisation: a step may start away from where the last motion ended, by at most ``jump_m`` (2 e_p +
+Re-localisation: a step may start away from where the last motion ended, by at most ``jump`` (2 e_p +
 e_th L + e_t: the estimate within e_p of the truth, the truth within e_p + e_th L + e_t of the dead-reckoned
-end) and ``jump_rad`` (2 e_th); a larger jump proves a bound false.  All zero is the exact robot: exact pose
+end; and 2 e_th); a larger jump proves a bound false, and so do poses recorded while nothing is driven that lie
+farther apart than ``standstill`` (2 e_p, 2 e_th: all within e_p, e_th of one true pose).  All zero is the exact robot: exact pose
 and ranges, a path followed exactly, an instant stop.  Braking (``decel``): every certified motion leaves
 its stopping motion, recorded speed^2 / 2 decel along the same line, arc or turn, in known-free space.
 Latency (``latency``): a command takes effect that long after its scan; the last command drives meanwhile,
-and is part of what the shield certifies and the log records.  numpy-free; standard library only.
+and is part of what the shield certifies and the log records.
+
+**Odometry** (``odometry``, rawsafe.core.drift.OdometryDrift): scans and motions are placed at odometry poses and
+the argument pays only for the drift between a scan and the motion it justifies (a + b s, c + d s over the
+odometer travel s between them), not for a map-frame pose error: no scan margin, the body grown by the tracking
+bound, and each piece of evidence counted with the drift margin its age allows (rawsafe.core.known_free).
+``pose_m`` and ``pose_rad`` then describe the localiser, which the planner uses and the certificate does not.
+A step may start away from where the last motion ended by the drift over that motion (plus tracking), and
+the poses recorded while nothing is driven lie within a and c of each other.
 """
 
 from __future__ import annotations
@@ -37,8 +46,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .motion import ArcMotion, LineMotion, Motion, TurnMotion
-from .validate import as_scalar
+from .drift import OdometryDrift
+from .motion import ArcMotion, LineMotion, Motion, TurnMotion, travel
+from .validate import as_scalar, require_type
 
 #: the largest bound accepted (m; rad): beyond it nothing could be certified anyway
 MAX_BOUND = 10.0
@@ -63,11 +73,16 @@ class ErrorBounds:
     #: s from a scan to the moment the command it justifies takes effect (the shield certifies the last command
     #: driven meanwhile as part of the motion; the log records what was driven)
     latency: float = 0.0
+    #: odometry drift (rawsafe.core.drift): the certificate rests on odometry poses, the pose fields describe the
+    #: localiser only
+    odometry: OdometryDrift | None = None
 
     def __post_init__(self) -> None:
         for name in BOUND_FIELDS:
             object.__setattr__(self, name, as_scalar(getattr(self, name), f"bounds.{name}", low=0.0,
                                                      high=MAX_DECEL if name == "decel" else MAX_BOUND))
+        if self.odometry is not None:
+            require_type(self.odometry, OdometryDrift, "bounds.odometry")
 
     def stopping_motion(self, last: Motion, speed: float) -> Motion | None:
         """Where the robot goes braking from ``speed`` (m/s; rad/s for a turn) at the end of ``last``: the same
@@ -89,27 +104,45 @@ class ErrorBounds:
 
     def scan_margin(self, sensor_offset_m, distance):
         """How far (m) inside a scan's free sectors a point at up to ``distance`` (m; a number or an array) from
-        the sensor must lie: e_p + e_th (|offset| + distance + e_p)."""
+        the sensor must lie: e_p + e_th (|offset| + distance + e_p); 0 under odometry (scans placed exactly)."""
+        if self.odometry is not None:
+            return 0.0 * distance
         return _up(self.pose_m + self.pose_rad * (sensor_offset_m + distance + self.pose_m))
 
     def motion_margin(self, circumradius: float, length: float) -> float:
         """How far (m) the body is grown for a motion of ``length`` (m or rad for a turn on the spot, whose
-        swept body stays within the circumradius): e_p + e_th (circumradius + length) + e_t."""
+        swept body stays within the circumradius): e_p + e_th (circumradius + length) + e_t; e_t under odometry
+        (the drift is paid per piece of evidence, rawsafe.core.drift)."""
+        if self.odometry is not None:
+            return self.tracking_m
         return _up(self.pose_m + self.pose_rad * (circumradius + length) + self.tracking_m)
 
-    def jump_m(self, length: float) -> float:
-        """How far (m) a re-localised step may start from where a motion of ``length`` (m) ended."""
-        return _up(2 * self.pose_m + self.pose_rad * length + self.tracking_m)
+    def jump(self, motions: list[Motion], odometer: float | None = None) -> tuple[float, float]:
+        """How far (m, rad) a step may start from where ``motions`` ended: re-localised, 2 e_p + e_th L + e_t
+        and 2 e_th (L their translational length); under odometry the drift over the odometer's travel meanwhile
+        (``odometer`` m, by default their travel) plus tracking, a + b s + e_t and c + d s."""
+        if self.odometry is not None:
+            s = self.odometry.travel(motions) if odometer is None else max(odometer, self.odometry.travel(motions))
+            return _up(self.odometry.jump_m(s) + self.tracking_m), self.odometry.jump_rad(s)
+        return _up(2 * self.pose_m + self.pose_rad * travel(motions) + self.tracking_m), 2 * self.pose_rad
 
     @property
-    def jump_rad(self) -> float:
-        return 2 * self.pose_rad
+    def standstill(self) -> tuple[float, float]:
+        """How far apart (m, rad) any two poses recorded while nothing is driven may be: each within e_p, e_th
+        of the one true pose (2 e_p, 2 e_th); under odometry the drift at no travel (a, c)."""
+        if self.odometry is not None:
+            return self.odometry.jump_m(0.0), self.odometry.jump_rad(0.0)
+        return _up(2 * self.pose_m), _up(2 * self.pose_rad)
 
     def describe(self) -> str:
         """The bounds in words, exactly."""
         stop = f"braking at >= {self.decel!r} m/s^2" if self.decel > 0 else "instant stop"
         if self.latency > 0:
             stop += f", latency <= {self.latency!r} s"
+        if self.odometry is not None:
+            return (f"{self.odometry.describe()}, range error <= {self.range_m!r} m, path tracking error <= "
+                    f"{self.tracking_m!r} m, {stop} (the localiser's pose, within {self.pose_m!r} m and "
+                    f"{self.pose_rad!r} rad, is not part of the argument)")
         if self == ErrorBounds(decel=self.decel, latency=self.latency):
             return f"exact pose and ranges, the path followed exactly, {stop}"
         return (f"pose error <= {self.pose_m!r} m and {self.pose_rad!r} rad ({math.degrees(self.pose_rad):.4g} deg), "

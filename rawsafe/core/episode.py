@@ -73,10 +73,10 @@ import numpy as np
 from ..errors import InvalidArgument
 from . import strict_json
 from .bounds import BOUND_FIELDS, EXACT, ErrorBounds
+from .drift import DRIFT_FIELDS, OdometryDrift, check_bands
 from .certificate import verify_certificate
 from .footprint import Disc, Footprint, Pose
 from .known_free import KnownFree, SensorAssumption
-from .motion import travel
 from .motion_check import POSE_ROUNDING_M
 from .schema import array, ellipse_field, json_object, motion_field, number, one_of, pose_field, show, typed
 
@@ -311,7 +311,7 @@ def _sound_header(d: dict) -> dict:
     if not (radius >= 0 and 0 < alpha < math.pi and width > 0):
         raise InvalidArgument("record 0.assumptions", "need radius >= 0, 0 < min_corner_angle < pi, min_width > 0")
     s = json_object(d["sensor"], "record 0.sensor", {"ray_angles", "max_range", "full_circle", "offset"})
-    g = json_object(d["known_free_grid"], "record 0.known_free_grid", {"extent", "cell"})
+    g = json_object(d["known_free_grid"], "record 0.known_free_grid", {"extent", "cell"}, {"bands"})
     angles = array(s["ray_angles"], "record 0.sensor.ray_angles", (None,))
     if not 2 <= len(angles) <= MAX_RAYS:
         raise InvalidArgument("record 0.sensor.ray_angles", f"must have 2..{MAX_RAYS} rays, got {len(angles)}")
@@ -333,13 +333,20 @@ def _sound_header(d: dict) -> dict:
         raise InvalidArgument("record 0.known_free_grid.cell", f"{cell!r} m leaves {box:.3g} cells in one scan's box "
                                                                f"at max_range {max_range!r} m, more than "
                                                                f"{MAX_SCAN_BOX_CELLS}")
+    bounds = _bounds_field(d.get("bounds"))
+    if ("bands" in g) != (bounds.odometry is not None):
+        raise InvalidArgument("record 0.known_free_grid.bands", "must be given exactly when bounds.odometry is "
+                                                                "(the evidence margins of an odometry argument)")
+    bands = None if bounds.odometry is None else \
+        check_bands(array(g["bands"], "record 0.known_free_grid.bands", (None,)).tolist(),
+                    "record 0.known_free_grid.bands")
     return {"assumptions": {"start_region": {"centre": array(reg["centre"], "record 0.assumptions.start_region.centre",
                                                              (2,)), "radius": radius},
-                            "sensor": SensorAssumption(alpha, width), "bounds": _bounds_field(d.get("bounds"))},
+                            "sensor": SensorAssumption(alpha, width), "bounds": bounds},
             "sensor": {"ray_angles": angles, "max_range": max_range,
                        "full_circle": typed(s["full_circle"], "record 0.sensor.full_circle", bool),
                        "offset": array(s["offset"], "record 0.sensor.offset", (2,))},
-            "grid": {"extent": extent, "cell": cell}}
+            "grid": {"extent": extent, "cell": cell, "bands": bands}}
 
 
 def _step(r: dict, field: str, mode: str, header: dict) -> dict:
@@ -347,7 +354,7 @@ def _step(r: dict, field: str, mode: str, header: dict) -> dict:
         raise InvalidArgument(f"{field}.record", f"must be \"step\" (between the header and the final record), "
                                                  f"got {show(r['record'])}")
     keys = _LINK | {"pose", "executed", "motions", "certificates", "info"} | ({"ranges"} if mode == "sound" else set())
-    d = json_object(r, field, keys, {"speed"} if mode == "sound" else set())
+    d = json_object(r, field, keys, {"speed", "odometer"} if mode == "sound" else set())
     executed = typed(d["executed"], f"{field}.executed", bool)
     raw = d["motions"]
     if not isinstance(raw, list) or bool(raw) != executed:
@@ -364,6 +371,12 @@ def _step(r: dict, field: str, mode: str, header: dict) -> dict:
         out["speed"] = number(d["speed"], f"{field}.speed")
         if not 0 <= out["speed"] <= 1e3:
             raise InvalidArgument(f"{field}.speed", f"must be a speed in [0, 1000] (m/s or rad/s), got {d['speed']!r}")
+    if mode == "sound" and header["assumptions"]["bounds"].odometry is not None:
+        if "odometer" not in d:
+            raise InvalidArgument(f"{field}.odometer", "is missing (odometry bounds: the odometer reading at the scan)")
+        out["odometer"] = number(d["odometer"], f"{field}.odometer")
+        if not 0 <= out["odometer"] <= 1e9:
+            raise InvalidArgument(f"{field}.odometer", f"must be a reading in [0, 1e9] m, got {d['odometer']!r}")
     if mode == "sound":
         n = len(header["sensor"]["ray_angles"])
         ranges = d["ranges"]
@@ -442,20 +455,35 @@ def _signature_problems(signatures: list[tuple[int, dict]], signer: str | None,
 
 
 def _continuity_problems(header: dict, steps: list[dict], final: dict, last: int) -> list[str]:
-    """Each motion starts where the one before ended; a step starts there too or, under stated pose bounds,
-    re-localised: within the jump the bounds allow after the motions since the step before."""
+    """Each motion starts where the one before ended; a step starts there too or, under stated bounds, within
+    the jump they allow after the motions since the step before (re-localised, or the odometry's drift); the
+    poses recorded while nothing is driven lie within the bounds' standstill distance of each other; under
+    odometry every step's odometer reads at least the travel driven before it."""
     out = []
     tol = heading_tolerance(header["footprint"])
     bounds = header.get("assumptions", {}).get("bounds", EXACT)
-    here, moved = header["start"], 0.0
+    here, driven, still = header["start"], [], [header["start"]]
+    odometer = 0.0
     for s in steps:
-        if not _same_pose(s["pose"], here, tol) and not _jump_allowed(s["pose"], here, bounds, moved, tol):
-            allowed = "" if bounds.exact else (f" (more than the re-localisation the stated bounds allow: "
-                                                f"{bounds.jump_m(moved)!r} m, {bounds.jump_rad!r} rad)")
+        travelled = None
+        if bounds.odometry is not None:     # the verifier's own reading where the record's is less (reported)
+            least = odometer + bounds.odometry.travel(driven) if driven else odometer
+            if s["odometer"] < least * (1 - 1e-12) - 1e-12:
+                out.append(f"{s['field']}: the odometer reads {s['odometer']!r} m, less than the {least!r} m "
+                           "travelled before it")
+            s["odometer"] = max(s["odometer"], least)
+            travelled, odometer = s["odometer"] - odometer, s["odometer"]
+        jump = bounds.jump(driven, travelled)
+        if not _same_pose(s["pose"], here, tol) and not _jump_allowed(s["pose"], here, bounds, jump, tol):
+            allowed = "" if bounds.exact else (f" (more than the stated bounds allow: {jump[0]!r} m, "
+                                                f"{jump[1]!r} rad)")
             out.append(f"{s['field']}: the step starts at {_tuple(s['pose'])}, the robot is at {_tuple(here)}"
                        + allowed)
+        if not bounds.exact:
+            still = [s["pose"]] if driven else still + [s["pose"]]
+            out += _standstill_problems(s, still, bounds, tol)
         here = s["pose"]
-        moved = travel(s["motions"])
+        driven = s["motions"]
         for i, m in enumerate(s["motions"]):
             if not _same_pose(m.start, here, tol):
                 out.append(f"{s['field']}: motion {i} starts at {_tuple(m.start)}, the robot is at {_tuple(here)}")
@@ -466,17 +494,32 @@ def _continuity_problems(header: dict, steps: list[dict], final: dict, last: int
     return out
 
 
-def _jump_allowed(pose: Pose, here: Pose, bounds: ErrorBounds, moved: float, tol: float) -> bool:
-    """A re-localised step: within jump_m(moved) of where the robot was and jump_rad (+ tol) of its heading."""
+def _jump_allowed(pose: Pose, here: Pose, bounds: ErrorBounds, jump: tuple[float, float], tol: float) -> bool:
+    """A step within ``jump`` (m, rad; + tol for the heading) of where the robot was."""
     if bounds.exact:
         return False
-    return (math.hypot(pose.x - here.x, pose.y - here.y) <= bounds.jump_m(moved)
-            and abs(math.remainder(pose.theta - here.theta, 2 * math.pi)) <= bounds.jump_rad + tol)
+    return (math.hypot(pose.x - here.x, pose.y - here.y) <= jump[0]
+            and abs(math.remainder(pose.theta - here.theta, 2 * math.pi)) <= jump[1] + tol)
+
+
+def _standstill_problems(s: dict, still: list[Pose], bounds: ErrorBounds, tol: float) -> list[str]:
+    """The step's pose against every pose recorded since the robot last moved: one true pose, so they lie within
+    ``bounds.standstill`` of each other (a log whose pose walks while nothing is driven proves a bound false)."""
+    far_m, far_rad = bounds.standstill
+    for p in still[:-1]:
+        d, turned = math.hypot(p.x - s["pose"].x, p.y - s["pose"].y), abs(math.remainder(p.theta - s["pose"].theta,
+                                                                                          2 * math.pi))
+        if d > far_m or turned > far_rad + tol:
+            return [f"{s['field']}: the step starts at {_tuple(s['pose'])}, {d!r} m and {turned!r} rad from "
+                    f"{_tuple(p)}, recorded since the robot last moved: more than the stated bounds allow at a "
+                    f"standstill ({far_m!r} m, {far_rad!r} rad)"]
+    return []
 
 
 def _outcome_problems(header: dict, final: dict, last: int) -> list[str]:
     pose, goal = final["pose"], header["goal"]
-    if final["status"] == "reached":
+    odometry = header["mode"] == "sound" and header["assumptions"]["bounds"].odometry is not None
+    if final["status"] == "reached" and not odometry:       # an odometry log cannot place the map-frame goal
         d = math.hypot(pose.x - goal[0], pose.y - goal[1])
         if not d <= header["goal_tolerance"]:
             return [f"record {last}: status \"reached\", but the final pose is {d!r} m from the goal "
@@ -507,6 +550,11 @@ def _argument(mode: str, header: dict, steps: list[dict], fp: Footprint) -> tupl
 def _scan_assumption(bounds: ErrorBounds) -> str:
     braking = (f"; the robot brakes at >= {bounds.decel!r} m/s^2 (rad/s^2 turning) along its last motion from the "
                "recorded speed" if bounds.decel > 0 else "")
+    if bounds.odometry is not None:
+        return (f"each scan was taken at its step's odometry pose and odometer reading, from the sensor offset stated; "
+                f"{bounds.odometry.describe()} between any two instants; each range within {bounds.range_m!r} m of the "
+                f"truth, each executed path within {bounds.tracking_m!r} m of the recorded motion (the localiser is "
+                "not part of the argument: a final \"reached\" is its word, not checked)" + braking)
     if bounds == ErrorBounds(decel=bounds.decel, latency=bounds.latency):
         return ("each scan was taken at its step's pose, from the sensor offset stated, and its ranges are exact; "
                 "each motion was driven as recorded" + (braking or " (exact pose and ranges, the path followed "
@@ -520,7 +568,7 @@ def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> list[str]
     grid, sensor, region = header["grid"], header["sensor"], header["assumptions"]["start_region"]
     try:
         known = KnownFree(tuple(grid["extent"]), grid["cell"], header["assumptions"]["sensor"],
-                          header["assumptions"]["bounds"])
+                          header["assumptions"]["bounds"], grid["bands"])
     except InvalidArgument as exc:
         raise InvalidArgument(f"record 0.known_free_grid.{exc.field}", str(exc).split(": ", 1)[-1]) from None
     known.add_disc(region["centre"], region["radius"])
@@ -529,7 +577,7 @@ def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> list[str]
         pose = s["pose"]
         try:
             known.add_scan(_sensor_at(pose, sensor), pose.theta, sensor["ray_angles"], s["ranges"], sensor["max_range"],
-                           sensor["full_circle"], float(np.hypot(*sensor["offset"])))
+                           sensor["full_circle"], float(np.hypot(*sensor["offset"])), s.get("odometer"))
         except InvalidArgument as exc:
             out.append(f"{s['field']}: the scan cannot be added: {exc}")
             return out
@@ -572,6 +620,9 @@ def _contradictions(header: dict, steps: list[dict], known: KnownFree) -> list[s
         bearing = pose.theta + sensor["ray_angles"][hit]
         p = _sensor_at(pose, sensor) + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
         bounds = header["assumptions"]["bounds"]
+        if bounds.odometry is not None:
+            out += _contradiction_lines(s, hit, p, *_drift_contradictions(header, s, p, known))
+            continue
         if not bounds.exact:            # the true return lies within the bounds of the recorded one
             t = bounds.scan_margin(float(np.hypot(*sensor["offset"])), sensor["max_range"]) + bounds.range_m \
                 + HIT_TOLERANCE_M
@@ -592,6 +643,31 @@ def _contradictions(header: dict, steps: list[dict], known: KnownFree) -> list[s
                 in_known |= near
         out += _contradiction_lines(s, hit, p, in_disc, in_known, ij)
     return out
+
+
+def _drift_contradictions(header: dict, s: dict, p: np.ndarray, known: KnownFree):
+    """Under odometry: returns ``p`` (odometry frame, scan ``s``) that no drift within the model can put on an
+    obstacle -- inside the start region by more than the drift since the start, or inside a cell whose latest
+    evidence in some band, grown by that band's margin, holds the return's whole drift-and-range ball."""
+    bounds, sensor = header["assumptions"]["bounds"], header["sensor"]
+    drift, region = bounds.odometry, header["assumptions"]["start_region"]
+    # a return and the cells of either scan lie within |offset| + max_range of the later scan's position; the
+    # drift's inverse moves a point by one more position term (proofs/odometry_drift.py)
+    lever = float(np.hypot(*sensor["offset"])) + sensor["max_range"]
+    slack = bounds.range_m + HIT_TOLERANCE_M
+    in_disc = np.hypot(*(p - region["centre"]).T) < region["radius"] - float(drift.margin(s["odometer"], lever)) \
+        - slack
+    ij = np.floor((p - known.origin) / known.cell).astype(np.int64)
+    inside = (ij >= 0).all(axis=1) & (ij < known.known.shape).all(axis=1)
+    depth = np.minimum(p - (known.origin + known.cell * ij), known.origin + known.cell * (ij + 1) - p).min(axis=1)
+    in_known = np.zeros(len(p), dtype=bool)
+    for band, mu in enumerate(known.stamps.bands):
+        stamp = np.full(len(p), -np.inf)
+        stamp[inside] = known.stamps.readings(band, ij[inside, 0], ij[inside, 1])
+        age = np.abs(s["odometer"] - stamp)
+        reach = drift.margin(age, lever + drift.jump_m(age[np.isfinite(age)].max(initial=0.0))) + slack
+        in_known |= inside & (reach <= mu + np.maximum(depth, 0.0))
+    return in_disc, in_known, ij
 
 
 def _deep_in_known(known: KnownFree, p: np.ndarray, t: float) -> np.ndarray:
@@ -723,11 +799,16 @@ def _ellipse_of(cert: dict, key: str) -> tuple:
 
 
 def _bounds_field(value) -> ErrorBounds:
-    """The header's stated error bounds {pose_m, pose_rad, range_m, tracking_m}; absent: none (the exact robot)."""
+    """The header's stated error bounds {pose_m, pose_rad, range_m, tracking_m, decel, latency[, odometry]};
+    absent: none (the exact robot)."""
     if value is None:
         return EXACT
-    d = json_object(value, "record 0.bounds", set(BOUND_FIELDS))
-    return ErrorBounds(**{k: number(d[k], f"record 0.bounds.{k}") for k in BOUND_FIELDS})
+    d = json_object(value, "record 0.bounds", set(BOUND_FIELDS), {"odometry"})
+    drift = None
+    if "odometry" in d:
+        o = json_object(d["odometry"], "record 0.bounds.odometry", set(DRIFT_FIELDS))
+        drift = OdometryDrift(**{k: number(o[k], f"record 0.bounds.odometry.{k}") for k in DRIFT_FIELDS})
+    return ErrorBounds(**{k: number(d[k], f"record 0.bounds.{k}") for k in BOUND_FIELDS}, odometry=drift)
 
 
 def _footprint_field(value) -> Footprint:

@@ -46,6 +46,7 @@ from ..errors import InvalidArgument
 from . import exact, sweep
 from .bounds import EXACT, ErrorBounds
 from .checks import Check
+from .drift import EvidenceStamps
 from .ellipse import Ellipse
 from .footprint import Footprint
 from .motion import Motion, prefix, travel
@@ -59,8 +60,10 @@ MARGIN_M = 1e-6
 ANGLE_MARGIN_RAD = 1e-9
 #: Cells whose bearing span from the sensor exceeds this are not marked from a scan (they sit at the sensor).
 _MAX_SPAN_RAD = math.radians(30.0)
-#: A full circle's second pass looks at the cells within this of the directions its first does not cover
-_SEAM_SECTOR_RAD = _MAX_SPAN_RAD + 0.01
+#: Under odometry bounds cells beside the robot must be re-seen as it moves (their evidence ages): a cell may
+#: span this much (any span below 180 deg keeps a cell across a pass's bearing wrap refused: its wrapped span
+#: exceeds 180 deg)
+_ODOMETRY_SPAN_RAD = math.radians(120.0)
 #: which way each of a cell's corners (as _cells_in_box orders them) moves when the cell is grown
 _CORNER_SIGNS = np.array([[-1.0, -1.0], [1.0, -1.0], [-1.0, 1.0], [1.0, 1.0]])[:, None, :]
 #: The float filter of ellipse_clear bounds f on a cell about its float centre m by f(m) - |grad f(m)|_1 rho
@@ -70,6 +73,9 @@ _HALF_DIAGONAL = 0.71
 _CELL_BOUND_DEPTH = 20
 #: clear_duration finds the longest clear prefix to this many metres
 CLEAR_RESOLUTION_M = 1e-3
+#: the body's reach and a motion's lever (m: circumradius, path and stopping length) the default odometry bands are
+#: computed for
+DEFAULT_NEAR_M, DEFAULT_LEVER_M = 0.5, 2.0
 
 
 @dataclass(frozen=True)
@@ -90,7 +96,8 @@ class KnownFree:
     motions are decided under the stated error ``bounds`` (rawsafe.core.bounds; none by default)."""
 
     def __init__(self, extent: tuple[float, float, float, float], cell: float = 0.1,
-                 assumption: SensorAssumption = SensorAssumption(), bounds: ErrorBounds = EXACT) -> None:
+                 assumption: SensorAssumption = SensorAssumption(), bounds: ErrorBounds = EXACT,
+                 bands: Sequence[float] | None = None) -> None:
         x0, y0, x1, y1 = (float(v) for v in extent)
         require_type(bounds, ErrorBounds, "bounds")
         self.bounds = bounds
@@ -98,14 +105,39 @@ class KnownFree:
             raise InvalidArgument("extent", f"must be (xmin, ymin, xmax, ymax) with min < max, got {extent!r}")
         self.extent, self.origin, self.cell, self.assumption = (x0, y0, x1, y1), np.array([x0, y0]), float(cell), \
             assumption
+        #: whether a cell was ever shown free (under odometry: grown by the first band's margin); under odometry
+        #: only a guide, the motion check reads the stamps
         self.known = np.zeros((math.ceil((x1 - x0) / cell), math.ceil((y1 - y0) / cell)), dtype=bool)
+        #: the odometer reading (m) of the latest scan or ``advance``: motions are certified as starting there
+        self.odometer = 0.0
+        self.stamps: EvidenceStamps | None = None
+        self.max_span = _MAX_SPAN_RAD if bounds.odometry is None else _ODOMETRY_SPAN_RAD
+        if bounds.odometry is not None:
+            self.stamps = EvidenceStamps(self.known.shape, bounds.odometry.bands(DEFAULT_NEAR_M, DEFAULT_LEVER_M)
+                                         if bands is None else bands)
+        elif bands is not None:
+            raise InvalidArgument("bands", "evidence bands are for odometry bounds (bounds.odometry)")
+
+    @property
+    def bands(self) -> tuple[float, ...] | None:
+        """The evidence margins (m) under odometry, else None."""
+        return None if self.stamps is None else self.stamps.bands
+
+    def advance(self, odometer: float) -> None:
+        """The odometer now reads ``odometer`` (m; never less than before): later motions start there."""
+        odometer = float(odometer)
+        if not (math.isfinite(odometer) and odometer >= self.odometer):
+            raise InvalidArgument("odometer", f"must be finite and never decrease (it read {self.odometer!r} m), got "
+                                              f"{odometer!r}")
+        self.odometer = odometer
 
     # ------------------------------------------------------------------ marking
     def add_disc(self, centre: np.ndarray, radius: float) -> None:
         """Mark the cells inside a disc known to be free (the initial free region)."""
         i, j, corners = self._cells_near(np.asarray(centre, float), radius)
         far = np.max(np.hypot(*(corners - centre).transpose(2, 0, 1)), axis=0)
-        self._mark(i, j, far <= radius - MARGIN_M)
+        for band, mu in enumerate(self.bands or (0.0,)):
+            self._mark(i, j, far <= radius - MARGIN_M - mu, band)
 
     def add_polygon(self, vertices: np.ndarray) -> None:
         """Mark the cells inside a convex polygon (counter-clockwise vertices, m) known to be free, e.g. the
@@ -119,16 +151,21 @@ class KnownFree:
         # signed distance of every corner to every edge line (positive inside); a cell is inside with MARGIN_M
         dist = (e[None, None, :, 0] * (corners[..., None, 1] - a[None, None, :, 1])
                 - e[None, None, :, 1] * (corners[..., None, 0] - a[None, None, :, 0])) / n
-        self._mark(i, j, (dist >= MARGIN_M).all(axis=(0, 2)))
+        for band, mu in enumerate(self.bands or (0.0,)):
+            self._mark(i, j, (dist >= MARGIN_M + mu).all(axis=(0, 2)), band)
 
     def add_scan(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, ranges: np.ndarray,
-                 max_range: float, full_circle: bool = False, sensor_offset_m: float = 0.0) -> int:
+                 max_range: float, full_circle: bool = False, sensor_offset_m: float = 0.0,
+                 odometer: float | None = None) -> int:
         """Mark the cells a scan from ``sensor`` (m, world frame) looking along ``heading`` (rad) shows free:
         rays at ``ray_angles`` (rad about the heading, increasing), ``ranges`` (m) per ray, inf where nothing
         was hit within ``max_range``.  ``full_circle``: the rays go all the way round (a 360 deg lidar), so
         the scan is added a second time with the seam between the last and the first ray in front.
         Under error bounds the ranges are shortened by the range bound and a cell must lie the scan margin
         inside the free sectors (``sensor_offset_m``: the sensor's distance from the reference point, m).
+        Under odometry bounds the scan is placed exactly (its pose an odometry pose) and every cell in reach
+        is stamped, for each band, with ``odometer`` (m; default the current reading) when it lies, grown by
+        the band's margin, inside the free sectors; the cells' earlier stamps are refreshed.
 
         Raises InvalidArgument when the rays are farther apart at ``max_range`` than the sensor assumption's
         width (an obstacle could hide between them).  Returns the number of newly known cells.
@@ -151,16 +188,18 @@ class KnownFree:
         if widest > self.assumption.min_width:
             raise InvalidArgument("ray_angles", f"rays {widest * 100:.2f} cm apart at {max_range:g} m exceed the "
                                                 f"sensor assumption's width {self.assumption.min_width * 100:g} cm")
+        if odometer is not None:
+            self.advance(odometer)
         rho = np.maximum(np.minimum(rho, max_range) - self.bounds.range_m, 0.0)
         offset = abs(float(sensor_offset_m))
         added = self._add_arc(sensor, float(heading), angles, rho, float(max_range), None, offset)
         if full_circle:
             # A pass marks no cell across the wedge between its last and first ray (its seam).  The second pass
-            # starts half-way round, so its seam lies opposite; a cell that can be marked spans _MAX_SPAN_RAD
-            # at most, so the second pass need only look within _SEAM_SECTOR_RAD of the first one's seam.
+            # starts half-way round, so its seam lies opposite; a cell that can be marked spans max_span at
+            # most, so the second pass need only look within max_span (+ 0.01 rad) of the first one's seam.
             k = len(angles) // 2
-            seam = (float(heading) + float(angles[-1]) - _SEAM_SECTOR_RAD,
-                    float(heading) + float(angles[0]) + 2 * math.pi + _SEAM_SECTOR_RAD)
+            seam = (float(heading) + float(angles[-1]) - self.max_span - 0.01,
+                    float(heading) + float(angles[0]) + 2 * math.pi + self.max_span + 0.01)
             added += self._add_arc(sensor, float(heading), np.concatenate([angles[k:], angles[:k] + 2 * math.pi]),
                                    np.concatenate([rho[k:], rho[:k]]), float(max_range), seam, offset)
         return added
@@ -181,27 +220,55 @@ class KnownFree:
         depth = self.assumption.penetration(2 * d * np.sin(dphi / 2))
         radius = np.maximum((d - depth / np.cos(dphi / 2)) * np.cos(dphi / 2) - MARGIN_M, 0.0)
         box = _sector_box(sensor, *(sector or (heading + ray_angles[0], heading + ray_angles[-1])), max_range)
-        i, j, corners = self._cells_in_box(*box, unknown_only=True)     # known cells stay known
+        # known cells stay known; under odometry every cell in reach is looked at (its stamps are refreshed)
+        i, j, corners = self._cells_in_box(*box, unknown_only=self.stamps is None)
+        if self.stamps is not None:
+            return self._stamp_bands(i, j, corners, lambda c: self._in_wedges(sensor, heading, ray_angles, radius, c))
         rel = corners - sensor
         if not self.bounds.exact:           # the cell grown by its scan margin (its farthest point's lever arm)
             reach = np.sqrt((rel[..., 0] ** 2 + rel[..., 1] ** 2).max(axis=0)) * (1 + 1e-12)
             margin = np.broadcast_to(np.asarray(self.bounds.scan_margin(offset, reach), float), reach.shape)
             rel = rel + margin[None, :, None] * _CORNER_SIGNS
+        inside = self._in_wedges(sensor, heading, ray_angles, radius, rel + sensor)
+        self._mark(i, j, inside)
+        return int(np.count_nonzero(inside))      # the cells considered were all unknown
+
+    def _stamp_bands(self, i: np.ndarray, j: np.ndarray, corners: np.ndarray, inside) -> int:
+        """Stamp every band up to the widest whose margin keeps each cell inside (``inside(grown corners)``, a
+        mask): a cell inside grown by a margin is inside grown by any smaller one (its bearing span and far
+        corner only shrink), so the widest band is found by bisection.  Returns the cells newly known."""
+        bands = np.asarray(self.stamps.bands)
+        lo, hi = np.full(len(i), -1), np.full(len(i), len(bands) - 1)     # the widest band inside is in (lo, hi]
+        while (lo < hi).any():
+            mid = (lo + hi + 1) // 2
+            grown = corners + np.where(lo < hi, bands[np.maximum(mid, 0)], 0.0)[None, :, None] * _CORNER_SIGNS
+            ok = inside(grown)
+            lo, hi = np.where((lo < hi) & ok, mid, lo), np.where((lo < hi) & ~ok, mid - 1, hi)
+        added = int(np.count_nonzero((lo >= 0) & ~self.known[i, j]))
+        for band in range(len(bands)):
+            self._mark(i, j, lo >= band, band)
+        return added
+
+    def _in_wedges(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, radius: np.ndarray,
+                   corners: np.ndarray) -> np.ndarray:
+        """Mask over cells given by their (grown) ``corners`` (4, k, 2): inside one run of wedges, within its
+        smallest free radius."""
+        rel = corners - sensor
         # cells whose every corner lies clearly beyond the largest free radius cannot be marked: dropped before
         # the bearings (a squared-distance test 1e-9 wide of it, so no cell that could be marked is dropped)
         near = (rel[..., 0] ** 2 + rel[..., 1] ** 2).max(axis=0) <= float(radius.max()) ** 2 * (1 + 1e-9) + 1e-12
-        i, j, rel = i[near], j[near], rel[:, near]
+        out = np.zeros(len(near), dtype=bool)
+        rel = rel[:, near]
         bearing = np.arctan2(rel[..., 1], rel[..., 0]) - heading
         bearing = (bearing + math.pi) % (2 * math.pi) - math.pi
         lo, hi = bearing.min(axis=0), bearing.max(axis=0)
         far = np.max(np.hypot(rel[..., 0], rel[..., 1]), axis=0)
         ok = (lo >= ray_angles[0] + ANGLE_MARGIN_RAD) & (hi <= ray_angles[-1] - ANGLE_MARGIN_RAD) & \
-            (hi - lo <= _MAX_SPAN_RAD)
+            (hi - lo <= self.max_span)
         first = np.clip(np.searchsorted(ray_angles, lo - ANGLE_MARGIN_RAD, side="right") - 1, 0, len(radius) - 1)
         last = np.clip(np.searchsorted(ray_angles, hi + ANGLE_MARGIN_RAD, side="left") - 1, 0, len(radius) - 1)
-        inside = ok & (far <= _range_min(radius, first, last))
-        self._mark(i, j, inside)
-        return int(np.count_nonzero(inside))      # the cells considered were all unknown
+        out[near] = ok & (far <= _range_min(radius, first, last))
+        return out
 
     def _cells_near(self, centre: np.ndarray, radius: float):
         return self._cells_in_box(centre - radius, centre + radius)
@@ -223,8 +290,12 @@ class KnownFree:
         offsets = self.cell * np.array([[0, 0], [1, 0], [0, 1], [1, 1]], float)
         return i, j, base[None] + offsets[:, None, :]
 
-    def _mark(self, i: np.ndarray, j: np.ndarray, inside: np.ndarray) -> None:
-        self.known[i[inside], j[inside]] = True
+    def _mark(self, i: np.ndarray, j: np.ndarray, inside: np.ndarray, band: int = 0) -> None:
+        """Mark cells known (band 0) and, under odometry, stamp them in ``band`` with the current reading."""
+        if band == 0:
+            self.known[i[inside], j[inside]] = True
+        if self.stamps is not None:
+            self.stamps.stamp(band, i[inside], j[inside], self.odometer)
 
     # ------------------------------------------------------------------ frontier and the check
     def frontier(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -273,8 +344,12 @@ class KnownFree:
         det P (each half-width the square root of a correctly rounded quotient, widened by 1e-12 relative
         and MARGIN_M); a cell passes the float filter when f's lower bound on it is certainly > 0 (an
         a-priori error bound, rawsafe.core.exact), else the exact test ``_meets`` decides.  Cells are the
-        exact squares [origin + i h, origin + (i + 1) h] (h the cell side), which tile the plane.
+        exact squares [origin + i h, origin + (i + 1) h] (h the cell side), which tile the plane.  Not for a map
+        under odometry bounds (its evidence has ages; the ellipse argument has none): InvalidArgument.
         """
+        if self.stamps is not None:
+            raise InvalidArgument("bounds.odometry", "the ellipse check decides a map without evidence ages; under "
+                                                     "odometry drift use motion_clear")
         pqr = exact.fraction_pqr(ellipse.coefficients)
         (p11, p12), (_, p22) = pqr[0]
         det = exact.det2(p11, p12, p22)
@@ -316,7 +391,8 @@ class KnownFree:
 
 
     # ------------------------------------------------------------------ motions inside known-free cells
-    def motion_clear(self, footprint: Footprint, motions: Sequence[Motion], extra: float = 0.0) -> Check:
+    def motion_clear(self, footprint: Footprint, motions: Sequence[Motion], extra: float = 0.0,
+                     odometer: float | None = None) -> Check:
         """Check ``motion_in_known_free``: the region the body sweeps along ``motions`` meets no unknown cell,
         so it lies in known-free cells (they tile the plane), decided exactly: the sweep polygons of
         :mod:`rawsafe.core.sweep` (grown by a :class:`~rawsafe.core.footprint.Disc`'s radius), against each
@@ -324,11 +400,15 @@ class KnownFree:
         by exact rational tests where they cannot decide.  The cells considered are those meeting the
         polygons' boxes widened by the radius and SEPARATION_M; a box reaching the grid's edge fails.  The
         margin is a lower bound (m) of the distance to the nearest unknown cell considered.  ``extra`` (m) grows
-        the body further (a planner leaving room to re-localise: more margin, never less)."""
+        the body further (a planner leaving room to re-localise: more margin, never less).  Under odometry
+        bounds a cell counts when its evidence allows the drift from its scan to ``odometer`` (m; default the
+        current reading, never less: a planner asking whether it could still move after a motion)."""
+        reading = self.odometer if odometer is None else max(float(odometer), self.odometer)
         margin, h = math.inf, Fraction(self.cell)
         ox, oy = Fraction(float(self.origin[0])), Fraction(float(self.origin[1]))
         radius = footprint.core_radius + self.bounds.motion_margin(footprint.circumradius, travel(motions)) \
             + max(extra, 0.0)
+        start = motions[0].start.position if motions else np.zeros(2)
         shape = self.known.shape
         for i, m in enumerate(motions):
             pieces = sweep.swept_points_float(footprint, m)
@@ -339,7 +419,7 @@ class KnownFree:
                 if lo.min() < 1 or hi[0] >= shape[0] - 1 or hi[1] >= shape[1] - 1:
                     return Check("motion_in_known_free", False, -math.inf, "m", True,
                                  f"segment {i} reaches the edge of the known-free grid")
-                ii, jj = np.nonzero(~self.known[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1])
+                ii, jj = np.nonzero(~self._usable(lo, hi + 1, start, reading))
                 if not len(ii):
                     continue
                 cells = np.stack([ii + lo[0], jj + lo[1]], 1)
@@ -362,6 +442,17 @@ class KnownFree:
                                  f"segment {i} sweeps into the unknown cell at "
                                  f"{(self.origin + self.cell * c).tolist()}")
         return Check("motion_in_known_free", True, margin, "m", True, "")
+
+    def _usable(self, lo: np.ndarray, hi: np.ndarray, start: np.ndarray, reading: float) -> np.ndarray:
+        """Mask of the cells [lo, hi) (index box) a motion starting now at ``start`` (m) may sweep: the known
+        ones, or under odometry those whose evidence the drift since allows for points as far from the start as
+        the cell's farthest corner (rawsafe.core.drift)."""
+        if self.stamps is None:
+            return self.known[lo[0]:hi[0], lo[1]:hi[1]]
+        edges = [self.origin[k] + self.cell * np.arange(lo[k], hi[k] + 1) - start[k] for k in (0, 1)]
+        far = [np.maximum(np.abs(e[:-1]), np.abs(e[1:])) for e in edges]
+        lever = np.hypot(far[0][:, None], far[1][None, :]) * (1 + 1e-12)
+        return self.stamps.usable(lo, hi, reading, lever, self.bounds.odometry)
 
     def clear_duration(self, footprint: Footprint, motions: Sequence[Motion], t_max: float,
                        resolution: float = CLEAR_RESOLUTION_M) -> tuple[float, list[Motion], Check]:

@@ -27,6 +27,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ..core.bounds import BOUND_FIELDS
+from ..core.drift import DRIFT_FIELDS
 from ..core.episode import FORMAT, SIGNATURE_CONTEXT, UNITS, VERSION, encode_record
 from ..core.footprint import Disc, Footprint, Pose
 from ..core.known_free import KnownFree
@@ -50,6 +51,7 @@ class EpisodeLog:
             raise InvalidArgument("sign_every", f"must be an integer >= 1, got {sign_every!r}")
         self.sink, self.prev, self.index = sink, None, 0
         self.signer, self.sign_every, self._unsigned_steps = signer, sign_every, 0
+        self._drift, self._odometer = None, 0.0     # odometry bounds: the odometer each step records
 
     def _seal(self, record: dict) -> None:
         line = encode_record({**record, "index": self.index, "prev": self.prev})
@@ -84,15 +86,23 @@ class EpisodeLog:
                              "full_circle": bool(full_circle), "offset": _plain(sensor_offset)}
             rec["known_free_grid"] = {"extent": _plain(known.extent), "cell": float(known.cell)}
             rec["bounds"] = {k: float(getattr(known.bounds, k)) for k in BOUND_FIELDS}
+            drift = known.bounds.odometry
+            if drift is not None:
+                rec["bounds"]["odometry"] = {k: float(getattr(drift, k)) for k in DRIFT_FIELDS}
+                rec["known_free_grid"]["bands"] = [float(b) for b in known.bands]
+                self._drift, self._odometer = drift, 0.0
         self._seal(rec)
 
     def step(self, pose: Pose, motions: Sequence[Motion], *, ranges: Sequence[float] | None = None,
-             certificates: Sequence[dict] = (), info: dict | None = None, speed: float | None = None) -> None:
+             certificates: Sequence[dict] = (), info: dict | None = None, speed: float | None = None,
+             odometer: float | None = None) -> None:
         """One cycle from ``pose``: the executed ``motions`` (none: the robot did not move), the scan's
         ``ranges`` (sound mode; m, inf for nothing within range), the mode's certificates, and ``info``
         (recorded, never verified: numpy values become plain numbers, non-finite ones strings); ``speed`` (m/s, or
         rad/s for a turn) at the end of the motions, from which the verifier checks the stopping motion when the
-        header states braking."""
+        header states braking.  Under odometry bounds each step records the ``odometer`` (m) at its scan:
+        by default the travel (rawsafe.core.drift) of every motion recorded before it; a robot whose odometer
+        reads more may give its own reading (the verifier takes the larger)."""
         rec = {"record": "step", "pose": _plain(pose.as_tuple()), "executed": bool(motions),
                "motions": [_plain(motion_to_dict(m)) for m in motions], "certificates": _plain(list(certificates)),
                "info": _plain(dict(info or {}))}
@@ -100,6 +110,10 @@ class EpisodeLog:
             rec["ranges"] = [None if math.isinf(r) else float(r) for r in ranges]
         if speed is not None and motions:
             rec["speed"] = float(speed)
+        if self._drift is not None:
+            self._odometer = max(self._odometer, float(odometer if odometer is not None else self._odometer))
+            rec["odometer"] = self._odometer
+            self._odometer += self._drift.travel(motions)
         self._seal(rec)
         self._unsigned_steps += 1
         if self.signer is not None and self._unsigned_steps >= self.sign_every:
