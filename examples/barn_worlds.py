@@ -5,7 +5,10 @@
 For every ``--every``-th ``world_N.world`` of the BARN dataset (Perille et al., 2020; the worlds of
 github.com/Daffan/the-barn-challenge, MIT licence): a sound-mode episode with the Clearpath Jackal's footprint
 from its start (-2.25, 3) facing +y to its goal (-2.25, 13), then ``rawsafe verify --require sound`` on the
-log (``--robot-radius R``: a round robot instead).
+log (``--robot-radius R``: a round robot instead).  ``--typical-bounds`` states a real robot's errors in the map
+frame (5 cm / 1 deg of pose, 3 cm of range, 2 cm of tracking, braking at 1 m/s^2); ``--drift-bounds`` states the
+same with the pose term as odometry drift (1 cm + 2 % of travel, 0.5 deg + 1 deg/m), the localiser's 5 cm / 1 deg
+placing only the goal; ``--worst-errors`` makes the simulated robot err at those sizes, worst-case-seeking.
 Prints one line per world and the totals: reached, collisions (ground truth), logs certified.
 """
 
@@ -23,9 +26,14 @@ JACKAL = "[[0.254, 0.215], [0.254, -0.215], [-0.254, -0.215], [-0.254, 0.215]]"
 
 #: the typical bounds: 5 cm / 1 deg of pose, 3 cm of range, 2 cm of tracking, braking at 1 m/s^2
 TYPICAL_BOUNDS = ["--pose-error", "0.05", "1", "--range-error", "0.03", "--tracking-error", "0.02", "--max-decel", "1"]
+#: the same with the pose term as odometry drift: 1 cm + 2 % of travel, 0.5 deg + 1 deg/m
+DRIFT_BOUNDS = ["--odometry-drift", "0.01", "0.02", "0.5", "1", *TYPICAL_BOUNDS]
+#: worst-case-seeking simulated errors of those sizes
+WORST_ERRORS = "drift=0.01,0.02,0.5,1 pose=0.05,1 range=0.03 tracking=0.02 seed={seed} worst"
 
 
-def run(world: str, out: str, kinematics: str, robot_radius: float | None = None, bounds: bool = False) -> dict:
+def run(world: str, out: str, kinematics: str, robot_radius: float | None = None, bounds: str = "",
+        worst: bool = False) -> dict:
     import contextlib
     import io
 
@@ -33,12 +41,17 @@ def run(world: str, out: str, kinematics: str, robot_radius: float | None = None
 
     body = ["--footprint", JACKAL] if robot_radius is None else ["--robot-radius", str(robot_radius)]
     args = ["run", "--world", world, *body, "--start", "-2.25", "3", "90", "--goal", "-2.25", "13",
-            "--kinematics", kinematics, "--quiet", "--out", out, *(TYPICAL_BOUNDS if bounds else [])]
+            "--kinematics", kinematics, "--quiet", "--out", out,
+            *{"typical": TYPICAL_BOUNDS, "drift": DRIFT_BOUNDS}.get(bounds, [])]
+    if worst:
+        args += ["--simulate-error", WORST_ERRORS.format(seed=int(Path(world).stem.split("_")[1]))]
     with contextlib.redirect_stdout(io.StringIO()) as printed, contextlib.redirect_stderr(io.StringIO()):
         code = main(args)
         verified = main(["verify", str(Path(out) / "steps.jsonl"), "--require", "sound"]) if code != 2 else 2
     status = next((ln.split()[1] for ln in printed.getvalue().splitlines() if ln.strip().startswith("status")), "error")
-    return {"world": Path(world).stem, "status": status, "certified": verified == 0}
+    reason = next((ln.split("(", 1)[-1].rstrip(")") for ln in printed.getvalue().splitlines()
+                   if ln.strip().startswith("status")), "")
+    return {"world": Path(world).stem, "status": status, "certified": verified == 0, "reason": reason}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -53,6 +66,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robot-radius", type=float, help="a round robot of this radius (m) instead of the Jackal")
     ap.add_argument("--typical-bounds", action="store_true",
                     help="state 5 cm / 1 deg of pose error, 3 cm of range, 2 cm of tracking, braking at 1 m/s^2")
+    ap.add_argument("--drift-bounds", action="store_true",
+                    help="the same errors with the pose term as odometry drift (1 cm + 2 %% of travel, 0.5 deg + "
+                         "1 deg/m)")
+    ap.add_argument("--worst-errors", action="store_true",
+                    help="the simulated robot errs at the stated sizes, worst-case-seeking")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="rawsafe-barn")
     args = ap.parse_args(argv)
@@ -60,17 +78,20 @@ def main(argv: list[str] | None = None) -> int:
     worlds = [w for w in worlds if int(w.stem.split("_")[1]) % args.every == 0]
     tally, t0 = Counter(), time.time()
     with process_pool(args.workers) as pool, tqdm(total=len(worlds), unit="world") as bar:
+        bounds = "drift" if args.drift_bounds else "typical" if args.typical_bounds else ""
         futures = [pool.submit(run, str(w), str(Path(args.out) / w.stem), args.kinematics, args.robot_radius,
-                               args.typical_bounds)
+                               bounds, args.worst_errors)
                    for w in worlds]
         for fut in as_completed(futures):
             r = fut.result()
             tally[r["status"]] += 1
             tally["logs certified"] += r["certified"]
-            bar.write(f"{r['world']:>10}  {r['status']:<12} {'certified' if r['certified'] else 'NOT certified'}")
+            bar.write(f"{r['world']:>10}  {r['status']:<12} {'certified' if r['certified'] else 'NOT certified'}"
+                      + (f"  ({r['reason']})" if r["status"] != "reached" else ""))
             bar.update()
     robot = ("Jackal" if args.robot_radius is None else f"disc {args.robot_radius:g} m") + \
-        (", typical bounds" if args.typical_bounds else "")
+        {"drift": ", drift bounds", "typical": ", typical bounds"}.get(bounds, "") + \
+        (", worst-case errors" if args.worst_errors else "")
     counts = ", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
     print(f"{len(worlds)} BARN worlds ({robot}, {args.kinematics}): {counts}; {time.time() - t0:.0f} s")
     return 0 if tally["collided"] == 0 and tally["logs certified"] == len(worlds) else 1

@@ -60,8 +60,9 @@ def test_faults_level(sc, schedule, mode, policy):
 
 
 @settings(max_examples=4)
-@given(scenarios(mode="sound", max_steps=10), st.integers(0, 2**31 - 1), st.booleans())
-def test_errors_level(sc, seed, worst):
-    """Pose, range and tracking errors within the stated typical bounds: no collision, the log certifies."""
-    violations, summary = errors_property(sc, seed, worst)
+@given(scenarios(mode="sound", max_steps=10), st.integers(0, 2**31 - 1), st.booleans(), st.booleans())
+def test_errors_level(sc, seed, worst, odometry):
+    """Pose, range and tracking errors (and, with odometry bounds, odometry drift) within the stated typical
+    bounds: no collision, the log certifies."""
+    violations, summary = errors_property(sc, seed, worst, odometry=odometry)
     assert violations == [], summary

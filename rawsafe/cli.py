@@ -241,7 +241,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _bounds_param(args: argparse.Namespace, given: dict | None) -> dict | None:
-    """The scenario's ``bounds`` parameter with --pose-error, --range-error and --tracking-error over it."""
+    """The scenario's ``bounds`` parameter with --pose-error, --range-error, --tracking-error, --max-decel,
+    --latency and --odometry-drift over it."""
     out = dict(given or {})
     if args.pose_error is not None:
         out["pose_m"], out["pose_deg"] = args.pose_error
@@ -253,6 +254,8 @@ def _bounds_param(args: argparse.Namespace, given: dict | None) -> dict | None:
         out["decel"] = args.max_decel
     if args.latency is not None:
         out["latency"] = args.latency
+    if args.odometry_drift is not None:
+        out["odometry"] = list(args.odometry_drift)
     return out or None
 
 
@@ -475,6 +478,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--pose-error", type=float, nargs=2, metavar=("E_P_M", "E_THETA_DEG"), default=None,
                    help="stated bound of the localisation error (m, deg): certificates hold for every pose within it, "
                         "and a step may re-localise within it")
+    p.add_argument("--odometry-drift", type=float, nargs="+", default=None,
+                   metavar="A_M B_PER_M C_DEG D_DEG_PER_M [TURN_RADIUS_M]",
+                   help="certify against odometry drift instead of a map-frame pose error: between any two instants "
+                        "the odometry's relative pose errs by at most A + B s (m) and C + D s (deg), s the odometer "
+                        "travel between them (a turn of 1 rad counts as TURN_RADIUS_M, default 0.25 m); the "
+                        "localiser (--pose-error) then only places the goal")
     p.add_argument("--range-error", type=float, default=None, metavar="M",
                    help="stated bound of each range's error (m)")
     p.add_argument("--max-decel", type=float, default=None, metavar="M_S2",
@@ -487,8 +496,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--tracking-error", type=float, default=None, metavar="M",
                    help="stated bound of the path-tracking error (m): the executed path within it of the commanded")
     p.add_argument("--simulate-error", default=None, metavar="SPEC",
-                   help="the simulated robot errs: 'pose=E_P,E_THETA_DEG range=M tracking=M seed=K [worst]' (its "
-                        "scans and collisions at its true pose; the planner and the log see the believed one)")
+                   help="the simulated robot errs: 'drift=A,B,C_DEG,D_DEG_PER_M pose=E_P,E_THETA_DEG range=M "
+                        "tracking=M seed=K [worst]' (its scans and collisions at its true pose; the planner and the "
+                        "log see the odometry's pose under --odometry-drift, else the localiser's)")
     p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), default=None)
     p.add_argument("--unknown", choices=["occupied", "free"], default="occupied",
                    help="ROS map cells of unknown occupancy (default: occupied)")

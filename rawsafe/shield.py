@@ -28,6 +28,13 @@ saying why.  Braking (``bounds.decel``, the "arc" plant): every command let thro
 in known-free space, so the robot stays safe if the shield is never called again.  Latency
 (``bounds.latency``): a command takes effect that long after its scan; the last one drives meanwhile and is
 certified and recorded with it (a stop drives it too).
+
+**Odometry** (``bounds.odometry``, rawsafe.core.drift): give the shield the odometry's pose (``/odom``), not the
+localiser's.  Scans are placed at it, each remembers the odometer reading (the travel of every motion the shield
+let through), and each motion counts a scan's evidence only with the margin the drift since allows; a pose may
+differ from where the last motion ended by the drift over it plus tracking, and the poses given while nothing
+is driven must lie within the drift at standstill of each other.  The localiser's pose (``map_pose``) is only
+recorded.
 """
 
 from __future__ import annotations
@@ -42,7 +49,8 @@ from .core.bounds import EXACT, ErrorBounds
 from .core.checks import Check
 from .core.footprint import Footprint, Pose
 from .core.known_free import KnownFree, SensorAssumption
-from .core.motion import ArcMotion, LineMotion, Motion, TurnMotion, travel
+from .core.episode import STATUSES
+from .core.motion import ArcMotion, LineMotion, Motion, TurnMotion
 from .core.validate import as_scalar, require_type
 from .errors import InvalidArgument
 from .io.episode_log import EpisodeLog, Signer
@@ -59,6 +67,20 @@ ZERO_VELOCITY = 1e-12
 SCALE_RESOLUTION = 1 / 64
 #: the known-free grid reaches this far (m) about the start, unless ``extent`` is given
 DEFAULT_REACH_M = 50.0
+
+
+@dataclass(frozen=True)
+class ShieldStatus:
+    """Where the shield stands: ``lost`` (stopped for good: a pose the bounds cannot explain; ``reason`` says
+    which), ``stopped`` (its last decision was a stop), ``stuck`` (lost, or no command at all -- a slow line or
+    turn either way -- would be certified from here until a scan shows more), ``stops_in_a_row`` and the
+    ``reason`` of the last stop ("" if it did not stop)."""
+
+    lost: bool
+    stopped: bool
+    stuck: bool
+    stops_in_a_row: int
+    reason: str
 
 
 @dataclass(frozen=True)
@@ -148,8 +170,16 @@ class Shield:
         reach = DEFAULT_REACH_M
         box = tuple(extent) if extent is not None else (start.x - reach, start.y - reach, start.x + reach,
                                                          start.y + reach)
-        self.known = KnownFree(box, as_scalar(cell, "cell", low=0.0, low_open=True, high=10.0), assumption, bounds)
-        self.bounds, self._travel, self.relocalised = bounds, 0.0, 0
+        self.known = KnownFree(box, as_scalar(cell, "cell", low=0.0, low_open=True, high=10.0), assumption, bounds,
+                               None if bounds.odometry is None else
+                               bounds.odometry.bands(footprint.circumradius, footprint.circumradius + 1.0))
+        self.bounds, self._driven, self.relocalised = bounds, [], 0
+        #: the disc (m) about the start assumed free
+        self.start_region_radius = radius
+        #: the odometer (m): the travel of every motion let through (rawsafe.core.drift; 0 without odometry bounds)
+        self.odometer = 0.0
+        self._still: list[Pose] = [start]           # the poses given since the robot last moved
+        self._last_stop, self._stops = "", 0
         self.latency, self._sent = bounds.latency, (0.0, 0.0)       # the last command sent (v, w)
         self.known.add_disc(start.position, radius)
         self.pose, self.lost, self.steps = start, "", 0
@@ -166,7 +196,8 @@ class Shield:
     # ------------------------------------------------------------------ scans
     def add_scan(self, ranges: Sequence[float], pose: Pose) -> None:
         """Add a scan (m per lidar ray, as the LaserScan lists them; inf, or anything >= range_max, for
-        no return; below range_min a return too close to measure) taken at ``pose`` (the robot's, world frame).
+        no return; below range_min a return too close to measure) taken at ``pose`` (the robot's, world frame;
+        under odometry bounds the odometry's pose).
         The known-free map believes it up to the trusted range; the next :meth:`filter` call records it.  A scan
         taken away from where the last certified motion ended is not added (the shield has stopped for good)."""
         rho = np.asarray(ranges, dtype=float).ravel()
@@ -186,13 +217,16 @@ class Shield:
             self._record([], "")                                       # the previous scan, without a motion
         origin, heading = self.lidar.sensor_pose(self.pose)
         self.known.add_scan(origin, heading, self.lidar.ray_angles, rho, self.trusted_range, self.lidar.full_circle,
-                            float(np.hypot(*self.lidar.offset[:2])))
+                            float(np.hypot(*self.lidar.offset[:2])), self.odometer)
         self._scan = rho
 
     # ------------------------------------------------------------------ commands
-    def filter(self, v: float, w: float, dt: float, pose: Pose) -> Decision:
+    def filter(self, v: float, w: float, dt: float, pose: Pose, map_pose: Pose | None = None) -> Decision:
         """The command to send instead of (v m/s, w rad/s) held for ``dt`` s, at ``pose`` (see the module
-        docstring): the proposal, a certified slower one, a certified turn, or stop."""
+        docstring; under odometry bounds the odometry's pose, and ``map_pose`` the localiser's, recorded only):
+        the proposal, a certified slower one, a certified turn, or stop."""
+        if map_pose is not None:
+            require_type(map_pose, Pose, "map_pose")
         v = as_scalar(v, "v", low=-1e3, high=1e3)
         w = as_scalar(w, "w", low=-1e3, high=1e3)
         dt = as_scalar(dt, "dt", low=0.0, low_open=True, high=10.0)
@@ -206,15 +240,31 @@ class Shield:
             w = min(max(w, self.limits[2]), self.limits[3])
         decision = self._decide(v, w, dt)
         rate = (decision.v, decision.w) if decision.action != "stop" else self._sent
-        self._record(list(decision.motions), decision.reason, *rate)
+        self._last_stop, self._stops = (decision.reason, self._stops + 1) if decision.action == "stop" else ("", 0)
+        self._record(list(decision.motions), decision.reason, *rate, map_pose=map_pose)
         self._sent = (decision.v, decision.w)
         if decision.motions:
             end = decision.motions[-1].end
             self.pose = Pose(end.x, end.y, math.remainder(end.theta, 2 * math.pi))
         return decision
 
+    @property
+    def status(self) -> ShieldStatus:
+        """Why the shield stopped and whether it is stuck (see :class:`ShieldStatus`)."""
+        stopped = bool(self.lost) or self._stops > 0
+        stuck = bool(self.lost)
+        if stopped and not stuck:           # probe the slowest line and turn either way over the last cycle
+            probes = [(g * 0.05, 0.0) for g in (1, -1)] + ([(0.0, t * 0.05) for t in (1, -1)]
+                                                          if self.kinematics == "diff-drive" else [])
+            stuck = not any(self._clear(self._plant(self.pose, pv, pw, 1.0), pv, pw).passed for pv, pw in probes)
+        return ShieldStatus(bool(self.lost), stopped, stuck, self._stops, self.lost or self._last_stop)
+
     def close(self, status: str = "stopped-safe", reason: str = "") -> None:
-        """End the episode log with its final record (and, signed, its signature)."""
+        """End the episode log with its final record (and, signed, its signature): ``status`` as the caller saw
+        the episode end ("reached", "stopped-safe", "collided", ...; a collision must be closed as
+        "collided": the verifier then reports the log's argument contradicted)."""
+        if status not in STATUSES:
+            raise InvalidArgument("status", f"must be one of {list(STATUSES)}, got {status!r}")
         if self._scan is not None:
             self._record([], "")
         if self._chain:
@@ -316,10 +366,13 @@ class Shield:
         check = self.known.motion_clear(self.footprint, motions + ([stop] if stop is not None else []))
         if not check.passed or self.bounds.exact:
             return check
-        room = self.bounds.jump_m(travel(motions)) + self.bounds.jump_rad * self.footprint.circumradius
-        rest = self.known.motion_clear(self.footprint, [LineMotion(motions[-1].end, 0.0)], extra=room)
+        jump_m, jump_rad = self.bounds.jump(motions)
+        room = jump_m + jump_rad * self.footprint.circumradius
+        after = None if self.bounds.odometry is None else self.odometer + self.bounds.odometry.travel(motions)
+        rest = self.known.motion_clear(self.footprint, [LineMotion(motions[-1].end, 0.0)], extra=room, odometer=after)
         return check if rest.passed else Check(check.name, False, -0.0, check.unit, True,
-                                               f"no room to re-localise at its end ({rest.detail})")
+                                               f"no room at its end for the next pose's {room * 100:.3g} cm of drift "
+                                               f"and tracking beyond the body ({rest.detail})")
 
     def _stop(self, reason: str) -> Decision:
         """Stop.  With a latency the last command still drives for it (certified by the call that sent it, which
@@ -328,13 +381,18 @@ class Shield:
         check = self.known.motion_clear(self.footprint, lead or [LineMotion(self.pose, 0.0)])
         return Decision(0.0, 0.0, 0.0, "stop", 0.0, tuple(lead), check, reason)
 
-    def _record(self, motions: list[Motion], note: str, v: float = 0.0, w: float = 0.0) -> None:
-        self._travel = travel(motions)
+    def _record(self, motions: list[Motion], note: str, v: float = 0.0, w: float = 0.0,
+                map_pose: Pose | None = None) -> None:
+        self._driven = motions
         if self._chain:
             ranges = self._scan if self._scan is not None else np.zeros(len(self.lidar.ray_angles))
             speed = _speed(motions, v, w) if motions and self.bounds.decel > 0 else None
-            self._chain.step(self.pose, motions, ranges=ranges.tolist(), info={"note": note} if note else {},
-                             speed=speed)
+            info = ({"note": note} if note else {}) | ({"map_pose": list(map_pose.as_tuple())} if map_pose else {})
+            self._chain.step(self.pose, motions, ranges=ranges.tolist(), info=info, speed=speed,
+                             odometer=self.odometer if self.bounds.odometry is not None else None)
+        if self.bounds.odometry is not None and motions:
+            self.odometer += self.bounds.odometry.travel(motions)
+            self.known.advance(self.odometer)
         self._scan = None
         self.steps += 1
 
@@ -346,18 +404,31 @@ class Shield:
         moved = math.hypot(pose.x - self.pose.x, pose.y - self.pose.y)
         turned = abs(math.remainder(pose.theta - self.pose.theta, 2 * math.pi))
         gap = max(moved, turned)
-        travel = 0.0 if self._scan is not None else self._travel       # a pending scan is a step without motion
+        driven = [] if self._scan is not None else self._driven      # a pending scan is a step without motion
+        if driven:
+            self._still = []                        # a new standstill run starts at this pose
+        jump_m, jump_rad = self.bounds.jump(driven)
         if gap > POSE_TOLERANCE and not self.lost and not self.bounds.exact \
-                and moved <= self.bounds.jump_m(travel) and turned <= self.bounds.jump_rad:
+                and moved <= jump_m and turned <= jump_rad and self._still_within(pose):
             if self._scan is not None:
                 self._record([], "")                # the scan pending belongs to the pose before the jump
-            self.pose, self.relocalised, self._travel = pose, self.relocalised + 1, 0.0
+            self.pose, self.relocalised, self._driven = pose, self.relocalised + 1, []
+            self._still.append(pose)
             return True
         if gap > POSE_TOLERANCE and not self.lost:
             self.lost = (f"{where}: the robot is at {pose.as_tuple()}, {gap:.3g} m/rad from where the certified "
-                         f"motion ended ({self.pose.as_tuple()}): more than the stated bounds allow "
-                         f"({self.bounds.describe()}); stopped for good")
+                         f"motion ended ({self.pose.as_tuple()}) or from a pose given since it last moved: more "
+                         f"than the stated bounds allow ({self.bounds.describe()}); stopped for good")
+        if not self.lost:
+            self._still.append(self.pose)
         return not self.lost
+
+    def _still_within(self, pose: Pose) -> bool:
+        """The pose lies within the bounds' standstill distance of every pose given since the robot last moved
+        (one true pose; the verifier checks the same)."""
+        far_m, far_rad = self.bounds.standstill
+        return all(math.hypot(p.x - pose.x, p.y - pose.y) <= far_m
+                   and abs(math.remainder(p.theta - pose.theta, 2 * math.pi)) <= far_rad for p in self._still)
 
 
 def _speed(motions: list[Motion], v: float, w: float) -> float:
@@ -371,6 +442,8 @@ def _default_start_radius(footprint: Footprint, lidar: Lidar, trusted_range: flo
     the near zone no scan marks -- a square of side s spans 30 deg or more within s / (sqrt 2 sin 15 deg) of
     the sensor, s the cell grown by the scan margin on each side."""
     body = footprint.circumradius + bounds.motion_margin(footprint.circumradius, 0.0) + 2 * cell
+    if bounds.odometry is not None:         # its cells count grown by the first evidence band
+        body += bounds.odometry.bands(footprint.circumradius, footprint.circumradius + 1.0)[0]
     if bounds.exact:
         return body
     offset, near = float(np.hypot(*lidar.offset[:2])), trusted_range

@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.bounds import ErrorBounds
+from ..core.drift import OdometryDrift
 from ..core.footprint import Footprint, Pose
 from ..errors import InvalidArgument
 from ..filter.api import Backend
@@ -276,14 +277,34 @@ def write_suite(suite: Suite, path: str | Path) -> Path:
 
 
 def scenario_bounds(d: object) -> ErrorBounds:
-    """A scenario's ``params.bounds`` {pose_m, pose_deg, range_m, tracking_m, decel} (each optional, default 0)
-    as ErrorBounds."""
-    if not isinstance(d, dict) or set(d) - {"pose_m", "pose_deg", "range_m", "tracking_m", "decel", "latency"}:
-        raise InvalidArgument("params.bounds", f"must be an object with pose_m, pose_deg, range_m, tracking_m, "
-                                               f"decel, latency, got {d!r}")
+    """A scenario's ``params.bounds`` {pose_m, pose_deg, range_m, tracking_m, decel, latency, odometry} (each
+    optional, default 0) as ErrorBounds; ``odometry`` is [a_m, b_per_m, c_deg, d_deg_per_m] or an object
+    {position_m, position_per_m, heading_deg, heading_deg_per_m, turn_radius_m}."""
+    keys = {"pose_m", "pose_deg", "range_m", "tracking_m", "decel", "latency", "odometry"}
+    if not isinstance(d, dict) or set(d) - keys:
+        raise InvalidArgument("params.bounds", f"must be an object with {', '.join(sorted(keys))}, got {d!r}")
     deg = d.get("pose_deg", 0.0)
     if isinstance(deg, bool) or not isinstance(deg, (int, float)):
         raise InvalidArgument("params.bounds.pose_deg", f"must be a number of degrees, got {deg!r}")
     return ErrorBounds(pose_m=d.get("pose_m", 0.0), pose_rad=math.radians(deg), range_m=d.get("range_m", 0.0),
                        tracking_m=d.get("tracking_m", 0.0), decel=d.get("decel", 0.0),
-                       latency=d.get("latency", 0.0))
+                       latency=d.get("latency", 0.0),
+                       odometry=None if d.get("odometry") is None else odometry_drift(d["odometry"],
+                                                                                     "params.bounds.odometry"))
+
+
+def odometry_drift(value: object, field: str) -> OdometryDrift:
+    """[a_m, b_per_m, c_deg, d_deg_per_m(, turn_radius_m)] or {position_m, position_per_m, heading_deg,
+    heading_deg_per_m(, turn_radius_m)}: an odometry drift model (degrees converted to radians)."""
+    names = ("position_m", "position_per_m", "heading_deg", "heading_deg_per_m", "turn_radius_m")
+    if isinstance(value, dict):
+        if set(value) - set(names) or not set(names[:4]) <= set(value):
+            raise InvalidArgument(field, f"must have {', '.join(names[:4])} (and optionally turn_radius_m), got "
+                                         f"{value!r}")
+        value = [value[k] for k in names if k in value]
+    if not isinstance(value, (list, tuple)) or len(value) not in (4, 5) or \
+            any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+        raise InvalidArgument(field, f"must be 4 or 5 numbers (a m, b m/m, c deg, d deg/m[, turn radius m]), got "
+                                     f"{value!r}")
+    a, b, c, dd, *rest = value
+    return OdometryDrift(a, b, math.radians(c), math.radians(dd), *rest)

@@ -172,7 +172,21 @@ class PlannerConfig:
         if self.initial_free_radius is not None:
             return float(self.initial_free_radius)
         grown = self.bounds.motion_margin(self.footprint.circumradius, 0.0)
+        if self.evidence_bands is not None:     # the start region's cells count grown by the first band
+            grown += self.evidence_bands[0]
         return self.footprint.circumradius + grown + self.start_free_margin
+
+    @property
+    def evidence_bands(self) -> tuple[float, ...] | None:
+        """Under odometry bounds, the known-free map's evidence margins (m, rawsafe.core.drift) for this robot's
+        body and longest certified motion: circumradius, one cycle's path, the stopping distance at 1 m/s and
+        tracking."""
+        drift = self.bounds.odometry
+        if drift is None:
+            return None
+        stop = 1.0 / (2 * self.bounds.decel) if self.bounds.decel > 0 else 0.0
+        return drift.bands(self.footprint.circumradius, self.footprint.circumradius + self.dt_max + stop
+                           + self.bounds.tracking_m)
 
     def assumptions(self, start: Pose) -> dict:
         """What the mode's safety claim rests on, stated for the summary and the step log (units in the keys).

@@ -146,12 +146,24 @@ class Planner:
         if cfg.mode == Mode.SOUND or cfg.policy == PolicyKind.MEMORY:
             self.known = _known_free_map(world, start, self.goal, cfg, self.sensor.ray_angles)
         self.plan: list[Motion] = []              # the rest of a manoeuvre under way
+        self.cramped = False                      # choosing without room for the next pose's error
         if cfg.policy == PolicyKind.MEMORY:
             self.nav = NavigationMap(self.known, start.position, self.goal,
                                      cfg.footprint.circumradius + BLOCK_MARGIN_M)
             self.memory = MemoryPolicy()
             self.maneuvers = ManeuverSearch(self.known, self.nav, cfg.footprint, None if cfg.kinematics ==
                                             Kinematics.DIFF_DRIVE else cfg.turning_radius)
+
+    def retarget(self, goal: object) -> None:
+        """Move the goal (m, the planning frame): under odometry bounds the planner plans in the odometry frame
+        and the localiser places the map's goal in it anew each cycle.  The cost-to-go is recomputed when the
+        goal changes coarse cell."""
+        goal = np.array(goal, dtype=float).reshape(2)
+        if self.nav is not None:
+            before, after = self.nav.cells_of(self.goal), self.nav.cells_of(goal)
+            if (before[0][0], before[1][0]) != (after[0][0], after[1][0]):
+                self.nav.goal, self.nav._ctg = goal, None
+        self.goal = goal
 
     # ------------------------------------------------------------------ one cycle
     def cycle(self, k: int, pose: Pose, previous: Ellipse | None) -> Cycle:
@@ -295,6 +307,23 @@ class Planner:
 
     def first_certified(self, pose: Pose, candidates: np.ndarray, order: np.ndarray, goal_in_fov: bool,
                         filtered: Filtered | None, watch: Stopwatch):
+        """The certified motion to drive (:meth:`_choose`); under error bounds, when no choice leaves the room
+        the bounds' next pose may need, the choice again without that room (the next cycle starts wherever the
+        robot then is: a certified motion still, only not one certain to leave another)."""
+        if self.config.bounds.exact:
+            return self._choose(pose, candidates, order, goal_in_fov, filtered, watch)
+        plan, driven = list(self.plan), [list(d) for d in self.driven]
+        try:
+            return self._choose(pose, candidates, order, goal_in_fov, filtered, watch)
+        except _Stop:
+            self.plan, self.driven, self.cramped = plan, driven, True
+            try:
+                return self._choose(pose, candidates, order, goal_in_fov, filtered, watch)
+            finally:
+                self.cramped = False
+
+    def _choose(self, pose: Pose, candidates: np.ndarray, order: np.ndarray, goal_in_fov: bool,
+                filtered: Filtered | None, watch: Stopwatch):
         """The certified motion to drive.  The paper's agent offers one waypoint.  The memory policy, in turn:
         the rest of a manoeuvre under way; of the ranked waypoints' paths, the certified prefix (at least
         ``min_step``, or reaching the goal) ending where the map values least, if that makes progress; a
@@ -456,10 +485,11 @@ class Planner:
     def _leaves_room(self, motions: list[Motion], dt: float, kept: list[Motion]):
         """Under stated bounds, the longest prefix (to 1 cm) whose stopping motion (braking from one of the
         planner's speeds, :meth:`braking_speed`) lies in known-free cells with it, and whose end
-        leaves the body room for the next step's re-localisation jump -- so that the next cycle can certify
-        anything at all."""
+        leaves the body room for the next step's re-localisation jump (under odometry: at the reading after it,
+        the evidence aged by its travel) -- so that the next cycle can certify anything at all."""
         b, fp = self.config.bounds, self.config.footprint
-        room = b.jump_m(dt) + b.jump_rad * fp.circumradius
+        jump_m, jump_rad = b.jump([m for m in prefix(motions, dt) if m.length > 0])
+        room = 0.0 if self.cramped else jump_m + jump_rad * fp.circumradius
 
         def fits(t: float) -> bool:
             driven = [m for m in prefix(motions, t) if m.length > 0]
@@ -467,7 +497,10 @@ class Planner:
                 return True
             if self.braking_speed(driven) is None:
                 return False
-            return room == 0 or self.known.motion_clear(fp, [LineMotion(driven[-1].end, 0.0)], extra=room).passed
+            # the odometer reads the true path: up to the tracking bound more than the commanded one
+            after = self.known.odometer + b.odometry.travel(driven) + b.tracking_m if b.odometry is not None else None
+            return (room == 0 and after is None) or \
+                self.known.motion_clear(fp, [LineMotion(driven[-1].end, 0.0)], extra=room, odometer=after).passed
 
         if fits(dt):
             return dt, kept
@@ -486,12 +519,16 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
     each cycle's record, ``log`` each line (bytes, without its newline) of the episode log
     (rawsafe.core.episode) as it is sealed; a ``signer`` (rawsafe.signing) signs the log.  ``error``
     (rawsafe.planning.simulated_error): the simulated robot errs by that much -- the scans, the motions and the
-    ground truth use its true pose, the planner and the log its believed one (the trajectory is the true one)."""
+    ground truth use its true pose, the planner and the log its believed one (the trajectory is the true one).
+    Under odometry bounds (sound mode) the planner plans from, and the log records, the odometry pose and
+    reading; the believed (localiser's) pose only places the goal in the odometry frame."""
     planner = Planner(world, start, goal, config, policy)
     cfg = planner.config
     pose, traj, steps, length = start, [start], [], 0.0
     true, logged_end = start, start             # the true pose; where the last recorded motion ended
     errors = ErrorModel(error, world) if error is not None else None
+    drift = cfg.bounds.odometry if cfg.mode == Mode.SOUND else None
+    odometer, localised, goal_map = 0.0, start, planner.goal     # under odometry: the reading, the localiser
     if errors is not None:
         read = planner.read
         planner.read = lambda believed, k: _with_range_error(read(true, k), errors)
@@ -513,6 +550,9 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
         return result
 
     for k in range(cfg.max_steps):
+        if drift is not None:
+            planner.known.advance(odometer)
+            planner.retarget(pose.to_world(localised.to_local(goal_map))[0])
         if math.hypot(*(planner.goal - logged_end.position)) <= cfg.goal_tolerance:
             return end(EpisodeStatus.REACHED, "within goal tolerance")
         cyc = planner.cycle(k, pose, previous)
@@ -527,7 +567,7 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
                        certificates=rec.certificates if cfg.mode == Mode.PAPER else (),
                        info={k: getattr(rec, k) for k in _LOGGED_INFO},
                        speed=planner.braking_speed(list(cyc.motions)) if cyc.motions and cfg.mode == Mode.SOUND
-                       and cfg.bounds.decel > 0 else None)
+                       and cfg.bounds.decel > 0 else None, odometer=odometer if drift is not None else None)
         logged_end = pose                       # the step's (re-localised) pose, until a motion moves it
         if cyc.stop:
             return end(EpisodeStatus.STOPPED_SAFE, cyc.stop)
@@ -540,6 +580,13 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
             end_true = driven[-1].end
             true = Pose(end_true.x, end_true.y, math.remainder(end_true.theta, 2 * math.pi))
             pose = errors.believed(true)
+        if drift is not None:       # the odometer counts the driven path, the tracking shift included
+            travelled = drift.travel(cyc.motions) + (errors.shift if errors is not None else 0.0)
+            odometer += travelled
+            if errors is not None:
+                localised, pose = pose, errors.odometry(true, travelled)
+            else:
+                localised = pose
         if hit is not None:
             traj.append(hit)
             return end(EpisodeStatus.COLLIDED, "ground truth: the body touched an obstacle", hit)
@@ -592,7 +639,7 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
     around_goal = sensing + KNOWN_FREE_PAD_M        # the goal's surroundings, however few the steps
     known = KnownFree((min(start.x - reach, goal[0] - around_goal), min(start.y - reach, goal[1] - around_goal),
                        max(start.x + reach, goal[0] + around_goal), max(start.y + reach, goal[1] + around_goal)),
-                      cfg.known_free_cell, assumption, cfg.bounds)
+                      cfg.known_free_cell, assumption, cfg.bounds, cfg.evidence_bands)
     known.add_disc(start.position, radius)
     return known
 

@@ -9,7 +9,15 @@ is drawn within ``pose_m`` and ``pose_rad`` of the true one.
 
 ``worst``: every error at its full size, in the direction that hurts -- the truth displaced toward the nearest
 obstacle, ranges read long (an obstacle seems farther than it is), the heading error's sign alternating.
-Otherwise uniform within the sizes.  Errors within the planner's stated bounds (rawsafe.core.bounds) must
+Otherwise uniform within the sizes.
+
+**Odometry drift** (``drift_*``, :meth:`ErrorModel.odometry`): a third pose, the odometry's, which a planner
+under odometry bounds plans from and records (the localiser's pose, the believed one, then only places the
+goal).  It is the true pose moved by a position error q + r and a heading error phi: |phi| <= Phi = min(c, b) / 2
+(a new value each step), q a walk whose steps are at most (b - Phi) times the step's odometer travel, |r| <=
+a / 2.  Between any two instants the odometry's relative motion then differs from the true one by at most
+Phi |dX| + |dq| + |dr| <= a + b s in translation (|dX| <= s: the odometer counts the tracking shift too) and
+2 Phi <= c in heading: inside the model, whatever the draws (tests check every pair).  Errors within the planner's stated bounds (rawsafe.core.bounds) must
 never collide; beyond them they may, which is what the bounds are for.
 """
 
@@ -38,16 +46,23 @@ class SimulatedError:
     tracking_m: float = 0.0
     seed: int = 0
     worst: bool = False
+    #: odometry drift: a (m), b (m/m), c (rad), d (rad/m), as rawsafe.core.drift.OdometryDrift states them
+    drift_m: float = 0.0
+    drift_per_m: float = 0.0
+    drift_rad: float = 0.0
+    drift_rad_per_m: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("pose_m", "pose_rad", "range_m", "tracking_m"):
+        for name in ("pose_m", "pose_rad", "range_m", "tracking_m", "drift_m", "drift_per_m", "drift_rad",
+                     "drift_rad_per_m"):
             object.__setattr__(self, name, as_scalar(getattr(self, name), f"simulate_error.{name}", low=0.0, high=10.0))
         if isinstance(self.seed, bool) or not isinstance(self.seed, int):
             raise InvalidArgument("simulate_error.seed", f"must be an integer, got {self.seed!r}")
 
     @classmethod
     def parse(cls, text: str) -> SimulatedError:
-        """``"pose=E_P,E_THETA_DEG range=M tracking=M seed=K worst"`` (any subset, in any order)."""
+        """``"drift=A,B,C_DEG,D_DEG_PER_M pose=E_P,E_THETA_DEG range=M tracking=M seed=K worst"`` (any subset,
+        in any order)."""
         out: dict = {}
         for item in text.replace(";", " ").split():
             key, _, value = item.partition("=")
@@ -55,6 +70,9 @@ class SimulatedError:
                 if key == "pose":
                     e_p, e_deg = value.split(",")
                     out["pose_m"], out["pose_rad"] = float(e_p), math.radians(float(e_deg))
+                elif key == "drift":
+                    a, b, c, d = (float(v) for v in value.split(","))
+                    out.update(drift_m=a, drift_per_m=b, drift_rad=math.radians(c), drift_rad_per_m=math.radians(d))
                 elif key in ("range", "tracking"):
                     out[f"{key}_m"] = float(value)
                 elif key == "seed":
@@ -69,12 +87,19 @@ class SimulatedError:
                 else:
                     raise ValueError
             except ValueError:
-                raise InvalidArgument("simulate_error", f"{item!r} is not pose=E_P,E_THETA_DEG, range=M, "
-                                                        "tracking=M, seed=K or worst") from None
+                raise InvalidArgument("simulate_error", f"{item!r} is not drift=A,B,C_DEG,D_DEG_PER_M, "
+                                                        "pose=E_P,E_THETA_DEG, range=M, tracking=M, seed=K or "
+                                                        "worst") from None
         return cls(**out)
 
+    @property
+    def drifts(self) -> bool:
+        return max(self.drift_m, self.drift_per_m, self.drift_rad, self.drift_rad_per_m) > 0
+
     def describe(self) -> str:
-        return (f"{'worst-case' if self.worst else 'random'} errors up to {self.pose_m:g} m / "
+        drift = (f"odometry drift {self.drift_m:g} m + {self.drift_per_m:g} m/m, {math.degrees(self.drift_rad):g} deg "
+                 f"+ {math.degrees(self.drift_rad_per_m):g} deg/m, " if self.drifts else "")
+        return (f"{'worst-case' if self.worst else 'random'} errors up to {drift}{self.pose_m:g} m / "
                 f"{math.degrees(self.pose_rad):g} deg of pose, {self.range_m:g} m of range, {self.tracking_m:g} m "
                 f"of tracking (seed {self.seed})")
 
@@ -86,6 +111,7 @@ class ErrorModel:
         self.error, self.world = error, world
         self.rng = np.random.default_rng(error.seed)
         self.calls = 0
+        self.walk, self.shift = np.zeros(2), 0.0        # the odometry's position walk q; the last tracking shift
 
     def _toward_obstacle(self, position: np.ndarray) -> np.ndarray:
         """The unit direction from ``position`` to the nearest obstacle (numerical gradient of the distance)."""
@@ -108,6 +134,23 @@ class ErrorModel:
             offset, turn = r * np.array([math.cos(angle), math.sin(angle)]), self.rng.uniform(-1, 1) * e.pose_rad
         return Pose(true.x + offset[0], true.y + offset[1], math.remainder(true.theta + turn, 2 * math.pi))
 
+    def odometry(self, true: Pose, travelled: float) -> Pose:
+        """The odometry pose at ``true`` after ``travelled`` m more of odometer travel (see the module
+        docstring): the truth moved by q + r and turned by phi."""
+        e = self.error
+        cap = min(e.drift_rad, e.drift_per_m) / 2
+        step, jitter = (e.drift_per_m - cap) * travelled, e.drift_m / 2
+        if e.worst:                         # the odometry believes the robot farther from the obstacle than it is
+            away = -self._toward_obstacle(true.position)
+            self.walk = self.walk + step * away
+            r, phi = jitter * away, cap * (1 if self.calls % 2 else -1)
+        else:
+            self.walk = self.walk + step * _in_disc(self.rng)
+            r, phi = jitter * _in_disc(self.rng), self.rng.uniform(-1, 1) * cap
+        self.calls += 1
+        q = self.walk + r
+        return Pose(true.x + q[0], true.y + q[1], math.remainder(true.theta + phi, 2 * math.pi))
+
     def ranges(self, ranges: np.ndarray) -> np.ndarray:
         """The ranges as read: off by up to range_m (worst: read long), never negative; no return stays none."""
         rho = np.asarray(ranges, dtype=float)
@@ -120,6 +163,7 @@ class ErrorModel:
         turns and radii from the true pose), the whole path shifted sideways by up to tracking_m."""
         out: list[Motion] = []
         shift = self.error.tracking_m * (1.0 if self.error.worst else self.rng.uniform(-1, 1))
+        self.shift = abs(shift)
         pose = Pose(true.x - shift * math.sin(true.theta), true.y + shift * math.cos(true.theta), true.theta)
         for m in motions:
             if isinstance(m, LineMotion):
@@ -131,3 +175,9 @@ class ErrorModel:
             out.append(r)
             pose = r.end
         return out
+
+
+def _in_disc(rng: np.random.Generator) -> np.ndarray:
+    """A point drawn uniformly from the unit disc."""
+    angle, r = rng.uniform(0, 2 * math.pi), math.sqrt(rng.random())
+    return r * np.array([math.cos(angle), math.sin(angle)])

@@ -110,7 +110,8 @@ def _strategy(c: Campaign):
         from hypothesis import strategies as st
 
         return st.fixed_dictionaries({"scenario": scenarios(mode=Mode.SOUND, max_steps=c.max_steps).map(
-            lambda s: s.to_dict()), "seed": st.integers(0, 2**31 - 1), "worst": st.booleans()})
+            lambda s: s.to_dict()), "seed": st.integers(0, 2**31 - 1), "worst": st.booleans(),
+            "odometry": st.booleans()})
     if c.level == "faults":
         from hypothesis import strategies as st
 
@@ -135,7 +136,8 @@ def _evaluate(c: Campaign, doc: dict) -> tuple[list[str], str | None]:
     if c.level == "errors":
         from .properties import errors_property
 
-        violations, summary = errors_property(scenario_from_dict(doc["scenario"]), doc["seed"], doc["worst"])
+        violations, summary = errors_property(scenario_from_dict(doc["scenario"]), doc["seed"], doc["worst"],
+                                              odometry=doc.get("odometry", False))
         return violations, summary["status"]
     if c.level == "faults":
         from .faults import faults_property

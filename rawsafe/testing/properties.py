@@ -46,6 +46,8 @@ from ..world import motion_collides
 PROPERTIES = ("filter", "degenerate", "step", "episode", "faults", "errors")
 #: the bounds the errors property states: 5 cm and 1 deg of pose, 3 cm of range, 2 cm of path tracking
 TYPICAL_BOUNDS = {"pose_m": 0.05, "pose_deg": 1.0, "range_m": 0.03, "tracking_m": 0.02}
+#: ... and with odometry: drift of 1 cm + 2 % of travel, 0.5 deg + 1 deg/m (the localiser's pose error as above)
+TYPICAL_DRIFT = [0.01, 0.02, 0.5, 1.0]
 #: The end states a safe episode may have (collided is a violation).
 EPISODE_STATUSES = tuple(s for s in EpisodeStatus if s != EpisodeStatus.COLLIDED)
 MOTION_SAMPLE_M = 0.01
@@ -209,9 +211,12 @@ def episode_property(sc: Scenario, mode: str | None = None) -> tuple[list[str], 
     return out, {"status": str(res.status), "steps": len(res.steps), "length_m": res.path_length, "reason": res.reason}
 
 
-def errors_property(sc: Scenario, seed: int, worst: bool, scale: float = 1.0) -> tuple[list[str], dict]:
-    """The errors property: the sound planner states TYPICAL_BOUNDS and the simulated robot errs by ``scale``
-    times them (random, or worst-case-seeking), its scans and collisions judged at its true pose.  Within the
+def errors_property(sc: Scenario, seed: int, worst: bool, scale: float = 1.0, odometry: bool = False
+                    ) -> tuple[list[str], dict]:
+    """The errors property: the sound planner states TYPICAL_BOUNDS (with ``odometry``, also TYPICAL_DRIFT: the
+    certificate then rests on odometry) and the simulated robot errs by ``scale`` times them (random, or
+    worst-case-seeking; with ``odometry`` its odometry drifts too), its scans and collisions judged at its true
+    pose.  Within the
     bounds (scale <= 1) a collision or a log that does not verify is a violation; beyond them the outcome is
     only reported (the summary's status) -- how often that collides is what the bounds are for."""
     import math
@@ -220,11 +225,15 @@ def errors_property(sc: Scenario, seed: int, worst: bool, scale: float = 1.0) ->
     from ..io.scenario import scenario_bounds
     from ..planning.simulated_error import SimulatedError
 
-    bounds = scenario_bounds(TYPICAL_BOUNDS)
+    bounds = scenario_bounds({**TYPICAL_BOUNDS, **({"odometry": TYPICAL_DRIFT} if odometry else {})})
     cfg = PlannerConfig.from_scenario(sc, "sound")
     cfg = type(cfg)(**{**{f: getattr(cfg, f) for f in cfg.__dataclass_fields__}, "bounds": bounds})
+    drift = bounds.odometry
     error = SimulatedError(scale * bounds.pose_m, scale * bounds.pose_rad, scale * bounds.range_m,
-                           scale * bounds.tracking_m, seed=seed, worst=worst)
+                           scale * bounds.tracking_m, seed=seed, worst=worst,
+                           **({"drift_m": scale * drift.position_m, "drift_per_m": scale * drift.position_per_m,
+                               "drift_rad": scale * drift.heading_rad,
+                               "drift_rad_per_m": scale * drift.heading_rad_per_m} if drift else {}))
     lines: list[bytes] = []
     res = run_episode(sc.world, sc.start, sc.goal, cfg, log=lines.append, error=error)
     verdict = verify_episode(lines).verdict
@@ -236,5 +245,5 @@ def errors_property(sc: Scenario, seed: int, worst: bool, scale: float = 1.0) ->
         if verdict != "certified":
             out.append(f"the log with errors inside its stated bounds is {verdict}")
     return out, {"status": str(res.status), "steps": len(res.steps), "length_m": res.path_length,
-                 "reason": res.reason, "verdict": verdict, "scale": scale, "worst": worst,
+                 "reason": res.reason, "verdict": verdict, "scale": scale, "worst": worst, "odometry": odometry,
                  "pose_error_deg": math.degrees(error.pose_rad)}
