@@ -47,9 +47,9 @@ import numpy as np
 
 from .core.bounds import EXACT, ErrorBounds
 from .core.checks import Check
+from .core.episode import STATUSES
 from .core.footprint import Footprint, Pose
 from .core.known_free import KnownFree, SensorAssumption
-from .core.episode import STATUSES
 from .core.motion import ArcMotion, LineMotion, Motion, TurnMotion
 from .core.validate import as_scalar, require_type
 from .errors import InvalidArgument

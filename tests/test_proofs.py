@@ -19,6 +19,7 @@ from proofs import (
     metric_gap,
     motion_segments,
     occlusion,
+    odometry_drift,
     overlap,
     positive_radius,
     row_operations,
@@ -90,7 +91,39 @@ class _half_stop(_no_lever_arm):
         return self.real.stopping_motion(last, speed / 2 ** 0.5)
 
 
+def _drift_without(term):
+    """OdometryDrift with one term of its margin (or the rotation of its travel) left out."""
+    from rawsafe.core.drift import OdometryDrift
+
+    class Mutant(OdometryDrift):
+        def margin(self, age, lever):
+            a = 0.0 if term == "a" else self.position_m
+            b = 0.0 if term == "b" else self.position_per_m
+            c = 0.0 if term == "c" else self.heading_rad
+            d = 0.0 if term == "d" else self.heading_rad_per_m
+            return OdometryDrift(a, b, c, d, self.turn_radius_m).margin(age, lever)
+
+        def travel(self, motions):
+            if term != "rotation":
+                return super().travel(motions)
+            return sum(m.length for m in motions if type(m).__name__ != "TurnMotion")
+    return Mutant
+
+
+class _jump_without_tracking:
+    def __init__(self, tracking_m=0.0, odometry=None):
+        from rawsafe.core.bounds import ErrorBounds
+
+        self.real = ErrorBounds(odometry=odometry)
+        self.jump, self.standstill = self.real.jump, self.real.standstill
+
+
 MUTATIONS = {
+    **{f"odometry_drift: the margin without its {t} term": (lambda t=t: odometry_drift.check(drift=_drift_without(t)))
+       for t in "abcd"},
+    "odometry_drift: a turn on the spot counted as no travel": lambda: odometry_drift.check(
+        drift=_drift_without("rotation")),
+    "odometry_drift: the jump without the tracking bound": lambda: odometry_drift.check(bounds=_jump_without_tracking),
     "row_operations: a sign in the first row operation": lambda: row_operations.check(_flipped_row_ops()),
     "congruence: centre +P^-1 q/2": lambda: congruence.check(centre_sign=1),
     "level_gap: body margin -1 -> -1/2": lambda: level_gap.check(body_level=-0.5),

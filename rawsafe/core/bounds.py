@@ -26,9 +26,10 @@ The argument's two changes (rawsafe.core.known_free):
 Re-localisation: a step may start away from where the last motion ended, by at most ``jump`` (2 e_p +
 e_th L + e_t: the estimate within e_p of the truth, the truth within e_p + e_th L + e_t of the dead-reckoned
 end; and 2 e_th); a larger jump proves a bound false, and so do poses recorded while nothing is driven that lie
-farther apart than ``standstill`` (2 e_p, 2 e_th: all within e_p, e_th of one true pose).  All zero is the exact robot: exact pose
-and ranges, a path followed exactly, an instant stop.  Braking (``decel``): every certified motion leaves
-its stopping motion, recorded speed^2 / 2 decel along the same line, arc or turn, in known-free space.
+farther apart than ``standstill`` (2 e_p, 2 e_th: all within e_p, e_th of one true pose).  All zero is the
+exact robot: exact pose and ranges, a path followed exactly, an instant stop.  Braking (``decel``): every
+certified motion leaves its stopping motion, recorded speed^2 / 2 decel along the same line, arc or turn, in
+known-free space.
 Latency (``latency``): a command takes effect that long after its scan; the last command drives meanwhile,
 and is part of what the shield certifies and the log records.
 

@@ -103,13 +103,20 @@ class OdometryDrift:
 
     def bands(self, near: float, lever: float) -> tuple[float, ...]:
         """Default evidence margins (m) for a body of circumradius ``near`` (m) and motions reaching ``lever``
-        (m) from their start: geometric (BAND_RATIO) from the margin of fresh evidence at ``near`` to that of
-        evidence OLDEST_BAND_AGE_M old at ``lever``, at most MAX_BANDS (one band, 0, for exact odometry)."""
+        (m) from their start: geometric (BAND_RATIO, or wider to fit MAX_BANDS) from the margin of fresh evidence
+        at ``near`` to that of evidence OLDEST_BAND_AGE_M old at ``lever`` (one band, 0, for exact odometry; a
+        band 0 first when fresh evidence has no drift)."""
+        if self == OdometryDrift(turn_radius_m=self.turn_radius_m):
+            return (0.0,)
         first, last = float(self.margin(0.0, near)), float(self.margin(OLDEST_BAND_AGE_M, lever))
+        zero = () if first > 0 else (0.0,)      # no drift at no travel: fresh evidence counts as it is
+        first = first or float(self.margin(OLDEST_BAND_AGE_M / 32, near))
         if not first > 0:
             return (0.0,)
-        count = min(MAX_BANDS, 1 + math.ceil(math.log(max(last / first, 1.0)) / math.log(BAND_RATIO)))
-        return tuple(first * BAND_RATIO ** k for k in range(count))
+        span = math.log(max(last / first, 1.0))
+        count = min(MAX_BANDS - len(zero), 1 + math.ceil(span / math.log(BAND_RATIO)))
+        ratio = math.exp(span / (count - 1)) if count > 1 else 1.0       # wider steps where MAX_BANDS cannot reach
+        return zero + tuple(first * ratio ** k for k in range(count))
 
     def describe(self) -> str:
         return (f"odometry drift <= {self.position_m!r} m + {self.position_per_m!r} m/m of travel and "

@@ -73,8 +73,8 @@ import numpy as np
 from ..errors import InvalidArgument
 from . import strict_json
 from .bounds import BOUND_FIELDS, EXACT, ErrorBounds
-from .drift import DRIFT_FIELDS, OdometryDrift, check_bands
 from .certificate import verify_certificate
+from .drift import DRIFT_FIELDS, OdometryDrift, check_bands
 from .footprint import Disc, Footprint, Pose
 from .known_free import KnownFree, SensorAssumption
 from .motion_check import POSE_ROUNDING_M

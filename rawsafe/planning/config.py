@@ -23,6 +23,10 @@ from .sensing import Lidar, Sensor
 KNOWN_FREE_CELL_M = 0.1
 FINE_KNOWN_FREE_CELL_M = 0.05
 SMALL_BODY_M = 0.5
+#: ... and under odometry bounds for a small body: its evidence margins are centimetres, so a cell lost to
+#: quantisation at each side of a gap is the larger cost (BARN, worst-case drift: 21 of 30 reached at 0.05 m,
+#: 25 at 0.025 m)
+ODOMETRY_KNOWN_FREE_CELL_M = 0.025
 
 
 class Kinematics(StrEnum):
@@ -154,7 +158,8 @@ class PlannerConfig:
         cell = self.known_free_cell
         if cell is None:
             small = self.footprint.circumradius < SMALL_BODY_M
-            object.__setattr__(self, "known_free_cell", FINE_KNOWN_FREE_CELL_M if small else KNOWN_FREE_CELL_M)
+            fine = ODOMETRY_KNOWN_FREE_CELL_M if self.bounds.odometry is not None else FINE_KNOWN_FREE_CELL_M
+            object.__setattr__(self, "known_free_cell", fine if small else KNOWN_FREE_CELL_M)
         elif isinstance(cell, bool) or not isinstance(cell, (int, float)) or not 0.005 <= cell <= 1.0:
             raise InvalidArgument("known_free_cell", f"must be None or a number of metres in [0.005, 1], got {cell!r}")
         d = self.solver_deadline

@@ -28,6 +28,7 @@ from ..core import exact
 from ..core.certificate import certificate
 from ..core.checks import Verdict, check_step, check_transition
 from ..core.ellipse import Ellipse
+from ..core.episode import MAX_GRID_CELLS
 from ..core.footprint import Pose
 from ..core.known_free import KnownFree, SensorAssumption
 from ..core.motion import ArcMotion, LineMotion, Motion, TurnMotion, motion_to_dict, prefix
@@ -56,7 +57,7 @@ SHORT_OF_WAYPOINT_M = 0.05
 #: Scale factors tried on the world-frame ellipse when float rounding of the frame change fails a check.
 WORLD_FRAME_SCALES = (1.0, 1.0 + 1e-7, 1.0 + 1e-4)
 #: Sound mode: the known-free map spans the start +- min(steps * dt_max + FOV radius + this, KNOWN_FREE_MAX_M) and
-#: the goal +- (FOV radius + this).
+#: the goal +- (FOV radius + this), never more than a log may ask the verifier for (MAX_GRID_CELLS).
 KNOWN_FREE_PAD_M = 2.0
 KNOWN_FREE_MAX_M = 150.0
 #: step-record fields the episode log keeps as ``info`` (recorded, not verified)
@@ -635,7 +636,9 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
                                   "resolution (rawsafe run --min-width RES), and check_sensor_assumption=False "
                                   "(rawsafe run --ignore-sensor-assumption) drives without its guarantee")
     sensing = max(cfg.fov.radius, cfg.lidar.range_max) if cfg.lidar is not None else cfg.fov.radius
-    reach = min(cfg.max_steps * cfg.dt_max + sensing + KNOWN_FREE_PAD_M, KNOWN_FREE_MAX_M)
+    # and never more cells than a log may ask the verifier for (half of them about the start)
+    most = cfg.known_free_cell * math.sqrt(MAX_GRID_CELLS / 2) / 2
+    reach = min(cfg.max_steps * cfg.dt_max + sensing + KNOWN_FREE_PAD_M, KNOWN_FREE_MAX_M, most)
     around_goal = sensing + KNOWN_FREE_PAD_M        # the goal's surroundings, however few the steps
     known = KnownFree((min(start.x - reach, goal[0] - around_goal), min(start.y - reach, goal[1] - around_goal),
                        max(start.x + reach, goal[0] + around_goal), max(start.y + reach, goal[1] + around_goal)),

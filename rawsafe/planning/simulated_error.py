@@ -17,8 +17,10 @@ goal).  It is the true pose moved by a position error q + r and a heading error 
 (a new value each step), q a walk whose steps are at most (b - Phi) times the step's odometer travel, |r| <=
 a / 2.  Between any two instants the odometry's relative motion then differs from the true one by at most
 Phi |dX| + |dq| + |dr| <= a + b s in translation (|dX| <= s: the odometer counts the tracking shift too) and
-2 Phi <= c in heading: inside the model, whatever the draws (tests check every pair).  Errors within the planner's stated bounds (rawsafe.core.bounds) must
-never collide; beyond them they may, which is what the bounds are for.
+2 Phi <= c in heading: inside the model, whatever the draws (tests check every pair).
+
+Errors within the planner's stated bounds (rawsafe.core.bounds) must never collide; beyond them they may, which
+is what the bounds are for.
 """
 
 from __future__ import annotations
