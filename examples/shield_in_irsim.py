@@ -16,6 +16,11 @@ error within that, as a localiser's; ``--range-std S``: IR-SIM's own lidar noise
 bounds (``--bounds E_P E_DEG RANGE_M``; by default the pose noise and 6 S) and certifies for every robot within
 them: it takes each re-localised pose, and IR-SIM's collision check judges the true one.  Noise beyond the
 bounds shows as re-localisation jumps larger than they allow: the shield stops for good, saying so.
+
+With odometry (``--odometry-drift A B C_DEG D_DEG_PER_M``), as a ROS robot has ``/odom`` and ``/amcl_pose``: the
+shield is given an odometry pose that drifts within that model (a random walk, rawsafe's simulated odometry;
+``--drift-noise`` makes it drift by other sizes) and certifies on it alone, while the pose-noise localiser's pose
+goes with each call as ``map_pose`` (recorded only).
 """
 
 from __future__ import annotations
@@ -30,7 +35,9 @@ import numpy as np
 
 from rawsafe import Footprint, Lidar, Pose, Shield
 from rawsafe.core.bounds import EXACT, ErrorBounds
+from rawsafe.core.drift import OdometryDrift
 from rawsafe.core.episode import verify_episode
+from rawsafe.planning.simulated_error import ErrorModel, SimulatedError
 
 LENGTH, WIDTH = 0.4, 0.3          # the robot's rectangle (m), its reference point at the centre
 STEPS = 300
@@ -79,9 +86,10 @@ obstacle:
 
 
 def episode(path: Path, shielded: bool, log: list[bytes] | None, pose_noise: tuple[float, float] = (0.0, 0.0),
-            bounds: ErrorBounds = EXACT, seed: int = 0) -> dict:
+            bounds: ErrorBounds = EXACT, seed: int = 0, drift: OdometryDrift | None = None) -> dict:
     """One IR-SIM episode of the controller, shielded or not; the shield sees poses off by up to ``pose_noise``
-    (m, rad) and is told ``bounds``."""
+    (m, rad) and is told ``bounds``; with ``drift`` it sees an odometry pose drifting by that much (and the noisy
+    pose as its map pose)."""
     import irsim
 
     env = irsim.make(str(path), display=False, log_level="ERROR")
@@ -97,17 +105,25 @@ def episode(path: Path, shielded: bool, log: list[bytes] | None, pose_noise: tup
         if shielded else None
     out = {"collided": False, "reached": False, "stops": 0, "slowed": 0, "lost": ""}
     rng, stuck = np.random.default_rng(seed), 0
+    odometry = None if drift is None else ErrorModel(SimulatedError(
+        drift_m=drift.position_m, drift_per_m=drift.position_per_m, drift_rad=drift.heading_rad,
+        drift_rad_per_m=drift.heading_rad_per_m, seed=seed), None)
+    travelled, odom = 0.0, None
     for k in range(STEPS):
         true = Pose(*(float(v) for v in robot.state.ravel()[:3]))
         angle, r = rng.uniform(0, 2 * math.pi), pose_noise[0] * math.sqrt(rng.random())
-        pose = true if k == 0 else Pose(true.x + r * math.cos(angle), true.y + r * math.sin(angle),
-                                        true.theta + rng.uniform(-1, 1) * pose_noise[1])
+        localised = true if k == 0 else Pose(true.x + r * math.cos(angle), true.y + r * math.sin(angle),
+                                             true.theta + rng.uniform(-1, 1) * pose_noise[1])
+        if odometry is not None:            # the odometry drifts with the travel the shield let through
+            odom = true if k == 0 else odometry.odometry(true, travelled)
+        pose = odom if odom is not None else localised
         proposal = robot.obj_behavior.gen_vel(robot.ego_object, robot.external_objects).ravel()
         v, w = float(proposal[0]), float(proposal[1])
         if shield is not None:
             shield.add_scan(np.asarray(robot.get_lidar_scan()["ranges"], float), pose)
-            d = shield.filter(v, w, env.step_time, pose)
-            v, w = d.v, d.w
+            before = shield.odometer
+            d = shield.filter(v, w, env.step_time, pose, map_pose=localised if odom is not None else None)
+            v, w, travelled = d.v, d.w, shield.odometer - before
             out["stops"] += d.action == "stop"
             stuck = stuck + 1 if d.action == "stop" else 0
             out["slowed"] += d.action in ("slow", "turn")
@@ -124,9 +140,15 @@ def episode(path: Path, shielded: bool, log: list[bytes] | None, pose_noise: tup
         if stuck > 30:                      # stuck: 3 s of stops (the dash controller keeps pushing)
             break
     if shield is not None:
-        shield.close("reached" if out["reached"] else "stopped-safe", "IR-SIM episode ended")
+        shield.close("collided" if out["collided"] else "reached" if out["reached"] else "stopped-safe",
+                     "IR-SIM episode ended")
     env.end(0)
     return out
+
+
+def _drift(values) -> OdometryDrift:
+    a, b, c, d = values
+    return OdometryDrift(a, b, math.radians(c), math.radians(d))
 
 
 def _outcome(r: dict) -> str:
@@ -146,13 +168,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--range-std", type=float, default=0.0, help="IR-SIM's lidar noise, its std (m)")
     ap.add_argument("--bounds", type=float, nargs=3, default=None, metavar=("E_P", "E_DEG", "RANGE_M"),
                     help="the bounds the shield is told (default: the pose noise and 6 range-std)")
+    ap.add_argument("--odometry-drift", type=float, nargs=4, default=None, metavar=("A", "B", "C_DEG", "D_DEG_M"),
+                    help="the shield certifies on odometry drifting at most A + B s m, C + D s deg (s: travel)")
+    ap.add_argument("--drift-noise", type=float, nargs=4, default=None, metavar=("A", "B", "C_DEG", "D_DEG_M"),
+                    help="the simulated odometry drifts by these sizes (default: the --odometry-drift model)")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     BEHAVIOUR[0] = args.controller
     RANGE_STD[0] = args.range_std
     noise = (args.pose_noise[0], math.radians(args.pose_noise[1]))
     b = args.bounds or (args.pose_noise[0], args.pose_noise[1], 6 * args.range_std)
-    bounds = ErrorBounds(pose_m=b[0], pose_rad=math.radians(b[1]), range_m=b[2])
+    model = None if args.odometry_drift is None else _drift(args.odometry_drift)
+    noise_drift = _drift(args.drift_noise) if args.drift_noise is not None else model
+    bounds = ErrorBounds(pose_m=b[0], pose_rad=math.radians(b[1]), range_m=b[2], odometry=model)
     out = Path(args.out or tempfile.mkdtemp(prefix="rawsafe-irsim-"))
     out.mkdir(parents=True, exist_ok=True)
     totals = {"unshielded collisions": 0, "shielded collisions": 0, "shielded reached": 0, "logs certified": 0}
@@ -161,16 +189,18 @@ def main(argv: list[str] | None = None) -> int:
         world.write_text(world_yaml(rng))
         plain = episode(world, False, None)
         lines: list[bytes] = []
-        shielded = episode(world, True, lines, noise, bounds, seed=args.seed * 1000 + k)
+        shielded = episode(world, True, lines, noise, bounds, seed=args.seed * 1000 + k, drift=noise_drift)
         (out / f"world_{k}.jsonl").write_bytes(b"".join(line + b"\n" for line in lines))
-        verdict = verify_episode(lines).verdict
+        checked = verify_episode(lines)
+        verdict = checked.verdict
         totals["unshielded collisions"] += plain["collided"]
         totals["shielded collisions"] += shielded["collided"]
         totals["shielded reached"] += shielded["reached"]
         totals["logs certified"] += verdict == "certified"
         tqdm.write(f"world {k:2d}: unshielded {_outcome(plain)}; shielded {_outcome(shielded)} ({shielded['slowed']} "
                    f"slowed, {shielded['stops']} stops), log {verdict}"
-                   + (f"; {shielded['lost'][:90]}" if shielded["lost"] else ""))
+                   + (f"; {shielded['lost'][:90]}" if shielded["lost"] else "")
+                   + (f"; verify: {checked.problems[0][:120]}" if checked.problems else ""))
     print(f"{args.worlds} IR-SIM worlds ({args.controller}; {bounds.describe()}): "
           + ", ".join(f"{k} {v}" for k, v in totals.items()) + f"; logs in {out}")
     return 0 if totals["shielded collisions"] == 0 and totals["logs certified"] == args.worlds else 1

@@ -6,7 +6,9 @@ bounds (5 cm / 1 deg of pose, 3 cm of range, 2 cm of path tracking) stated, the 
 Each pair runs once per error setting: ``exact`` (no bounds, no error: the baseline), ``0`` (bounds stated, no
 error: what the bounds cost), ``1`` (random errors up to the bounds), ``1w`` (worst-case-seeking errors at the
 bounds), ``3w`` (worst-case errors three times the bounds, bounds unchanged), ``unbounded1w`` (worst-case
-errors of the typical size with no bounds stated: the exact argument on an erring robot).  Prints per
+errors of the typical size with no bounds stated: the exact argument on an erring robot); ``drift0``, ``drift1``,
+``drift1w``, ``drift3w``: the same with odometry drift stated (1 cm + 2 % of travel, 0.5 deg + 1 deg/m: the
+certificate rests on odometry, the typical pose error is the localiser's) and the simulated odometry drifting.  Prints per
 setting the episodes, how they ended, collisions (ground truth at the true pose), logs certified and the mean
 path length of the reached episodes.  Inside the bounds a collision or an uncertified log is a failure (exit
 1); beyond them collisions are counted, not failures -- they show what the bounds are for.
@@ -23,6 +25,8 @@ from concurrent.futures import as_completed
 
 SUITES = ("convex", "arbitrary", "corridors", "circles")
 TYPICAL = {"pose_m": 0.05, "pose_deg": 1.0, "range_m": 0.03, "tracking_m": 0.02}
+#: the odometry drift the ``drift`` settings state: 1 cm + 2 % of travel, 0.5 deg + 1 deg/m
+DRIFT = [0.01, 0.02, 0.5, 1.0]
 
 
 def run(suite: str, pair: int, setting: str, decel: float = 0.0) -> dict:
@@ -34,14 +38,18 @@ def run(suite: str, pair: int, setting: str, decel: float = 0.0) -> dict:
 
     sc = load_suite(f"examples/paper_{suite}.json").scenario(pair)
     error = None
+    drift = setting.startswith("drift")
     if setting != "exact":
         if not setting.startswith("unbounded"):
-            sc = with_params(sc, bounds={**TYPICAL, "decel": decel})
-        scale, worst = float(setting.removeprefix("unbounded").rstrip("w")), setting.endswith("w")
+            sc = with_params(sc, bounds={**TYPICAL, "decel": decel, **({"odometry": DRIFT} if drift else {})})
+        scale = float(setting.removeprefix("unbounded").removeprefix("drift").rstrip("w"))
+        worst = setting.endswith("w")
         if scale > 0:
+            a, b, c, d = (scale * v for v in DRIFT) if drift else (0.0,) * 4
             error = SimulatedError(scale * TYPICAL["pose_m"], scale * math.radians(TYPICAL["pose_deg"]),
                                    scale * TYPICAL["range_m"], scale * TYPICAL["tracking_m"], seed=1000 * pair + 7,
-                                   worst=worst)
+                                   worst=worst, drift_m=a, drift_per_m=b, drift_rad=math.radians(c),
+                                   drift_rad_per_m=math.radians(d))
     lines: list[bytes] = []
     res = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "sound", "memory"),
                       log=lines.append, error=error)
@@ -79,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     failed = False
     for g in args.scales:
         t = tally[g]
-        inside = g != "exact" and not g.startswith("unbounded") and float(g.rstrip("w")) <= 1
+        inside = g != "exact" and not g.startswith("unbounded") and float(g.removeprefix("drift").rstrip("w")) <= 1
         failed |= inside and (t["collided"] > 0 or t["certified"] < t["episodes"])
         mean = sum(lengths[g]) / len(lengths[g]) if lengths[g] else float("nan")
         print(f"{g:>5}: {t['episodes']} episodes, reached {t['reached']}, collided {t['collided']}, certified "

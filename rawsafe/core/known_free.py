@@ -73,6 +73,8 @@ _HALF_DIAGONAL = 0.71
 _CELL_BOUND_DEPTH = 20
 #: clear_duration finds the longest clear prefix to this many metres
 CLEAR_RESOLUTION_M = 1e-3
+#: under odometry a cell stamped in every band this little travel ago (m) is not re-stamped
+REFRESH_M = 0.05
 #: the body's reach and a motion's lever (m: circumradius, path and stopping length) the default odometry bands are
 #: computed for
 DEFAULT_NEAR_M, DEFAULT_LEVER_M = 0.5, 2.0
@@ -236,14 +238,26 @@ class KnownFree:
     def _stamp_bands(self, i: np.ndarray, j: np.ndarray, corners: np.ndarray, inside) -> int:
         """Stamp every band up to the widest whose margin keeps each cell inside (``inside(grown corners)``, a
         mask): a cell inside grown by a margin is inside grown by any smaller one (its bearing span and far
-        corner only shrink), so the widest band is found by bisection.  Returns the cells newly known."""
+        corner only shrink), so the widest band is found by bisection -- after the widest band and the
+        narrowest, which settle most cells (deep in free space, or not in it).  Cells stamped in every band
+        within REFRESH_M of travel (a full circle's second pass, a shield called at 20 Hz) keep that evidence:
+        a little older, as good.  Returns the cells newly known."""
         bands = np.asarray(self.stamps.bands)
-        lo, hi = np.full(len(i), -1), np.full(len(i), len(bands) - 1)     # the widest band inside is in (lo, hi]
+        done = self.stamps.readings(len(bands) - 1, i, j) >= self.odometer - REFRESH_M
+        i, j, corners = i[~done], j[~done], corners[:, ~done]
+        lo, hi = np.full(len(i), -1), np.full(len(i), len(bands) - 1)     # the widest band inside: lo <= w <= hi
+
+        def probe(choose) -> None:          # test a band b in (lo, hi]: inside, w >= b; else w < b
+            open_ = np.flatnonzero(lo < hi)
+            if len(open_):
+                b = choose(lo[open_], hi[open_])
+                ok = inside(corners[:, open_] + bands[b][None, :, None] * _CORNER_SIGNS)
+                lo[open_[ok]], hi[open_[~ok]] = b[ok], b[~ok] - 1
+
+        probe(lambda low, high: high)
+        probe(lambda low, high: low + 1)
         while (lo < hi).any():
-            mid = (lo + hi + 1) // 2
-            grown = corners + np.where(lo < hi, bands[np.maximum(mid, 0)], 0.0)[None, :, None] * _CORNER_SIGNS
-            ok = inside(grown)
-            lo, hi = np.where((lo < hi) & ok, mid, lo), np.where((lo < hi) & ~ok, mid - 1, hi)
+            probe(lambda low, high: (low + high + 1) // 2)
         added = int(np.count_nonzero((lo >= 0) & ~self.known[i, j]))
         for band in range(len(bands)):
             self._mark(i, j, lo >= band, band)

@@ -8,6 +8,7 @@ Monitor: the exact checks against the same conditions evaluated in plain floatin
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -232,14 +233,25 @@ def bench_planner() -> str:
     lines = ["| planning cycle (default world) | steps | " + " | ".join(STAGES) + " | total median ms | total p95 ms |",
              "|---|---:|" + "---:|" * (len(STAGES) + 2)]
     totals = {}
-    runs = [("sound", "sound", "memory", False, True), ("RAW", "paper", "paper", False, True),
+    from ..core.bounds import ErrorBounds
+    from ..core.drift import OdometryDrift
+
+    typical = dict(range_m=0.03, tracking_m=0.02, decel=1.0)
+    runs = [("sound", "sound", "memory", False, True),
+            ("sound, map-frame bounds", "sound", "memory", False, True,
+             ErrorBounds(pose_m=0.05, pose_rad=math.radians(1.0), **typical)),
+            ("sound, odometry drift", "sound", "memory", False, True,
+             ErrorBounds(pose_m=0.05, pose_rad=math.radians(1.0), **typical,
+                         odometry=OdometryDrift(0.01, 0.02, math.radians(0.5), math.radians(1.0)))),
+            ("RAW", "paper", "paper", False, True),
             ("RAW, warm start", "paper", "paper", True, True),
             ("paper mode, memory policy", "paper", "memory", False, True), ("AWGS", "awgs", "paper", False, True)]
     if compiled.AVAILABLE:
         runs += [("sound, numpy loops", "sound", "memory", False, False), ("RAW, numpy loops", "paper", "paper", False,
                                                                             False)]
-    for label, mode, policy, warm, use_compiled in runs:
-        cfg = dataclasses.replace(PlannerConfig.from_scenario(sc, mode, policy), warm_start=warm)
+    for label, mode, policy, warm, use_compiled, *bounds in runs:
+        cfg = dataclasses.replace(PlannerConfig.from_scenario(sc, mode, policy), warm_start=warm,
+                                  **({"bounds": bounds[0]} if bounds else {}))
         saved = structured.COMPILED, compiled.AVAILABLE
         structured.COMPILED, compiled.AVAILABLE = use_compiled and saved[0], use_compiled and saved[1]
         try:
@@ -256,6 +268,10 @@ def bench_planner() -> str:
     lines.append(f"RAW / AWGS cycle time (same run): {totals['RAW'] / totals['AWGS']:.1f}x, sound / RAW "
                  f"{totals['sound'] / totals['RAW']:.1f}x, warm / cold start {warm:.2f}x; "
                  "the paper reports 98.36 +- 8.68 ms per RAW step (MATLAB/CVX).")
+    lines.append(f"sound cycle with odometry drift (1 cm + 2 %, 0.5 deg + 1 deg/m; range 3 cm, tracking 2 cm, braking "
+                 f"1 m/s^2) / without bounds (same run): {totals['sound, odometry drift'] / totals['sound']:.2f}x; "
+                 f"with the same errors as a map-frame pose bound (5 cm / 1 deg): "
+                 f"{totals['sound, map-frame bounds'] / totals['sound']:.2f}x")
     if compiled.AVAILABLE:
         lines.append(f"compiled / numpy loops (same run): sound {totals['sound'] / totals['sound, numpy loops']:.2f}x, "
                      f"RAW {totals['RAW'] / totals['RAW, numpy loops']:.2f}x; the planner's compiled loops loaded (or "
@@ -281,12 +297,17 @@ def bench_shield(calls: int = 300, seed: int = 7) -> str:
         if np.hypot(*c) > 2.5:
             discs.append(Circle(c, float(rng.uniform(0.3, 1.0))))
     world = World((-20, -20, 20, 20), tuple(discs))
+    from ..core.bounds import EXACT, ErrorBounds
+    from ..core.drift import OdometryDrift
+
+    drift = ErrorBounds(range_m=0.03, tracking_m=0.02,
+                        odometry=OdometryDrift(0.01, 0.02, math.radians(0.5), math.radians(1.0)))
     rows, notes = [], []
-    for count in (360, 720):
+    for count, bounds in ((360, EXACT), (720, EXACT), (720, drift)):
         lidar = Lidar(angle_min=-math.radians(0.5) * count / 2, angle_increment=math.radians(0.5), count=count,
                       range_max=5.0)
         sensor, body = RangeSensor(lidar=lidar), Footprint.rectangle(0.4, 0.3, 0.2)
-        shield = Shield(body, lidar, Pose(0.0, 0.0, 0.0), no_return="free")
+        shield = Shield(body, lidar, Pose(0.0, 0.0, 0.0), no_return="free", bounds=bounds)
         pose, call, cast, actions = Pose(0.0, 0.0, 0.0), [], [], {}
         for k in range(calls):
             t0 = time.perf_counter()
@@ -301,7 +322,7 @@ def bench_shield(calls: int = 300, seed: int = 7) -> str:
             if d.motions:
                 end = d.motions[-1].end
                 pose = Pose(end.x, end.y, math.remainder(end.theta, 2 * math.pi))
-        name = f"{count} rays ({count // 2} deg)"
+        name = f"{count} rays ({count // 2} deg)" + ("" if bounds.exact else ", odometry drift + range, tracking")
         rows.append(f"| {name}: add_scan + filter | {calls} | {_ms(call, 2)} | {_p95(call, 2)} |\n"
                     f"| {name}: ray casting the scan alone | {calls} | {_ms(cast, 2)} | {_p95(cast, 2)} |\n")
         notes.append(f"{name}: {', '.join(f'{k} {v}' for k, v in sorted(actions.items()))}, "

@@ -60,6 +60,8 @@ WORLD_FRAME_SCALES = (1.0, 1.0 + 1e-7, 1.0 + 1e-4)
 #: the goal +- (FOV radius + this), never more than a log may ask the verifier for (MAX_GRID_CELLS).
 KNOWN_FREE_PAD_M = 2.0
 KNOWN_FREE_MAX_M = 150.0
+#: under error bounds a motion ending this near (m and rad) an earlier cycle's start returns to it
+RETURN_NEAR = 0.05
 #: step-record fields the episode log keeps as ``info`` (recorded, not verified)
 _LOGGED_INFO = ("step", "n_points", "waypoint", "dt", "ellipse", "solve", "timings_ms", "note", "known_free")
 #: memory policy: the navigation map blocks cells whose centre lies within the body's circumradius plus this (m)
@@ -144,6 +146,7 @@ class Planner:
         self.nav: NavigationMap | None = None
         self.driven: list[list[Motion]] = []     # the certified motions of each cycle, for backing out
         self.visited: set[tuple[int, int, int]] = set()   # the poses cycles started at (_pose_key)
+        self.started: list[Pose] = []                      # ... and the poses themselves
         if cfg.mode == Mode.SOUND or cfg.policy == PolicyKind.MEMORY:
             self.known = _known_free_map(world, start, self.goal, cfg, self.sensor.ray_angles)
         self.plan: list[Motion] = []              # the rest of a manoeuvre under way
@@ -193,6 +196,7 @@ class Planner:
                     note = filtered.note
             order = self.choose(pose, scan, candidates, goal_local, feasible, watch)
             self.visited.add(_pose_key(pose))
+            self.started.append(pose)
             waypoint, dt, executed, verdict, kf = self.first_certified(pose, candidates, order, goal_in_fov,
                                                                        filtered, watch)
             if not _chained(pose, executed):
@@ -393,8 +397,14 @@ class Planner:
     def _returns(self, motions: list[Motion]) -> bool:
         """The motions end where an earlier cycle started (to the millimetre and milliradian): the robot would
         go round in a loop it has driven before (a diff-drive base turning back and forth between two headings
-        in a tight spot).  Such a choice is taken only when every other choice does the same."""
-        return _pose_key(motions[-1].end) in self.visited
+        in a tight spot).  Such a choice is taken only when every other choice does the same.  Under error bounds
+        the robot never comes back exactly: within the next pose's error, and at least RETURN_NEAR, counts."""
+        end = motions[-1].end
+        if self.config.bounds.exact:
+            return _pose_key(end) in self.visited
+        near_m, near_rad = (max(e, RETURN_NEAR) for e in self.config.bounds.jump(motions))
+        return any(math.hypot(p.x - end.x, p.y - end.y) <= near_m
+                   and abs(math.remainder(p.theta - end.theta, 2 * math.pi)) <= near_rad for p in self.started)
 
     def _finish_turn(self, found):
         """A differential-drive base that turned only part of the way to its waypoint keeps turning to it next
