@@ -8,8 +8,8 @@ error: what the bounds cost), ``1`` (random errors up to the bounds), ``1w`` (wo
 bounds), ``3w`` (worst-case errors three times the bounds, bounds unchanged), ``unbounded1w`` (worst-case
 errors of the typical size with no bounds stated: the exact argument on an erring robot); ``drift0``, ``drift1``,
 ``drift1w``, ``drift3w``: the same with odometry drift stated (1 cm + 2 % of travel, 0.5 deg + 1 deg/m: the
-certificate rests on odometry, the typical pose error is the localiser's) and the simulated odometry drifting.  Prints per
-setting the episodes, how they ended, collisions (ground truth at the true pose), logs certified and the mean
+certificate rests on odometry, the typical pose error is the localiser's) and the simulated odometry drifting.
+Prints per setting the episodes, how they ended, collisions (ground truth at the true pose), logs certified and the mean
 path length of the reached episodes.  Inside the bounds a collision or an uncertified log is a failure (exit
 1); beyond them collisions are counted, not failures -- they show what the bounds are for.
 """
