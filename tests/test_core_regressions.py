@@ -305,3 +305,12 @@ def test_the_linear_convexity_test_agrees_with_the_definition():
 def test_a_footprint_of_4096_vertices_is_built():
     fp = Footprint.circle(0.3, sides=4096)
     assert len(fp.vertices) == 4096 and fp.inradius >= 0.3 * (1 - 1e-9)
+
+
+@pytest.mark.parametrize("semi_axes", [[1e200, 1.0], [10**300, 1.0], [1.0, 2e6]])
+def test_semi_axes_beyond_the_coefficients_are_invalid_arguments(semi_axes):
+    """Issue 35: a semi-axis of 1e200 raised OverflowError (max(a, b)^2 in floats) instead of a typed error."""
+    from rawsafe import Ellipse
+
+    with pytest.raises(InvalidArgument, match="semi_axes"):
+        Ellipse.from_axes([0.0, 0.0], semi_axes)

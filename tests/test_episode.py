@@ -268,3 +268,65 @@ def test_each_new_check_is_what_catches_its_forgery(sound, monkeypatch):
     with monkeypatch.context() as m:
         m.setattr(episode, "HEADING_TOL_RAD", 0.0)
         assert verify_episode(_reseal(turned)).verdict == "violated"
+
+
+def _spellings(value) -> list[str]:
+    """Other texts of exactly the same number: integers as floats and exponents ("-0" for 0), floats with trailing
+    zeros, exponents and upper-case E."""
+    from decimal import Decimal
+
+    from rawsafe.core.strict_json import exact_text
+
+    if isinstance(value, int):
+        out = [f"{value}.0", f"{value}e0", f"{value}E+00", f"{value}.000e-0"]
+        return out + (["-0", "-0.0", "-0e0"] if value == 0 else [])
+    text = exact_text(value)
+    d = Decimal(text)
+    sign, digits, exponent = d.as_tuple()
+    out = [f"{d:e}", f"{d:E}", f"{'-' if sign else ''}{''.join(map(str, digits))}e{exponent}"]
+    if "E" not in text and "e" not in text:
+        out += [text + "000", text + "e0", text + "E-0"]
+    return out + (["-0", "0.0", "-0.0"] if value == 0 else [])
+
+
+def _leaves(value, path=()):
+    """The paths of a record's numbers (long lists: their first two and last entries)."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            if k not in ("hash", "prev"):
+                yield from _leaves(v, (*path, k))
+    elif isinstance(value, list):
+        picks = range(len(value)) if len(value) <= 3 else (0, 1, len(value) - 1)
+        for i in picks:
+            yield from _leaves(value[i], (*path, i))
+    elif isinstance(value, (int, float)) and not isinstance(value, bool):
+        yield path, value
+
+
+def test_every_exact_spelling_of_every_number_is_accepted(sound):
+    """Issue 35: the integer -0 in a header's start heading was refused though it is 0 exactly.  Every number of
+    the header, a step and the final record, respelled by every exact spelling the format allows (integer fields
+    -- index, version, a motion's gear, steer and turn -- only as integers), still verifies as the same certified
+    episode."""
+    from rawsafe.core.strict_json import Number
+
+    integers = {"index", "version", "gear", "steer", "turn"}          # the format's integer fields
+    failed, tried = [], 0
+    for k in (0, 1, len(sound) - 1):
+        for path, value in _leaves(sound[k]):
+            for text in _spellings(value):
+                if path[-1] in integers and not text.lstrip("-").isdigit():
+                    continue
+                recs = copy.deepcopy(sound)
+                node = recs[k]
+                for p in path[:-1]:
+                    node = node[p]
+                node[path[-1]] = Number(text)
+                tried += 1
+                try:
+                    verdict = verify_episode(_reseal(recs)).verdict
+                except InvalidArgument as exc:
+                    verdict = f"malformed: {exc}"
+                if verdict != "certified":
+                    failed.append((k, path, text, verdict))
+    assert tried > 200 and not failed, failed[:5]

@@ -88,6 +88,10 @@ class Ellipse:
         c, ab = as_vector(centre, "centre", 2), as_vector(semi_axes, "semi_axes", 2)
         if not (ab > 0).all():
             raise InvalidArgument("semi_axes", f"must be 2 positive numbers (m), got {ab.tolist()}")
+        if not float(ab.max()) <= math.sqrt(MAX_COEFFICIENT):         # depth >= max(a, b)^2 must stay a coefficient
+            raise InvalidArgument("semi_axes", f"must be at most sqrt({MAX_COEFFICIENT:g}) = "
+                                               f"{math.sqrt(MAX_COEFFICIENT):g} m (the depth, at least their square, "
+                                               f"is a coefficient of f), got {ab.tolist()}")
         angle = as_scalar(angle, "angle", low=-1e3, high=1e3)
         smallest = float(ab.max()) ** 2
         d = smallest if depth is None else as_scalar(depth, "depth", high=MAX_COEFFICIENT)

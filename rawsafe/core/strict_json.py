@@ -14,9 +14,9 @@ NaN / Infinity, nesting deeper than :data:`MAX_DEPTH`, and anything that is not 
 
 **Canonical text** (:func:`encode`): objects with their keys sorted by code point, no white space, strings
 as ``json.dumps(ensure_ascii=False)`` writes them (UTF-8, control characters and ``"`` ``\\`` escaped), ints
-in decimal, doubles as their exact decimal with a ``.`` or an exponent (so a double never reads back as an
-int), :class:`Number` as written, true / false / null.  A text is canonical iff ``encode(decode(text)) ==
-text``.
+in decimal ("-0", the one other spelling of an integer JSON allows, as written: :class:`Integer`), doubles as
+their exact decimal with a ``.`` or an exponent (so a double never reads back as an int), :class:`Number` as
+written, true / false / null.  A text is canonical iff ``encode(decode(text)) == text``.
 """
 
 from __future__ import annotations
@@ -50,6 +50,19 @@ class Number:
         return hash(self.text)
 
 
+class Integer(int):
+    """A JSON integer written other than as its canonical decimal: "-0", which JSON allows and which is 0 exactly
+    (it reads and compares as 0 and writes back as written)."""
+
+    def __new__(cls, text: str) -> Integer:
+        self = super().__new__(cls, int(text))
+        self.text = text
+        return self
+
+    def __repr__(self) -> str:
+        return self.text
+
+
 def exact_text(x: float) -> str:
     """The exact decimal expansion of a finite double, as a JSON float literal ("0.5", "-0.0", "1E+22" style
     exponents for very large or small magnitudes)."""
@@ -72,6 +85,8 @@ def encode(value: Any) -> str:
         return "false"
     if isinstance(value, str):
         return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, Integer):
+        return value.text
     if isinstance(value, int):
         return str(int(value))
     if isinstance(value, float):
@@ -132,7 +147,7 @@ def _exact_number(text: str) -> Number:
 def _exact_int(text: str) -> int:
     if len(text) > 400:      # beyond every double (and int() of a huge text is slow)
         raise _Refused(f"the integer of {len(text)} digits lies beyond the double range")
-    return int(text)
+    return Integer(text) if text == "-0" else int(text)
 
 
 def _refuse_constant(name: str) -> Any:
