@@ -103,9 +103,12 @@ def _cmd_verify(args: argparse.Namespace) -> int:
                                                          "certify safety only if every obstacle inside each "
                                                          "ellipse was sensed)" if worst == EXIT_OK
                                                          else "VIOLATION found"))
-    if args.require == "sound":
+    if "sound" in args.require:
         print("rawsafe verify: --require sound: certificates never certify the sound argument; that takes an "
               "episode log (rawsafe-episode, with its header)")
+        return EXIT_VIOLATION
+    if "signed" in args.require:
+        print("rawsafe verify: --require signed: certificates are never signed; that takes a signed episode log")
         return EXIT_VIOLATION
     return worst
 
@@ -127,7 +130,11 @@ def _verify_episodes(args: argparse.Namespace, data: bytes) -> int:
     worst = EXIT_OK
     for n, v in enumerate(verdicts):
         print(f"{args.file}: episode {n}: {v}")
-        if v.verdict in ("violated", "uncertified") or (args.require == "sound" and v.verdict != "certified"):
+        if v.verdict in ("violated", "uncertified") or ("sound" in args.require and v.verdict != "certified"):
+            worst = EXIT_VIOLATION
+        if "signed" in args.require and not (v.signed_by is not None and v.signatures_checked):
+            print(f"{args.file}: episode {n}: --require signed: "
+                  + ("unsigned" if v.signed_by is None else "its signatures were not checked (give --key)"))
             worst = EXIT_VIOLATION
     return worst
 
@@ -418,8 +425,10 @@ def main(argv: list[str] | None = None) -> int:
     p.set_defaults(func=_cmd_filter)
     p = sub.add_parser("verify", help="verify an episode log as a whole, or re-check certificates")
     p.add_argument("file", help="an episode log (rawsafe run's steps.jsonl), a certificate, or a JSON list of them")
-    p.add_argument("--require", choices=["sound"], default=None,
-                   help="exit 1 unless every episode is certified by the sound argument (not conditional)")
+    p.add_argument("--require", action="append", choices=["sound", "signed"], default=[],
+                   help="sound: exit 1 unless every episode is certified by the sound argument (not conditional); "
+                        "signed: exit 1 unless every episode is signed and every signature was checked (--key); "
+                        "give it once for each")
     p.add_argument("--key", default=None, help="public key (PEM): exit 1 unless the log is signed by it, unchanged "
                                                "(needs the sign extra)")
     p.set_defaults(func=_cmd_verify)

@@ -139,3 +139,15 @@ def test_a_turn_on_the_spot_is_certified_and_re_decided():
     assert cert["motions"][0]["kind"] == "turn" and verify_certificate(cert).valid
     cert["motions"][0]["angle"] = "1.5"                               # a longer turn than the one decided
     assert not verify_certificate(cert).valid
+
+
+def test_a_certificate_outside_the_scene_constructors_domain_is_malformed(tilted, unit_square):
+    """Issue 35: an obstacle 1e5 m away, or the same obstacle twice, verified VALID though no scene holds them."""
+    cert = roundtrip(certificate(check_step(tilted, unit_square, Pose(0, 0, 0), [[3.0, 1.0]])))
+    far, twice = json.loads(json.dumps(cert)), json.loads(json.dumps(cert))
+    far["obstacles"].append(["100000.0", "0.0"])
+    twice["obstacles"].append(list(twice["obstacles"][0]))
+    with pytest.raises(InvalidArgument, match=r"obstacles.*exceeds \|coordinate\|"):
+        verify_certificate(far)
+    with pytest.raises(InvalidArgument, match=r"obstacles.*same point"):
+        verify_certificate(twice)

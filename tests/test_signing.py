@@ -82,3 +82,55 @@ def test_keygen_run_sign_and_verify_key_from_the_command_line(tmp_path, keys, ca
     assert "every signature checked" in capsys.readouterr().out
     assert main(["verify", log, "--key", str(keys[1] / PUBLIC_KEY_FILE)]) == 1
     assert main(["verify", log, "--key", str(tmp_path / "missing.pem")]) == 2
+
+
+def test_a_replayed_or_reused_signed_episode_is_a_violation(keys, tmp_path):
+    """Issue 35: the same signed episode twice in one file verified as two; now each signed run names a random
+    run id and its recorder's clock under the signature, and a repeat or a reused run id is violated."""
+    from rawsafe.core.episode import verify_log
+
+    a, _ = keys
+    first, second = _signed_log(a / PRIVATE_KEY_FILE, 3), _signed_log(a / PRIVATE_KEY_FILE, 3)
+    head = records(first)[0]
+    assert len(head["run_id"]) == 32 and head["recorded_at"].endswith("+00:00")
+    assert head["run_id"] != records(second)[0]["run_id"]
+    check, key_id = signature_check(a / PUBLIC_KEY_FILE)
+    two = verify_log(b"\n".join(first + second), signature_check=check, key_id=key_id)
+    assert [v.verdict for v in two] == ["certified", "certified"]
+    copied = verify_log(b"\n".join(first + first), signature_check=check, key_id=key_id)
+    assert copied[0].verdict == "certified" and copied[1].verdict == "violated"
+    assert "repeats episode 0" in copied[1].problems[0] and not copied[1].signatures_checked
+    # a second run that claims the first one's id (re-signed by the key holder) is caught by the id
+    recs = records(second)
+    recs[0]["run_id"] = head["run_id"]
+    signer = Signer.from_file(a / PRIVATE_KEY_FILE)
+    resealed = reseal(recs)
+    from rawsafe.core.episode import SIGNATURE_CONTEXT
+
+    for k, r in enumerate(resealed):
+        if r["record"] == "signature":
+            r["signature"] = signer.sign(SIGNATURE_CONTEXT + resealed[k - 1]["hash"].encode()).hex()
+    resealed = reseal(resealed)
+    reused = verify_log(b"\n".join(first + as_lines(resealed)), signature_check=check, key_id=key_id)
+    assert reused[1].verdict == "violated" and "reuses the run id" in reused[1].problems[0]
+
+
+def test_require_signed_fails_unless_every_signature_was_checked(keys, tmp_path, capsys):
+    a, _ = keys
+    signed = tmp_path / "signed.jsonl"
+    signed.write_bytes(b"".join(line + b"\n" for line in _signed_log(a / PRIVATE_KEY_FILE, 3)))
+    sc = load_scenario(default_scenario_path())
+    cfg = PlannerConfig.from_scenario(sc, "sound", "memory")
+    lines: list[bytes] = []
+    run_episode(sc.world, sc.start, sc.goal, type(cfg)(**{**cfg.__dict__, "max_steps": 3}), log=lines.append)
+    unsigned = tmp_path / "unsigned.jsonl"
+    unsigned.write_bytes(b"".join(line + b"\n" for line in lines))
+    key = str(a / PUBLIC_KEY_FILE)
+    assert main(["verify", str(signed), "--require", "signed"]) == 1               # signed, not checked
+    assert "signatures NOT checked" in capsys.readouterr().out.splitlines()[0]
+    assert main(["verify", str(signed), "--require", "signed", "--key", key]) == 0
+    assert "every signature checked" in capsys.readouterr().out.splitlines()[0]
+    assert main(["verify", str(signed), "--require", "signed", "--require", "sound", "--key", key]) == 0
+    assert main(["verify", str(unsigned), "--require", "signed"]) == 1
+    assert "unsigned" in capsys.readouterr().out
+    assert main(["verify", str(unsigned), "--require", "sound"]) == 0

@@ -45,7 +45,7 @@ from .motion_check import (
     motion_geometry,
 )
 from .schema import array, ellipse_field, json_object, motion_field, number, one_of, pose_field, show, typed
-from .validate import require_type
+from .validate import as_points, require_type
 
 FORMAT = "rawsafe-certificate"
 VERSION = 2
@@ -201,7 +201,9 @@ def verify_certificate(cert: Any) -> VerificationResult:
         verts = fp.at(pose)
         problems += _mismatch("vertices_match_pose", "recorded vertices", verts, recorded_vertices)
         if kind == "step":
-            checks = step_checks(ellipse, verts, array(cert["obstacles"], "obstacles", (None, 2)))
+            # the scene constructor's domain: |coordinate| <= MAX_COORDINATE_M, no point twice
+            obstacles = as_points(array(cert["obstacles"], "obstacles", (None, 2)), "obstacles")
+            checks = step_checks(ellipse, verts, obstacles)
         else:
             checks = transition_checks(ellipse, ellipse_field(cert["next_ellipse"], "next_ellipse"), verts)
     else:

@@ -16,11 +16,14 @@ null in the header) and ``hash``.
 * **header** (line 1 of an episode): ``format``, ``version``, ``mode`` ("sound" | "paper" | "awgs"),
   ``policy`` (a name), ``units``, ``footprint`` ([[x, y], ...], a convex polygon, or {``radius``}, a disc
   about the reference point), ``start`` [x, y, theta], ``goal`` [x, y],
-  ``goal_tolerance`` (m), ``signing_key`` (the key id of a signed log, else null); in sound mode also
+  ``goal_tolerance`` (m), ``signing_key`` (the key id of a signed log, else null), optionally ``run_id`` (32
+  hex digits, random per run) and ``recorded_at`` (the recorder's clock; both in every signed log rawsafe writes,
+  under the signature: a copy of an episode is then told from a second run); in sound mode also
   ``assumptions`` {``start_region`` {``centre`` [x, y], ``radius``}, ``sensor`` {``min_corner_angle``,
   ``min_width``}}, ``sensor`` {``ray_angles`` [...] (rad about the heading), ``max_range`` (the range the
-  map trusts), ``full_circle``, ``offset`` [x, y] (the sensor's position in the body frame)} and
-  ``known_free_grid`` {``extent`` [x0, y0, x1, y1], ``cell``}.
+  map trusts), ``full_circle``, ``offset`` [x, y] (the sensor's position in the body frame)},
+  ``known_free_grid`` {``extent`` [x0, y0, x1, y1], ``cell``, and under odometry bounds ``bands``} and
+  optionally ``bounds`` (rawsafe.core.bounds; with ``odometry``: every step records its ``odometer``).
 * **step**: ``pose`` [x, y, theta] (where the cycle starts), ``executed`` (whether a motion was driven),
   ``motions`` (the executed motions, empty when not executed), ``ranges`` (sound mode: the scan from
   ``pose`` as the known-free map read it, one range per ray, null for nothing within ``max_range``; 0
@@ -62,6 +65,7 @@ for more than MAX_GRID_CELLS cells, MAX_SCAN_BOX_CELLS cells in one scan's box o
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import re
@@ -177,17 +181,24 @@ class EpisodeVerdict:
     header_digest: str = ""
     signed_by: str | None = None
     signatures_checked: bool = False
+    run_id: str | None = None
 
     @property
     def ok(self) -> bool:
         return self.verdict != "violated"
 
+    @property
+    def signature(self) -> str:
+        """Whether the log is signed and whether its signatures were checked, in words."""
+        return ("unsigned" if self.signed_by is None else f"signed by key {self.signed_by}, " +
+                ("every signature checked" if self.signatures_checked else "signatures NOT checked (give --key)"))
+
     def __str__(self) -> str:
-        head = f"{self.verdict.upper()} ({self.mode} mode, {self.steps} steps, {self.executed} executed)"
+        head = (f"{self.verdict.upper()} ({self.mode} mode, {self.steps} steps, {self.executed} executed; "
+                f"{self.signature})")
         if self.problems:
             return head + "\n" + "\n".join(f"  {p}" for p in self.problems)
-        sig = ("unsigned" if self.signed_by is None else f"signed by key {self.signed_by}, " +
-               ("every signature checked" if self.signatures_checked else "signatures NOT checked (give --key)"))
+        sig = self.signature
         lines = [f"  assumes: {a}" for a in self.assumptions]
         lines += [f"  {name}: {value}" for name, value in self.claims]
         lines += [f"  header sha256: {self.header_digest}", f"  signature: {sig}"]
@@ -214,6 +225,23 @@ def verify_log(data: bytes, *, signature_check: SignatureCheck | None = None, ke
         except InvalidArgument as exc:
             raise InvalidArgument(f"episode {n} (line {a + 1} on): {exc.field}", str(exc).split(": ", 1)[-1]
                                   ) from None
+    return _replays(out)
+
+
+def _replays(verdicts: list[EpisodeVerdict]) -> list[EpisodeVerdict]:
+    """An episode whose header is byte for byte an earlier one's (a copy), or that reuses an earlier episode's
+    run id, in one file: violated, naming the earlier one -- a second run has a header of its own."""
+    out, seen_digest, seen_run = [], {}, {}
+    for n, v in enumerate(verdicts):
+        why = (f"episode {n} repeats episode {seen_digest[v.header_digest]} (the same header, byte for byte: a "
+               "replayed copy, not a second run)" if v.header_digest in seen_digest else
+               f"episode {n} reuses the run id {v.run_id} of episode {seen_run[v.run_id]}"
+               if v.run_id is not None and v.run_id in seen_run else "")
+        seen_digest.setdefault(v.header_digest, n)
+        if v.run_id is not None:
+            seen_run.setdefault(v.run_id, n)
+        out.append(dataclasses.replace(v, verdict="violated", problems=(why, *v.problems),
+                                       signatures_checked=False) if why else v)
     return out
 
 
@@ -267,7 +295,7 @@ def _verify(decoded: list[tuple[dict, str]], signature_check: SignatureCheck | N
         problems = problems[:MAX_PROBLEMS] + [f"... and {len(problems) - MAX_PROBLEMS} more"]
     return EpisodeVerdict(verdict, mode, assumptions, len(steps), executed, tuple(problems),
                           _claims(header, steps, executed), own[0], signer,
-                          signature_check is not None and signer is not None and not problems)
+                          signature_check is not None and signer is not None and not problems, header["run_id"])
 
 
 # ----------------------------------------------------------------------------- records
@@ -283,7 +311,7 @@ def _header(r: dict) -> dict:
                                                   "any more: record the episode again)")
     mode = one_of(r.get("mode"), "record 0.mode", MODES)
     d = json_object(r, "record 0", base | (sound if mode == "sound" else set()),
-                    {"bounds"} if mode == "sound" else set())
+                    ({"bounds"} if mode == "sound" else set()) | {"run_id", "recorded_at"})
     if d["units"] != UNITS:
         raise InvalidArgument("record 0.units", f"must be {UNITS}, got {show(d['units'])}")
     typed(d["policy"], "record 0.policy", str)
@@ -294,8 +322,15 @@ def _header(r: dict) -> dict:
     tol = number(d["goal_tolerance"], "record 0.goal_tolerance")
     if not tol > 0:
         raise InvalidArgument("record 0.goal_tolerance", f"must be > 0 m, got {tol!r}")
+    run_id = d.get("run_id")
+    if run_id is not None and not (isinstance(run_id, str) and re.fullmatch(r"[0-9a-f]{32}", run_id)):
+        raise InvalidArgument("record 0.run_id", f"must be 32 lowercase hex digits, got {show(run_id)}")
+    recorded_at = d.get("recorded_at")
+    if recorded_at is not None and not (isinstance(recorded_at, str) and len(recorded_at) <= 64):
+        raise InvalidArgument("record 0.recorded_at", f"must be a time stamp (text), got {show(recorded_at)}")
     out = {"mode": mode, "policy": d["policy"], "footprint": fp, "start": pose_field(d["start"], "record 0.start"),
-           "goal": array(d["goal"], "record 0.goal", (2,)), "goal_tolerance": tol, "signing_key": signer}
+           "goal": array(d["goal"], "record 0.goal", (2,)), "goal_tolerance": tol, "signing_key": signer,
+           "run_id": run_id, "recorded_at": recorded_at}
     if mode == "sound":
         out.update(_sound_header(d))
     return out
@@ -714,6 +749,9 @@ def _claims(header: dict, header_steps: list[dict], executed: int) -> tuple[tupl
               ("start pose (x m, y m, theta rad)", repr(_tuple(start))),
               ("goal (m)", repr(header["goal"].tolist())), ("goal tolerance (m)", repr(header["goal_tolerance"])),
               ("steps", f"{steps} ({executed} executed)"), ("motions", _motion_counts(header_steps))]
+    if header["run_id"] is not None or header["signing_key"] is not None:
+        claims.append(("run", f"id {header['run_id']}, recorded at {header['recorded_at']}" if header["run_id"]
+                       else "no run id (a copy of this signed episode cannot be told from a second run)"))
     if header["mode"] == "sound":
         region, a = header["assumptions"]["start_region"], header["assumptions"]["sensor"]
         sensor, grid = header["sensor"], header["grid"]

@@ -21,6 +21,8 @@ certifies from the lines.
 from __future__ import annotations
 
 import math
+import secrets
+from datetime import datetime, timezone
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol
 
@@ -77,6 +79,9 @@ class EpisodeLog:
                "units": dict(UNITS), "footprint": _body(footprint), "start": _plain(start.as_tuple()),
                "goal": _plain(goal), "goal_tolerance": float(goal_tolerance),
                "signing_key": None if self.signer is None else self.signer.key_id}
+        if self.signer is not None:         # what makes this run's signed log unlike a copy of another
+            rec["run_id"] = secrets.token_hex(16)
+            rec["recorded_at"] = datetime.now(timezone.utc).isoformat(timespec="milliseconds")
         if mode == "sound":
             centre, radius = start_region
             rec["assumptions"] = {"start_region": {"centre": _plain(centre), "radius": float(radius)},
