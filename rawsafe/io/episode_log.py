@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import math
 import secrets
-from datetime import datetime, timezone
 from collections.abc import Callable, Sequence
+from datetime import UTC, datetime
 from typing import Any, Protocol
 
 import numpy as np
@@ -81,7 +81,7 @@ class EpisodeLog:
                "signing_key": None if self.signer is None else self.signer.key_id}
         if self.signer is not None:         # what makes this run's signed log unlike a copy of another
             rec["run_id"] = secrets.token_hex(16)
-            rec["recorded_at"] = datetime.now(timezone.utc).isoformat(timespec="milliseconds")
+            rec["recorded_at"] = datetime.now(UTC).isoformat(timespec="milliseconds")
         if mode == "sound":
             centre, radius = start_region
             rec["assumptions"] = {"start_region": {"centre": _plain(centre), "radius": float(radius)},
