@@ -285,3 +285,39 @@ def test_a_shield_boxed_in_says_it_is_stuck():
     status = shield.status
     assert d.action == "stop" and status.stopped and status.stuck and not status.lost
     assert status.stops_in_a_row == 1 and "no certified motion" in status.reason
+
+
+def test_rawsafe_run_certifies_on_a_drifting_odometry(tmp_path, capsys):
+    """The CLI end to end: the default world with a real robot's errors stated as odometry drift, the simulated
+    robot erring worst-case inside them; the log verifies --require sound and names the drift model."""
+    import json
+
+    from rawsafe.cli import main
+
+    out = tmp_path / "run"
+    code = main(["run", "--odometry-drift", "0.01", "0.02", "0.5", "1", "--pose-error", "0.05", "1",
+                 "--range-error", "0.03", "--tracking-error", "0.02", "--max-decel", "1", "--quiet", "--out",
+                 str(out), "--simulate-error",
+                 "drift=0.01,0.02,0.5,1 pose=0.05,1 range=0.03 tracking=0.02 seed=4 worst"])
+    printed = capsys.readouterr().out
+    assert code == 0 and "reached" in printed and "odometry drift <= 0.01 m + 0.02 m/m" in printed
+    summary = json.loads((out / "summary.json").read_text())
+    assert "odometry drift" in json.dumps(summary)
+    assert main(["verify", str(out / "steps.jsonl"), "--require", "sound"]) == 0
+    assert "odometry pose and odometer reading" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        main(["run", "--odometry-drift", "--quiet"])
+    assert main(["run", "--odometry-drift", "0.01", "0.02", "0.5", "--quiet", "--out", str(tmp_path / "x")]) == 2
+    assert "params.bounds.odometry" in capsys.readouterr().err
+
+
+def test_a_scenario_states_odometry_drift_in_either_form():
+    from rawsafe.io.scenario import scenario_bounds
+
+    listed = scenario_bounds({"odometry": [0.01, 0.02, 0.5, 1.0]})
+    named = scenario_bounds({"odometry": {"position_m": 0.01, "position_per_m": 0.02, "heading_deg": 0.5,
+                                          "heading_deg_per_m": 1.0, "turn_radius_m": 0.25}})
+    assert listed == named and listed.odometry.heading_rad == pytest.approx(math.radians(0.5))
+    for bad in ([0.01, 0.02], {"position_m": 0.01}, [0.01, "b", 0.5, 1.0], [0.01, 0.02, -0.5, 1.0]):
+        with pytest.raises(InvalidArgument, match="odometry"):
+            scenario_bounds({"odometry": bad})
