@@ -224,18 +224,18 @@ class KnownFree:
         box = _sector_box(sensor, *(sector or (heading + ray_angles[0], heading + ray_angles[-1])), max_range)
         # known cells stay known; under odometry every cell in reach is looked at (its stamps are refreshed)
         i, j, corners = self._cells_in_box(*box, unknown_only=self.stamps is None)
-        if self.stamps is not None:
-            return self._stamp_bands(i, j, corners, lambda c: self._in_wedges(sensor, heading, ray_angles, radius, c))
         rel = corners - sensor
+        if self.stamps is not None:
+            return self._stamp_bands(i, j, rel, lambda r: self._in_wedges(heading, ray_angles, radius, r))
         if not self.bounds.exact:           # the cell grown by its scan margin (its farthest point's lever arm)
             reach = np.sqrt((rel[..., 0] ** 2 + rel[..., 1] ** 2).max(axis=0)) * (1 + 1e-12)
             margin = np.broadcast_to(np.asarray(self.bounds.scan_margin(offset, reach), float), reach.shape)
             rel = rel + margin[None, :, None] * _CORNER_SIGNS
-        inside = self._in_wedges(sensor, heading, ray_angles, radius, rel + sensor)
+        inside = self._in_wedges(heading, ray_angles, radius, rel)
         self._mark(i, j, inside)
         return int(np.count_nonzero(inside))      # the cells considered were all unknown
 
-    def _stamp_bands(self, i: np.ndarray, j: np.ndarray, corners: np.ndarray, inside) -> int:
+    def _stamp_bands(self, i: np.ndarray, j: np.ndarray, rel: np.ndarray, inside) -> int:
         """Stamp every band up to the widest whose margin keeps each cell inside (``inside(grown corners)``, a
         mask): a cell inside grown by a margin is inside grown by any smaller one (its bearing span and far
         corner only shrink), so the widest band is found by bisection -- after the widest band and the
@@ -244,14 +244,14 @@ class KnownFree:
         a little older, as good.  Returns the cells newly known."""
         bands = np.asarray(self.stamps.bands)
         done = self.stamps.readings(len(bands) - 1, i, j) >= self.odometer - REFRESH_M
-        i, j, corners = i[~done], j[~done], corners[:, ~done]
+        i, j, rel = i[~done], j[~done], rel[:, ~done]
         lo, hi = np.full(len(i), -1), np.full(len(i), len(bands) - 1)     # the widest band inside: lo <= w <= hi
 
         def probe(choose) -> None:          # test a band b in (lo, hi]: inside, w >= b; else w < b
             open_ = np.flatnonzero(lo < hi)
             if len(open_):
                 b = choose(lo[open_], hi[open_])
-                ok = inside(corners[:, open_] + bands[b][None, :, None] * _CORNER_SIGNS)
+                ok = inside(rel[:, open_] + bands[b][None, :, None] * _CORNER_SIGNS)
                 lo[open_[ok]], hi[open_[~ok]] = b[ok], b[~ok] - 1
 
         probe(lambda low, high: high)
@@ -263,11 +263,9 @@ class KnownFree:
             self._mark(i, j, lo >= band, band)
         return added
 
-    def _in_wedges(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, radius: np.ndarray,
-                   corners: np.ndarray) -> np.ndarray:
-        """Mask over cells given by their (grown) ``corners`` (4, k, 2): inside one run of wedges, within its
-        smallest free radius."""
-        rel = corners - sensor
+    def _in_wedges(self, heading: float, ray_angles: np.ndarray, radius: np.ndarray, rel: np.ndarray) -> np.ndarray:
+        """Mask over cells given by their (grown) corners relative to the sensor (``rel``, (4, k, 2)): inside one
+        run of wedges, within its smallest free radius."""
         # cells whose every corner lies clearly beyond the largest free radius cannot be marked: dropped before
         # the bearings (a squared-distance test 1e-9 wide of it, so no cell that could be marked is dropped)
         near = (rel[..., 0] ** 2 + rel[..., 1] ** 2).max(axis=0) <= float(radius.max()) ** 2 * (1 + 1e-9) + 1e-12

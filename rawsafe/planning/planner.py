@@ -646,8 +646,8 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
                                   "resolution (rawsafe run --min-width RES), and check_sensor_assumption=False "
                                   "(rawsafe run --ignore-sensor-assumption) drives without its guarantee")
     sensing = max(cfg.fov.radius, cfg.lidar.range_max) if cfg.lidar is not None else cfg.fov.radius
-    # and never more cells than a log may ask the verifier for (half of them about the start)
-    most = cfg.known_free_cell * math.sqrt(MAX_GRID_CELLS / 2) / 2
+    # and never more cells than a log may ask the verifier for (with room for the goal's part)
+    most = 0.45 * cfg.known_free_cell * math.sqrt(MAX_GRID_CELLS)
     reach = min(cfg.max_steps * cfg.dt_max + sensing + KNOWN_FREE_PAD_M, KNOWN_FREE_MAX_M, most)
     around_goal = sensing + KNOWN_FREE_PAD_M        # the goal's surroundings, however few the steps
     known = KnownFree((min(start.x - reach, goal[0] - around_goal), min(start.y - reach, goal[1] - around_goal),
