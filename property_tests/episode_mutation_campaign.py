@@ -38,12 +38,13 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     names = ["sound-a", "paper-a", "sound-stops"]
-    plan = [(k, False) for k in em.KINDS] + [(k, True) for k in em.HARMFUL] + [(k, "bytes") for k in em.BYTE_KINDS]
+    plan = [(k, False) for k in em.KINDS] + [(k, True) for k in em.HARMFUL] + [(k, "bytes") for k in em.BYTE_KINDS] \
+        + [(k, "file") for k in em.FILE_KINDS]
     tally: dict[str, Counter] = {}
     t0 = time.time()
     with tqdm(total=len(plan) * args.per_kind, unit="log", desc="mutations") as bar:
         for kind, sealed in plan:
-            label = {False: kind, True: f"{kind} (resealed)", "bytes": f"{kind} (bytes)"}[sealed]
+            label = kind + {False: "", True: " (resealed)", "bytes": " (bytes)", "file": " (file)"}[sealed]
             count = tally.setdefault(label, Counter())
             tries = 0
             while sum(count.values()) < args.per_kind and tries < 50 * args.per_kind:
@@ -52,6 +53,10 @@ def main(argv: list[str] | None = None) -> int:
                 log = logs()[name]
                 other = logs()["sound-b" if name.startswith("sound") else "paper-b"]
                 pick = int(rng.integers(10**6))
+                if sealed == "file":
+                    count[em.file_outcome(em.file_mutation(em.as_lines(log), kind))] += 1
+                    bar.update()
+                    continue
                 if sealed == "bytes":
                     data = em.byte_mutation(em.as_lines(log), kind, pick)
                     if data is None:

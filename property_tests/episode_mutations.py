@@ -10,7 +10,8 @@ themselves (continuity, the known-free replay, the contradiction check, the outc
 not by the hashes.  ``BYTE_KINDS`` mutate the bytes of a resealed log (duplicate keys, inexact numbers,
 a missing header, a header asking for too much memory): each must be malformed (exit 2).
 ``HONEST_ENCODINGS`` re-encode a correct log in ways the format allows (a byte-order mark, CRLF line ends,
-a raw U+2028 in a string): each must still verify.
+a raw U+2028 in a string, a zero written as the integer -0, a number with an exponent): each must still verify.
+``FILE_KINDS`` build a file around a correct log (the same episode twice): the copy must be rejected.
 """
 
 from __future__ import annotations
@@ -38,7 +39,9 @@ HARMFUL = ("delete", "duplicate", "reorder", "splice", "edit_pose", "edit_motion
 BYTE_KINDS = ("duplicate_key", "inexact_number", "headless", "junk_before_header", "nan", "non_ascii_digit",
               "tiny_cell", "huge_extent", "whitespace")
 #: re-encodings of a correct log that must still verify
-HONEST_ENCODINGS = ("bom", "crlf", "u2028")
+HONEST_ENCODINGS = ("bom", "crlf", "u2028", "minus_zero", "exponent")
+#: files of two episodes, the second a copy of the first: the copy must be rejected
+FILE_KINDS = ("replayed_episode",)
 
 
 def records(lines: list[bytes]) -> list[dict]:
@@ -283,8 +286,40 @@ def honest_encoding(lines: list[bytes], kind: str) -> bytes:
         recs = records(lines)
         recs[-1]["reason"] = recs[-1]["reason"] + "\u2028(line separator inside a string)"
         lines = as_lines(reseal(recs))
+    if kind in ("minus_zero", "exponent"):
+        from decimal import Decimal
+
+        recs = records(lines)
+        head = recs[0]
+        if kind == "minus_zero":            # the start heading, or else the goal's first coordinate, written -0
+            key, i = ("start", 2) if head["start"][2] == 0 else ("goal", 0)
+            head[key][i] = strict_json.Number("-0") if head[key][i] == 0 else head[key][i]
+        else:                               # the goal tolerance with an exponent: 0.5 as 5E-1
+            head["goal_tolerance"] = strict_json.Number(f"{Decimal(exact_decimal(head['goal_tolerance'])):E}")
+        lines = as_lines(reseal(recs))
     data = b"".join(line + (b"\r\n" if kind == "crlf" else b"\n") for line in lines)
     return b"\xef\xbb\xbf" + data if kind == "bom" else data
+
+
+def file_mutation(lines: list[bytes], kind: str) -> bytes:
+    """A file around a correct log (FILE_KINDS)."""
+    if kind != "replayed_episode":
+        raise ValueError(kind)
+    return b"".join(line + b"\n" for line in lines + lines)
+
+
+def file_outcome(data: bytes) -> str:
+    """What ``rawsafe verify`` makes of a file of episodes: "accepted" when every one is certified or
+    conditional, "rejected" (exit 1), "malformed" (exit 2) or "crashed"."""
+    from rawsafe.core.episode import verify_log
+
+    try:
+        verdicts = verify_log(data)
+    except InvalidArgument:
+        return "malformed"
+    except Exception:  # noqa: BLE001 - anything else is a crash, which the campaign counts
+        return "crashed"
+    return "accepted" if all(v.verdict in ("certified", "conditional") for v in verdicts) else "rejected"
 
 
 def outcome(log: list[dict] | bytes) -> str:

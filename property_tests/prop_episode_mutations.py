@@ -80,6 +80,12 @@ def test_every_byte_level_attack_is_malformed(name, kind, pick):
     assert em.outcome(data) == "malformed", (name, kind, pick)
 
 
+def test_a_replayed_episode_is_rejected():
+    for name in ("sound-a", "paper-a"):
+        for kind in em.FILE_KINDS:
+            assert em.file_outcome(em.file_mutation(em.as_lines(logs()[name]), kind)) == "rejected", (name, kind)
+
+
 def test_honest_encodings_still_verify():
     for name in ("sound-a", "paper-a"):
         for kind in em.HONEST_ENCODINGS:
