@@ -348,13 +348,16 @@ _HUGE = (10**400, -(10**400), Fraction(10**400, 3), Fraction(1, 10**400) * 10**8
 @st.composite
 def edge_cases(draw):
     """Numbers beyond the doubles (Python ints and Fractions) in every constructor and argument, semi-axes
-    down to the smallest subnormal, and chains ending a hair past the domain's edge."""
+    down to the smallest subnormal and up past what a coefficient holds (1e200 raised OverflowError once), and
+    chains ending a hair past the domain's edge."""
     kind = draw(st.sampled_from(["huge", "axes", "edge"]))
     if kind == "huge":
         return kind, (draw(st.sampled_from(_HUGE)), draw(st.integers(0, 11)))
     if kind == "axes":
         tiny = st.sampled_from([5e-324, 1e-320, 1e-300, 1e-200, 1e-170, 1e-160, 1e-6])
-        return kind, (draw(tiny), draw(st.one_of(tiny, st.floats(1e-3, 1e3))), draw(st.floats(-4, 4)))
+        huge = st.sampled_from([1e6, 1.0000001e6, 1e10, 1e200, 1e300, 10**300])     # past sqrt(MAX_COEFFICIENT)
+        first = draw(st.one_of(tiny, huge))
+        return kind, (first, draw(st.one_of(tiny, st.floats(1e-3, 1e3), huge)), draw(st.floats(-4, 4)))
     over = draw(st.sampled_from([0.0, 1e-13, 2e-12, 1e-10, 5e-10, 2e-9]))
     return kind, (draw(st.sampled_from([1.0, -1.0])), draw(st.floats(0.1, 50.0)), over)
 
