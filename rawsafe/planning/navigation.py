@@ -72,6 +72,14 @@ class NavigationMap:
         self._graph: tuple | None = None
         self._ctg_hits = -1
 
+    def move_goal(self, goal: np.ndarray) -> None:
+        """A new goal (m): the cost-to-go is recomputed when it lies in another coarse cell."""
+        goal = np.asarray(goal, dtype=float)
+        before, after = self.cells_of(self.goal), self.cells_of(goal)
+        if (before[0][0], before[1][0]) != (after[0][0], after[1][0]):
+            self._ctg = None
+        self.goal = goal
+
     # ------------------------------------------------------------------ what the robot learns
     def cells_of(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(i, j, inside) coarse indices of world points and whether they fall in the window."""

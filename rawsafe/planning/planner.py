@@ -162,12 +162,9 @@ class Planner:
         """Move the goal (m, the planning frame): under odometry bounds the planner plans in the odometry frame
         and the localiser places the map's goal in it anew each cycle.  The cost-to-go is recomputed when the
         goal changes coarse cell."""
-        goal = np.array(goal, dtype=float).reshape(2)
+        self.goal = np.array(goal, dtype=float).reshape(2)
         if self.nav is not None:
-            before, after = self.nav.cells_of(self.goal), self.nav.cells_of(goal)
-            if (before[0][0], before[1][0]) != (after[0][0], after[1][0]):
-                self.nav.goal, self.nav._ctg = goal, None
-        self.goal = goal
+            self.nav.move_goal(self.goal)
 
     # ------------------------------------------------------------------ one cycle
     def cycle(self, k: int, pose: Pose, previous: Ellipse | None) -> Cycle:
