@@ -168,10 +168,9 @@ class EvidenceStamps:
             return out
         win = self._data[:, a[0] - self._lo[0]:b[0] - self._lo[0], a[1] - self._lo[1]:b[1] - self._lo[1]]
         lever = np.asarray(lever, dtype=float)[a[0] - lo[0]:b[0] - lo[0], a[1] - lo[1]:b[1] - lo[1]]
-        ok = np.zeros(win.shape[1:], dtype=bool)
-        for band, mu in enumerate(self.bands):
-            ok |= drift.margin(_up(np.maximum(reading - win[band], 0.0)), lever) <= mu
-        out[a[0] - lo[0]:b[0] - lo[0], a[1] - lo[1]:b[1] - lo[1]] = ok
+        margins = drift.margin(_up(np.maximum(reading - win, 0.0)), lever[None])       # every band at once
+        out[a[0] - lo[0]:b[0] - lo[0], a[1] - lo[1]:b[1] - lo[1]] = \
+            (margins <= np.asarray(self.bands)[:, None, None]).any(axis=0)
         return out
 
     def _cover(self, lo: np.ndarray, hi: np.ndarray) -> None:
