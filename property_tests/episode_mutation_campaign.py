@@ -39,17 +39,18 @@ def main(argv: list[str] | None = None) -> int:
     rng = np.random.default_rng(args.seed)
     names = ["sound-a", "paper-a", "sound-stops"]
     plan = [(k, False) for k in em.KINDS] + [(k, True) for k in em.HARMFUL] + [(k, "bytes") for k in em.BYTE_KINDS] \
-        + [(k, "file") for k in em.FILE_KINDS]
+        + [(k, "file") for k in em.FILE_KINDS] + [(k, "drift") for k in em.DRIFT_HARMFUL]
     tally: dict[str, Counter] = {}
     t0 = time.time()
     with tqdm(total=len(plan) * args.per_kind, unit="log", desc="mutations") as bar:
         for kind, sealed in plan:
-            label = kind + {False: "", True: " (resealed)", "bytes": " (bytes)", "file": " (file)"}[sealed]
+            label = kind + {False: "", True: " (resealed)", "bytes": " (bytes)", "file": " (file)",
+                            "drift": " (odometry log, resealed)"}[sealed]
             count = tally.setdefault(label, Counter())
             tries = 0
             while sum(count.values()) < args.per_kind and tries < 50 * args.per_kind:
                 tries += 1
-                name = names[rng.integers(len(names))]
+                name = "sound-drift" if sealed == "drift" else names[rng.integers(len(names))]
                 log = logs()[name]
                 other = logs()["sound-b" if name.startswith("sound") else "paper-b"]
                 pick = int(rng.integers(10**6))
@@ -67,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
                 mutated = em.mutate(log, other, kind, pick, float(rng.choice([1e-15, 1e-9, 1e-6, 1e-3, 1.0, -1e-6])))
                 if mutated is None or em.is_noop(mutated, log):
                     continue
-                count[em.outcome(em.reseal(mutated) if sealed else mutated)] += 1
+                count[em.outcome(em.reseal(mutated) if sealed in (True, "drift") else mutated)] += 1
                 bar.update()
     total = Counter()
     for c in tally.values():

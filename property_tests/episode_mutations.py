@@ -35,6 +35,9 @@ KINDS = ("delete", "duplicate", "reorder", "splice", "truncate", "edit_pose", "e
 HARMFUL = ("delete", "duplicate", "reorder", "splice", "edit_pose", "edit_motion", "edit_final_pose",
            "narrow_sensor", "drop_known_free", "drop_certificate", "edit_ellipse", "change_mode",
            "blank_later_scan", "grow_start_region", "fake_reached")
+#: kinds for a log certified on odometry drift, rejected with the chain resealed (a small edit of a pose is
+#: within the drift such a log allows, so the kinds above do not all apply to it)
+DRIFT_HARMFUL = ("lower_odometer", "drift_jump", "delete", "duplicate", "reorder", "blank_later_scan")
 #: byte-level attacks on a resealed log: each must be malformed
 BYTE_KINDS = ("duplicate_key", "inexact_number", "headless", "junk_before_header", "nan", "non_ascii_digit",
               "tiny_cell", "huge_extent", "whitespace")
@@ -199,6 +202,18 @@ def mutate(log: list[dict], other: list[dict], kind: str, pick: int, how: float)
         if out[-1]["status"] == "reached" or near:
             return None
         out[-1]["status"] = "reached"
+    elif kind == "lower_odometer":       # an odometry log whose odometer reads less than the travel driven
+        k = at([j for j in steps if out[j].get("odometer", 0.0) > 0])
+        if k is None:
+            return None
+        out[k]["odometer"] = out[k]["odometer"] * (0.5 if how > 0 else 0.9)
+    elif kind == "drift_jump":           # an odometry step started well beyond the drift the model allows
+        k = at([j for j in steps[1:] if "odometer" in out[j]])
+        if k is None:
+            return None
+        out[k]["pose"][0] += 0.5
+        for m in out[k]["motions"]:
+            m["start"][0] += 0.5
     else:
         raise ValueError(kind)
     return out

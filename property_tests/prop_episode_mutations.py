@@ -22,7 +22,9 @@ def logs() -> dict[str, list[dict]]:  # records (em.records), as read back from 
     sound episode that stops (its last step not executed)."""
     from rawsafe import Pose
     from rawsafe.io import default_scenario_path, load_scenario
+    from rawsafe.io.scenario import scenario_bounds
     from rawsafe.planning import PlannerConfig, run_episode
+    from rawsafe.planning.simulated_error import SimulatedError
     from rawsafe.world import Polygon, World
 
     sc = load_scenario(default_scenario_path())
@@ -42,6 +44,13 @@ def logs() -> dict[str, list[dict]]:  # records (em.records), as read back from 
     run_episode(World((0, 0, 10, 10), tuple(Polygon(v) for v in walls)), Pose(5, 5, 0.3), [9, 9],
                 PlannerConfig(max_steps=12, policy="paper", initial_free_radius=h - 0.05), log=lines.append)
     out["sound-stops"] = em.records(lines)
+    lines = []                           # a sound episode certified on a drifting odometry
+    cfg = PlannerConfig.from_scenario(sc, "sound", "memory")
+    bounds = scenario_bounds({"range_m": 0.03, "tracking_m": 0.02, "odometry": [0.01, 0.02, 0.5, 1.0]})
+    run_episode(sc.world, sc.start, sc.goal, type(cfg)(**{**cfg.__dict__, "max_steps": 5, "bounds": bounds}),
+                log=lines.append, error=SimulatedError(range_m=0.03, tracking_m=0.02, drift_m=0.01, drift_per_m=0.02,
+                                                       drift_rad=0.0087, drift_rad_per_m=0.0174, seed=1))
+    out["sound-drift"] = em.records(lines)
     return out
 
 
@@ -71,6 +80,12 @@ def test_no_raw_mutation_verifies(case):
 @given(_cases(em.HARMFUL))
 def test_no_resealed_harmful_mutation_verifies(case):
     assert em.outcome(em.reseal(_mutated(*case))) in ("rejected", "malformed"), case
+
+
+@given(st.sampled_from(em.DRIFT_HARMFUL), st.integers(0, 10**6), st.sampled_from([1e-9, 1.0]))
+def test_no_resealed_harmful_mutation_of_an_odometry_log_verifies(kind, pick, how):
+    assert em.outcome(em.reseal(_mutated("sound-drift", kind, pick, how))) in ("rejected", "malformed"), \
+        (kind, pick, how)
 
 
 @given(st.sampled_from(["sound-a", "paper-a", "sound-stops"]), st.sampled_from(em.BYTE_KINDS), st.integers(0, 10**6))
