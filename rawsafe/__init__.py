@@ -27,7 +27,7 @@ __version__ = "0.1.0"
 #: public name -> the module that defines it
 _EXPORTS = {
     "ArcMotion": "rawsafe.core", "Check": "rawsafe.core", "Ellipse": "rawsafe.core", "Footprint": "rawsafe.core",
-    "Disc": "rawsafe.core", "ErrorBounds": "rawsafe.core",
+    "Disc": "rawsafe.core", "ErrorBounds": "rawsafe.core", "OdometryDrift": "rawsafe.core",
     "KnownFree": "rawsafe.core", "LineMotion": "rawsafe.core", "Pose": "rawsafe.core", "TurnMotion": "rawsafe.core",
     "SensorAssumption": "rawsafe.core", "Verdict": "rawsafe.core", "certificate": "rawsafe.core",
     "check_motion": "rawsafe.core", "check_step": "rawsafe.core", "check_transition": "rawsafe.core",
@@ -44,7 +44,7 @@ _EXPORTS = {
     "run_episode": "rawsafe.planning", "shortest_path": "rawsafe.planning", "RangeScan": "rawsafe.planning",
     "NoReturn": "rawsafe.planning", "scan_from_laserscan": "rawsafe.planning", "Lidar": "rawsafe.planning",
     "SimulatedError": "rawsafe.planning",
-    "Shield": "rawsafe.shield", "Decision": "rawsafe.shield",
+    "Shield": "rawsafe.shield", "Decision": "rawsafe.shield", "ShieldStatus": "rawsafe.shield",
     "Campaign": "rawsafe.testing.fuzz", "run_campaign": "rawsafe.testing.fuzz",
     "episode_property": "rawsafe.testing.properties", "filter_property": "rawsafe.testing.properties",
     "step_property": "rawsafe.testing.properties",

@@ -11,6 +11,7 @@ this package but :mod:`rawsafe.errors` and :mod:`rawsafe.tolerances` (a test ass
 from .bounds import ErrorBounds
 from .certificate import certificate, verify_certificate
 from .checks import BODY_LEVEL, OBSTACLE_LEVEL, SAFE_LEVEL, Check, Verdict, check_step, check_transition
+from .drift import OdometryDrift
 from .ellipse import Ellipse
 from .episode import EpisodeVerdict, verify_episode
 from .footprint import Disc, Footprint, Pose
@@ -18,7 +19,7 @@ from .known_free import KnownFree, SensorAssumption
 from .motion import ArcMotion, LineMotion, Motion, TurnMotion
 from .motion_check import check_motion, safe_duration
 
-__all__ = ["ArcMotion", "BODY_LEVEL", "Check", "Disc",
-           "Ellipse", "ErrorBounds", "EpisodeVerdict", "Footprint", "KnownFree", "LineMotion",
-           "Motion", "OBSTACLE_LEVEL", "Pose", "SAFE_LEVEL", "SensorAssumption", "TurnMotion", "Verdict", "certificate",
-           "check_motion", "check_step", "check_transition", "safe_duration", "verify_certificate", "verify_episode"]
+__all__ = ["ArcMotion", "BODY_LEVEL", "Check", "Disc", "Ellipse", "ErrorBounds", "EpisodeVerdict", "Footprint",
+           "KnownFree", "LineMotion", "Motion", "OBSTACLE_LEVEL", "OdometryDrift", "Pose", "SAFE_LEVEL",
+           "SensorAssumption", "TurnMotion", "Verdict", "certificate", "check_motion", "check_step",
+           "check_transition", "safe_duration", "verify_certificate", "verify_episode"]

@@ -105,7 +105,7 @@ class ErrorBounds:
 
     def scan_margin(self, sensor_offset_m, distance):
         """How far (m) inside a scan's free sectors a point at up to ``distance`` (m; a number or an array) from
-        the sensor must lie: e_p + e_th (|offset| + distance + e_p); 0 under odometry (scans placed exactly)."""
+        the sensor must lie: e_p + e_th (``|offset|`` + distance + e_p); 0 under odometry (scans placed exactly)."""
         if self.odometry is not None:
             return 0.0 * distance
         return _up(self.pose_m + self.pose_rad * (sensor_offset_m + distance + self.pose_m))
