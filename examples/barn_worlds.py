@@ -9,6 +9,9 @@ log (``--robot-radius R``: a round robot instead).  ``--typical-bounds`` states 
 frame (5 cm / 1 deg of pose, 3 cm of range, 2 cm of tracking, braking at 1 m/s^2); ``--drift-bounds`` states the
 same with the pose term as odometry drift (1 cm + 2 % of travel, 0.5 deg + 1 deg/m), the localiser's 5 cm / 1 deg
 placing only the goal; ``--worst-errors`` makes the simulated robot err at those sizes, worst-case-seeking.
+By default the robot sees with the paper's sensor (a ±60 deg field of view, 5 m); ``--ust10`` gives it the lidar
+BARN's ``run.py`` mounts on the Jackal instead, a Hokuyo UST-10LX (270 deg in 0.25 deg steps, 1081 rays, 0.06-10 m
+as its datasheet states, 6.5 cm behind the centre).
 Prints one line per world and the totals: reached, collisions (ground truth), logs certified.
 """
 
@@ -28,12 +31,15 @@ JACKAL = "[[0.254, 0.215], [0.254, -0.215], [-0.254, -0.215], [-0.254, 0.215]]"
 TYPICAL_BOUNDS = ["--pose-error", "0.05", "1", "--range-error", "0.03", "--tracking-error", "0.02", "--max-decel", "1"]
 #: the same with the pose term as odometry drift: 1 cm + 2 % of travel, 0.5 deg + 1 deg/m
 DRIFT_BOUNDS = ["--odometry-drift", "0.01", "0.02", "0.5", "1", *TYPICAL_BOUNDS]
+#: a Hokuyo UST-10LX as BARN's run.py mounts it on the Jackal (JACKAL_LASER_MODEL=ust10, offset -0.065 0 0.01)
+UST10 = ["--lidar", "-2.356194490192345", "0.004363323129985824", "1081", "0.06", "10", "--lidar-offset", "-0.065",
+         "0", "0"]
 #: worst-case-seeking simulated errors of those sizes
 WORST_ERRORS = "drift=0.01,0.02,0.5,1 pose=0.05,1 range=0.03 tracking=0.02 seed={seed} worst"
 
 
 def run(world: str, out: str, kinematics: str, robot_radius: float | None = None, bounds: str = "",
-        worst: bool = False) -> dict:
+        worst: bool = False, ust10: bool = False) -> dict:
     import contextlib
     import io
 
@@ -42,7 +48,7 @@ def run(world: str, out: str, kinematics: str, robot_radius: float | None = None
     body = ["--footprint", JACKAL] if robot_radius is None else ["--robot-radius", str(robot_radius)]
     args = ["run", "--world", world, *body, "--start", "-2.25", "3", "90", "--goal", "-2.25", "13",
             "--kinematics", kinematics, "--quiet", "--out", out,
-            *{"typical": TYPICAL_BOUNDS, "drift": DRIFT_BOUNDS}.get(bounds, [])]
+            *{"typical": TYPICAL_BOUNDS, "drift": DRIFT_BOUNDS}.get(bounds, []), *(UST10 if ust10 else [])]
     if worst:
         args += ["--simulate-error", WORST_ERRORS.format(seed=int(Path(world).stem.split("_")[1]))]
     with contextlib.redirect_stdout(io.StringIO()) as printed, contextlib.redirect_stderr(io.StringIO()):
@@ -71,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
                          "1 deg/m)")
     ap.add_argument("--worst-errors", action="store_true",
                     help="the simulated robot errs at the stated sizes, worst-case-seeking")
+    ap.add_argument("--ust10", action="store_true",
+                    help="the Jackal's UST-10LX lidar (270 deg, 0.25 deg, 10 m) instead of the paper's 120 deg sensor")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="rawsafe-barn")
     args = ap.parse_args(argv)
@@ -80,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     with process_pool(args.workers) as pool, tqdm(total=len(worlds), unit="world") as bar:
         bounds = "drift" if args.drift_bounds else "typical" if args.typical_bounds else ""
         futures = [pool.submit(run, str(w), str(Path(args.out) / w.stem), args.kinematics, args.robot_radius,
-                               bounds, args.worst_errors)
+                               bounds, args.worst_errors, args.ust10)
                    for w in worlds]
         for fut in as_completed(futures):
             r = fut.result()
@@ -91,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
             bar.update()
     robot = ("Jackal" if args.robot_radius is None else f"disc {args.robot_radius:g} m") + \
         {"drift": ", drift bounds", "typical": ", typical bounds"}.get(bounds, "") + \
-        (", worst-case errors" if args.worst_errors else "")
+        (", worst-case errors" if args.worst_errors else "") + (", UST-10LX lidar" if args.ust10 else "")
     counts = ", ".join(f"{k} {v}" for k, v in sorted(tally.items()))
     print(f"{len(worlds)} BARN worlds ({robot}, {args.kinematics}): {counts}; {time.time() - t0:.0f} s")
     return 0 if tally["collided"] == 0 and tally["logs certified"] == len(worlds) else 1
