@@ -33,10 +33,10 @@ from pathlib import Path
 
 import numpy as np
 
-from rawsafe import Footprint, Lidar, Pose, Shield
+from rawsafe import Footprint, Lidar, OdometryDrift, Pose, Shield
 from rawsafe.core.bounds import EXACT, ErrorBounds
-from rawsafe.core.drift import OdometryDrift
 from rawsafe.core.episode import verify_episode
+from rawsafe.io.scenario import odometry_drift
 from rawsafe.planning.simulated_error import ErrorModel, SimulatedError
 
 LENGTH, WIDTH = 0.4, 0.3          # the robot's rectangle (m), its reference point at the centre
@@ -146,11 +146,6 @@ def episode(path: Path, shielded: bool, log: list[bytes] | None, pose_noise: tup
     return out
 
 
-def _drift(values) -> OdometryDrift:
-    a, b, c, d = values
-    return OdometryDrift(a, b, math.radians(c), math.radians(d))
-
-
 def _outcome(r: dict) -> str:
     return "COLLIDED" if r["collided"] else "reached" if r["reached"] else "stopped"
 
@@ -178,8 +173,8 @@ def main(argv: list[str] | None = None) -> int:
     RANGE_STD[0] = args.range_std
     noise = (args.pose_noise[0], math.radians(args.pose_noise[1]))
     b = args.bounds or (args.pose_noise[0], args.pose_noise[1], 6 * args.range_std)
-    model = None if args.odometry_drift is None else _drift(args.odometry_drift)
-    noise_drift = _drift(args.drift_noise) if args.drift_noise is not None else model
+    model = None if args.odometry_drift is None else odometry_drift(args.odometry_drift, "--odometry-drift")
+    noise_drift = odometry_drift(args.drift_noise, "--drift-noise") if args.drift_noise is not None else model
     bounds = ErrorBounds(pose_m=b[0], pose_rad=math.radians(b[1]), range_m=b[2], odometry=model)
     out = Path(args.out or tempfile.mkdtemp(prefix="rawsafe-irsim-"))
     out.mkdir(parents=True, exist_ok=True)

@@ -401,8 +401,7 @@ class Shield:
         bounds, a re-localisation within the jump they allow from it (then the shield's pose is the given one);
         once it was neither, never again (``lost`` says why)."""
         require_type(pose, Pose, "pose")
-        moved = math.hypot(pose.x - self.pose.x, pose.y - self.pose.y)
-        turned = abs(math.remainder(pose.theta - self.pose.theta, 2 * math.pi))
+        moved, turned = pose.gap(self.pose)
         gap = max(moved, turned)
         driven = [] if self._scan is not None else self._driven      # a pending scan is a step without motion
         if driven:
@@ -427,8 +426,7 @@ class Shield:
         """The pose lies within the bounds' standstill distance of every pose given since the robot last moved
         (one true pose; the verifier checks the same)."""
         far_m, far_rad = self.bounds.standstill
-        return all(math.hypot(p.x - pose.x, p.y - pose.y) <= far_m
-                   and abs(math.remainder(p.theta - pose.theta, 2 * math.pi)) <= far_rad for p in self._still)
+        return all(d <= far_m and turned <= far_rad for d, turned in (p.gap(pose) for p in self._still))
 
 
 def _speed(motions: list[Motion], v: float, w: float) -> float:

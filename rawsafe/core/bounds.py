@@ -47,7 +47,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .drift import OdometryDrift
+from .drift import OdometryDrift, _up
 from .motion import ArcMotion, LineMotion, Motion, TurnMotion, travel
 from .validate import as_scalar, require_type
 
@@ -153,7 +153,3 @@ class ErrorBounds:
 #: the exact robot (no error allowed): the default everywhere
 EXACT = ErrorBounds()
 
-
-def _up(x):
-    """A margin computed in floats (a number or an array), raised far above its few roundings (relative 1e-15)."""
-    return x * (1 + 1e-12)

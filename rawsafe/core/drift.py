@@ -106,8 +106,6 @@ class OdometryDrift:
         (m) from their start: geometric (BAND_RATIO, or wider to fit MAX_BANDS) from the margin of fresh evidence
         at ``near`` to that of evidence OLDEST_BAND_AGE_M old at ``lever`` (one band, 0, for exact odometry; a
         band 0 first when fresh evidence has no drift)."""
-        if self == OdometryDrift(turn_radius_m=self.turn_radius_m):
-            return (0.0,)
         first, last = float(self.margin(0.0, near)), float(self.margin(OLDEST_BAND_AGE_M, lever))
         zero = () if first > 0 else (0.0,)      # no drift at no travel: fresh evidence counts as it is
         first = first or float(self.margin(OLDEST_BAND_AGE_M / 32, near))

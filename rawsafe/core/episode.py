@@ -533,8 +533,8 @@ def _jump_allowed(pose: Pose, here: Pose, bounds: ErrorBounds, jump: tuple[float
     """A step within ``jump`` (m, rad; + tol for the heading) of where the robot was."""
     if bounds.exact:
         return False
-    return (math.hypot(pose.x - here.x, pose.y - here.y) <= jump[0]
-            and abs(math.remainder(pose.theta - here.theta, 2 * math.pi)) <= jump[1] + tol)
+    moved, turned = pose.gap(here)
+    return moved <= jump[0] and turned <= jump[1] + tol
 
 
 def _standstill_problems(s: dict, still: list[Pose], bounds: ErrorBounds, tol: float) -> list[str]:
@@ -542,8 +542,7 @@ def _standstill_problems(s: dict, still: list[Pose], bounds: ErrorBounds, tol: f
     ``bounds.standstill`` of each other (a log whose pose walks while nothing is driven proves a bound false)."""
     far_m, far_rad = bounds.standstill
     for p in still[:-1]:
-        d, turned = math.hypot(p.x - s["pose"].x, p.y - s["pose"].y), abs(math.remainder(p.theta - s["pose"].theta,
-                                                                                          2 * math.pi))
+        d, turned = p.gap(s["pose"])
         if d > far_m or turned > far_rad + tol:
             return [f"{s['field']}: the step starts at {_tuple(s['pose'])}, {d!r} m and {turned!r} rad from "
                     f"{_tuple(p)}, recorded since the robot last moved: more than the stated bounds allow at a "
@@ -774,7 +773,7 @@ def _relocalisations(header: dict, steps: list[dict]) -> str:
     here, jumps = header["start"], []
     for s in steps:
         p = s["pose"]
-        gap = (math.hypot(p.x - here.x, p.y - here.y), abs(math.remainder(p.theta - here.theta, 2 * math.pi)))
+        gap = p.gap(here)
         if gap[0] > 0 or gap[1] > heading_tolerance(header["footprint"]):
             jumps.append(gap)
         here = s["motions"][-1].end if s["motions"] else p

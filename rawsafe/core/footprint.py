@@ -51,6 +51,12 @@ class Pose:
         pts = np.asarray(world, dtype=float).reshape(-1, 2) - self.position
         return np.stack([c * pts[:, 0] + s * pts[:, 1], -s * pts[:, 0] + c * pts[:, 1]], axis=1)
 
+    def gap(self, other: Pose) -> tuple[float, float]:
+        """How far apart two poses are: the distance (m) between their positions and their headings' difference
+        modulo 2 pi (rad, in [0, pi])."""
+        return math.hypot(self.x - other.x, self.y - other.y), abs(math.remainder(self.theta - other.theta,
+                                                                                  2 * math.pi))
+
     def as_tuple(self) -> tuple[float, float, float]:
         return (self.x, self.y, self.theta)
 

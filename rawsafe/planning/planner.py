@@ -400,8 +400,7 @@ class Planner:
         if self.config.bounds.exact:
             return _pose_key(end) in self.visited
         near_m, near_rad = (max(e, RETURN_NEAR) for e in self.config.bounds.jump(motions))
-        return any(math.hypot(p.x - end.x, p.y - end.y) <= near_m
-                   and abs(math.remainder(p.theta - end.theta, 2 * math.pi)) <= near_rad for p in self.started)
+        return any(d <= near_m and turned <= near_rad for d, turned in (p.gap(end) for p in self.started))
 
     def _finish_turn(self, found):
         """A differential-drive base that turned only part of the way to its waypoint keeps turning to it next
