@@ -35,6 +35,16 @@ let through), and each motion counts a scan's evidence only with the margin the 
 differ from where the last motion ended by the drift over it plus tracking, and the poses given while nothing
 is driven must lie within the drift at standstill of each other.  The localiser's pose (``map_pose``) is only
 recorded.
+
+**People and other robots** (rawsafe.core.moving).  Every scan is first tested against the map: a return where
+the map holds free space (beyond what the stated errors explain) means the world has changed.  In a static world
+(the default) the shield stops in that cycle, recording why ("the world contradicts the map: ray ... returns at
+..."), and lets nothing through afterwards -- or, with ``on_change="rebuild"``, starts a new map from that scan
+and the body's disc (``start_region_radius`` about the pose, assumed free again and recorded).  With
+``bounds.obstacle_speed`` V anything may move at up to V: evidence ages with time (the shield's clock, the sum
+of the ``dt`` of its calls), and each command is let through only if the robot, braking, is at rest before
+anything moving at V can reach any cell it sweeps (passive safety); a return that V cannot explain stops it as
+above.
 """
 
 from __future__ import annotations
@@ -51,6 +61,7 @@ from .core.episode import STATUSES
 from .core.footprint import Footprint, Pose
 from .core.known_free import KnownFree, SensorAssumption
 from .core.motion import ArcMotion, LineMotion, Motion, TurnMotion
+from .core.moving import rest_by
 from .core.validate import as_scalar, require_type
 from .errors import InvalidArgument
 from .io.episode_log import EpisodeLog, Signer
@@ -58,6 +69,8 @@ from .planning.sensing import Lidar, NoReturn
 from .tolerances import MIN_TURNING_RADIUS_M
 
 PLANTS = ("arc", "line-then-turn")
+#: what the shield does when a scan contradicts its map
+ON_CHANGE = ("stop", "rebuild")
 #: the pose given with a call may differ from the end of the last certified motion by this much (m, rad): the
 #: plant's own float integration of the same motion (IR-SIM's differs in the last bits)
 POSE_TOLERANCE = 1e-9
@@ -72,15 +85,17 @@ DEFAULT_REACH_M = 50.0
 @dataclass(frozen=True)
 class ShieldStatus:
     """Where the shield stands: ``lost`` (stopped for good: a pose the bounds cannot explain; ``reason`` says
-    which), ``stopped`` (its last decision was a stop), ``stuck`` (lost, or no command at all -- a slow line or
-    turn either way -- would be certified from here until a scan shows more), ``stops_in_a_row`` and the
-    ``reason`` of the last stop ("" if it did not stop)."""
+    which), ``stopped`` (its last decision was a stop), ``stuck`` (lost, the world changed, or no command at all
+    -- a slow line or turn either way -- would be certified from here until a scan shows more),
+    ``stops_in_a_row``, the ``reason`` of the last stop ("" if it did not stop) and ``world_changed`` (a scan
+    contradicted the map and the shield stopped for good, ``on_change="stop"``)."""
 
     lost: bool
     stopped: bool
     stuck: bool
     stops_in_a_row: int
     reason: str
+    world_changed: bool = False
 
 
 @dataclass(frozen=True)
@@ -117,8 +132,9 @@ class Shield:
     ``kinematics`` "diff-drive" (any command) or "car" (turns on the spot refused, arcs of at least
     ``turning_radius``); ``limits`` (v_min, v_max m/s, w_min, w_max rad/s) the plant's velocity limits, to
     which a proposal is clipped before it is certified (a plant that clips a command executes another motion
-    than the one certified); ``log`` receives the episode log's lines (bytes), signed with ``signer``
-    (rawsafe.signing.Signer) when given.
+    than the one certified); ``on_change`` what it does when a scan contradicts its map (``"stop"`` for good, or
+    ``"rebuild"`` from that scan; module docstring); ``log`` receives the episode log's lines (bytes), signed
+    with ``signer`` (rawsafe.signing.Signer) when given.
 
     Examples
     --------
@@ -139,12 +155,15 @@ class Shield:
                  limits: Sequence[float] | None = None, goal: Sequence[float] | None = None,
                  goal_tolerance: float = 0.5,
                  log: Callable[[bytes], None] | None = None, signer: Signer | None = None,
-                 policy: str = "shielded controller", bounds: ErrorBounds = EXACT) -> None:
+                 policy: str = "shielded controller", bounds: ErrorBounds = EXACT, on_change: str = "stop") -> None:
         require_type(footprint, Footprint, "footprint")
         require_type(lidar, Lidar, "lidar")
         require_type(start, Pose, "start")
         if plant not in PLANTS:
             raise InvalidArgument("plant", f"must be one of {list(PLANTS)}, got {plant!r}")
+        if on_change not in ON_CHANGE:
+            raise InvalidArgument("on_change", f"must be one of {list(ON_CHANGE)}, got {on_change!r}")
+        self.on_change = on_change
         if kinematics not in ("diff-drive", "car"):
             raise InvalidArgument("kinematics", f"must be 'diff-drive' or 'car', got {kinematics!r}")
         self.footprint, self.lidar, self.plant, self.kinematics = footprint, lidar, plant, kinematics
@@ -170,14 +189,21 @@ class Shield:
         reach = DEFAULT_REACH_M
         box = tuple(extent) if extent is not None else (start.x - reach, start.y - reach, start.x + reach,
                                                          start.y + reach)
-        self.known = KnownFree(box, as_scalar(cell, "cell", low=0.0, low_open=True, high=10.0), assumption, bounds,
-                               None if bounds.odometry is None else
-                               bounds.odometry.bands(footprint.circumradius, footprint.circumradius + 1.0))
+        cell = as_scalar(cell, "cell", low=0.0, low_open=True, high=10.0)
+        bands = None if bounds.odometry is None or bounds.moving else \
+            bounds.odometry.bands(footprint.circumradius, footprint.circumradius + 1.0)
+        self._new_map = lambda: KnownFree(box, cell, assumption, bounds, bands)
+        self.known = self._new_map()
         self.bounds, self._driven, self.relocalised = bounds, [], 0
         #: the disc (m) about the start assumed free
         self.start_region_radius = radius
         #: the odometer (m): the travel of every motion let through (rawsafe.core.drift; 0 without odometry bounds)
         self.odometer = 0.0
+        #: the clock (s): the sum of the ``dt`` of every call so far; scans are stamped with it
+        self.clock = 0.0
+        #: why a scan contradicted the map ("" while none did; on_change="rebuild" clears it once rebuilt)
+        self.changed = ""
+        self._region, self._restart = (start.position, radius), None    # the disc the current map started from
         self._still: list[Pose] = [start]           # the poses given since the robot last moved
         self._last_stop, self._stops = "", 0
         self.latency, self._sent = bounds.latency, (0.0, 0.0)       # the last command sent (v, w)
@@ -216,8 +242,18 @@ class Shield:
         if self._scan is not None:
             self._record([], "")                                       # the previous scan, without a motion
         origin, heading = self.lidar.sensor_pose(self.pose)
+        offset = float(np.hypot(*self.lidar.offset[:2]))
+        if not self.changed:
+            self.changed = self.known.world_change(origin, heading, self.lidar.ray_angles, rho, self.trusted_range,
+                                                   offset, self._region, self.odometer, self.clock)
+            if self.changed and self.on_change == "rebuild":        # a new map: this scan and the body's disc
+                self._region = self._restart = (self.pose.position, self.start_region_radius)
+                self.known = self._new_map()
+                self.known.advance(self.odometer, self.clock)
+                self.known.add_disc(*self._region)
+                self.changed = ""
         self.known.add_scan(origin, heading, self.lidar.ray_angles, rho, self.trusted_range, self.lidar.full_circle,
-                            float(np.hypot(*self.lidar.offset[:2])), self.odometer)
+                            offset, self.odometer, self.clock)
         self._scan = rho
 
     # ------------------------------------------------------------------ commands
@@ -243,6 +279,8 @@ class Shield:
         self._last_stop, self._stops = (decision.reason, self._stops + 1) if decision.action == "stop" else ("", 0)
         self._record(list(decision.motions), decision.reason, *rate, map_pose=map_pose)
         self._sent = (decision.v, decision.w)
+        self.clock += dt
+        self.known.advance(self.odometer, self.clock)
         if decision.motions:
             end = decision.motions[-1].end
             self.pose = Pose(end.x, end.y, math.remainder(end.theta, 2 * math.pi))
@@ -251,13 +289,14 @@ class Shield:
     @property
     def status(self) -> ShieldStatus:
         """Why the shield stopped and whether it is stuck (see :class:`ShieldStatus`)."""
-        stopped = bool(self.lost) or self._stops > 0
-        stuck = bool(self.lost)
+        stopped = bool(self.lost or self.changed) or self._stops > 0
+        stuck = bool(self.lost or self.changed)
         if stopped and not stuck:           # probe the slowest line and turn either way over the last cycle
             probes = [(g * 0.05, 0.0) for g in (1, -1)] + ([(0.0, t * 0.05) for t in (1, -1)]
                                                           if self.kinematics == "diff-drive" else [])
-            stuck = not any(self._clear(self._plant(self.pose, pv, pw, 1.0), pv, pw).passed for pv, pw in probes)
-        return ShieldStatus(bool(self.lost), stopped, stuck, self._stops, self.lost or self._last_stop)
+            stuck = not any(self._clear(self._plant(self.pose, pv, pw, 1.0), pv, pw, 1.0).passed for pv, pw in probes)
+        return ShieldStatus(bool(self.lost), stopped, stuck, self._stops, self.lost or self._last_stop,
+                            bool(self.changed))
 
     def close(self, status: str = "stopped-safe", reason: str = "") -> None:
         """End the episode log with its final record (and, signed, its signature): ``status`` as the caller saw
@@ -268,11 +307,14 @@ class Shield:
         if self._scan is not None:
             self._record([], "")
         if self._chain:
-            self._chain.final(self.pose, status, reason or self.lost)
+            self._chain.final(self.pose, status, reason or self.lost or self.changed,
+                              time=self.clock if self.bounds.moving else None)
             self._chain = None
 
     # ------------------------------------------------------------------ internals
     def _decide(self, v: float, w: float, dt: float) -> Decision:
+        if self.changed:
+            return self._stop(f"{self.changed}: stopped for good (on_change=\"stop\")")
         refused = self._executable(v, w)
         if refused:
             return self._stop(refused)
@@ -354,22 +396,27 @@ class Shield:
         and what is driven until the next call is the lead and dt - latency of it."""
         lead = self._lead()
         start = lead[-1].end if lead else self.pose
-        check = self._clear(lead + self._plant(start, v, w, dt), v, w)
+        check = self._clear(lead + self._plant(start, v, w, dt), v, w, dt)
         return check, lead + self._plant(start, v, w, dt - self.latency)
 
-    def _clear(self, motions: list[Motion], v: float, w: float) -> Check:
+    def _clear(self, motions: list[Motion], v: float, w: float, dt: float) -> Check:
         """The known-free check of ``motions`` (with their stopping motion from the command's speed, when the
-        bounds state braking: what the log records and the verifier checks); under error bounds also room at
-        their end for the next call's re-localised pose (a check that fails there is returned failed: that
-        command is not taken)."""
-        stop = self.bounds.stopping_motion(motions[-1], _speed(motions, v, w))
-        check = self.known.motion_clear(self.footprint, motions + ([stop] if stop is not None else []))
+        bounds state braking: what the log records and the verifier checks; with moving obstacles every cell
+        they sweep as it will be when the robot is at rest -- the latency, dt, braking, and with a latency one
+        more dt: a stop in the next cycle brakes from the end of the part it drives, and the verifier dates that
+        from the next call); under error bounds also room at their end for the next call's re-localised pose (a
+        check that fails there is returned failed: that command is not taken)."""
+        speed = _speed(motions, v, w)
+        stop = self.bounds.stopping_motion(motions[-1], speed)
+        until = rest_by(self.clock, dt, self.latency, self.bounds.rest_time(speed), dt if self.latency > 0 else 0.0)
+        check = self.known.motion_clear(self.footprint, motions + ([stop] if stop is not None else []), until=until)
         if not check.passed or self.bounds.exact:
             return check
         jump_m, jump_rad = self.bounds.jump(motions)
         room = jump_m + jump_rad * self.footprint.circumradius
         after = None if self.bounds.odometry is None else self.odometer + self.bounds.odometry.travel(motions)
-        rest = self.known.motion_clear(self.footprint, [LineMotion(motions[-1].end, 0.0)], extra=room, odometer=after)
+        rest = self.known.motion_clear(self.footprint, [LineMotion(motions[-1].end, 0.0)], extra=room, odometer=after,
+                                       until=until)
         return check if rest.passed else Check(check.name, False, -0.0, check.unit, True,
                                                f"no room at its end for the next pose's {room * 100:.3g} cm of drift "
                                                f"and tracking beyond the body ({rest.detail})")
@@ -378,7 +425,8 @@ class Shield:
         """Stop.  With a latency the last command still drives for it (certified by the call that sent it, which
         covered it and its stopping motion); those are the stop's motions."""
         lead = [] if self.lost else self._lead()
-        check = self.known.motion_clear(self.footprint, lead or [LineMotion(self.pose, 0.0)])
+        until = rest_by(self.clock, 0.0, self.latency, self.bounds.rest_time(max(map(abs, self._sent))))
+        check = self.known.motion_clear(self.footprint, lead or [LineMotion(self.pose, 0.0)], until=until)
         return Decision(0.0, 0.0, 0.0, "stop", 0.0, tuple(lead), check, reason)
 
     def _record(self, motions: list[Motion], note: str, v: float = 0.0, w: float = 0.0,
@@ -389,7 +437,9 @@ class Shield:
             speed = _speed(motions, v, w) if motions and self.bounds.decel > 0 else None
             info = ({"note": note} if note else {}) | ({"map_pose": list(map_pose.as_tuple())} if map_pose else {})
             self._chain.step(self.pose, motions, ranges=ranges.tolist(), info=info, speed=speed,
-                             odometer=self.odometer if self.bounds.odometry is not None else None)
+                             odometer=self.odometer if self.bounds.odometry is not None else None,
+                             time=self.clock if self.bounds.moving else None, restart=self._restart)
+        self._restart = None
         if self.bounds.odometry is not None and motions:
             self.odometer += self.bounds.odometry.travel(motions)
             self.known.advance(self.odometer)

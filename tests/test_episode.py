@@ -147,7 +147,7 @@ def test_a_start_region_grown_over_recorded_returns_is_a_contradiction(sound):
     bad = copy.deepcopy(sound)
     bad[0]["assumptions"]["start_region"]["radius"] = min(math.dist(h, region["centre"]) for h in hits) + 0.5
     v = verify_episode(_reseal(bad))
-    assert v.verdict == "violated" and any("inside the stated start region" in p for p in v.problems), v.problems
+    assert v.verdict == "violated" and any("inside the disc the map started from" in p for p in v.problems), v.problems
 
 
 def test_the_final_status_is_checked_against_the_goal(sound):
@@ -247,8 +247,9 @@ def test_a_version_1_log_is_refused_by_name(sound):
 
 
 def test_each_new_check_is_what_catches_its_forgery(sound, monkeypatch):
-    """Mutation probes: without the contradiction check the blanked scan verifies, and without the heading
-    tolerance an honest heading written as theta + 2 pi is refused."""
+    """Mutation probes: without the contradiction checks (the evidence as a whole, and each scan against the map
+    before it) the blanked scan verifies, and without the heading tolerance an honest heading written as
+    theta + 2 pi is refused."""
     import math
 
     import rawsafe.core.episode as episode
@@ -260,6 +261,8 @@ def test_each_new_check_is_what_catches_its_forgery(sound, monkeypatch):
     assert verify_episode(forged).verdict == "violated"
     with monkeypatch.context() as m:
         m.setattr(episode, "_contradictions", lambda *a: [])
+        assert verify_episode(forged).verdict == "violated"
+        m.setattr(episode, "_world_change", lambda *a: "")
         assert verify_episode(forged).verdict == "certified"
     turned = copy.deepcopy(sound)                 # headings integrated over 50 turns, never wrapped
     turned[2]["pose"][2] += 100 * math.pi

@@ -56,8 +56,8 @@ def test_when_no_slower_proposal_is_certified_its_turn_alone_may_be(monkeypatch)
     s.add_scan([math.inf] * 720, Pose(0.0, 0.0, 0.0))
     real = s.known.motion_clear
 
-    def only_turns(footprint, motions):            # a map in which only turning on the spot stays in known cells
-        check = real(footprint, motions)
+    def only_turns(footprint, motions, **kw):      # a map in which only turning on the spot stays in known cells
+        check = real(footprint, motions, **kw)
         moves = any(not isinstance(m, TurnMotion) and m.length > 0 for m in motions)
         return type(check)(check.name, False, -1.0, check.unit, True, "moves") if moves else check
 

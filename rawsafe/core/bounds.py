@@ -40,6 +40,11 @@ bound, and each piece of evidence counted with the drift margin its age allows (
 ``pose_m`` and ``pose_rad`` then describe the localiser, which the planner uses and the certificate does not.
 A step may start away from where the last motion ended by the drift over that motion (plus tracking), and
 the poses recorded while nothing is driven lie within a and c of each other.
+
+**Moving obstacles** (``obstacle_speed`` V, rawsafe.core.moving): anything may move, at most V m/s.  Evidence then
+ages with time as well as travel, and every certified motion with its braking must end before anything outside
+the evidence can reach it: passive safety (the robot is at rest before any contact).  Needs ``decel`` > 0, and
+exact poses or odometry (a map-frame pose error is not combined with it).
 """
 
 from __future__ import annotations
@@ -47,6 +52,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..errors import InvalidArgument
 from .drift import OdometryDrift, _up
 from .motion import ArcMotion, LineMotion, Motion, TurnMotion, travel
 from .validate import as_scalar, require_type
@@ -77,6 +83,8 @@ class ErrorBounds:
     #: odometry drift (rawsafe.core.drift): the certificate rests on odometry poses, the pose fields describe the
     #: localiser only
     odometry: OdometryDrift | None = None
+    #: m/s: the fastest anything in the world may move (0: a static world, rawsafe.core.moving)
+    obstacle_speed: float = 0.0
 
     def __post_init__(self) -> None:
         for name in BOUND_FIELDS:
@@ -84,6 +92,25 @@ class ErrorBounds:
                                                      high=MAX_DECEL if name == "decel" else MAX_BOUND))
         if self.odometry is not None:
             require_type(self.odometry, OdometryDrift, "bounds.odometry")
+        speed = as_scalar(self.obstacle_speed, "bounds.obstacle_speed", low=0.0, high=MAX_BOUND)
+        object.__setattr__(self, "obstacle_speed", speed)
+        if speed > 0 and not self.decel > 0:
+            raise InvalidArgument("bounds.obstacle_speed", f"{speed!r} m/s needs braking stated (bounds.decel > 0): "
+                                                           "passive safety is being at rest before anything moving "
+                                                           "arrives, and an instant stop is no such statement")
+        if speed > 0 and self.odometry is None and (self.pose_m > 0 or self.pose_rad > 0):
+            raise InvalidArgument("bounds.obstacle_speed", "moving obstacles are certified with exact poses or under "
+                                                           "odometry bounds (bounds.odometry), not with a map-frame "
+                                                           f"pose error ({self.pose_m!r} m, {self.pose_rad!r} rad)")
+
+    @property
+    def moving(self) -> bool:
+        """Anything may move (obstacle_speed > 0): evidence ages with time (rawsafe.core.moving)."""
+        return self.obstacle_speed > 0
+
+    def rest_time(self, speed: float) -> float:
+        """s to brake from ``speed`` (m/s; rad/s for a turn) at ``decel``: speed / decel (0 for an instant stop)."""
+        return float(_up(speed / self.decel)) if self.decel > 0 else 0.0
 
     def stopping_motion(self, last: Motion, speed: float) -> Motion | None:
         """Where the robot goes braking from ``speed`` (m/s; rad/s for a turn) at the end of ``last``: the same
@@ -140,11 +167,14 @@ class ErrorBounds:
         stop = f"braking at >= {self.decel!r} m/s^2" if self.decel > 0 else "instant stop"
         if self.latency > 0:
             stop += f", latency <= {self.latency!r} s"
+        if self.moving:
+            stop += (f", anything moving at <= {self.obstacle_speed!r} m/s (certified: the robot is at rest before "
+                     "it can arrive)")
         if self.odometry is not None:
             return (f"{self.odometry.describe()}, range error <= {self.range_m!r} m, path tracking error <= "
                     f"{self.tracking_m!r} m, {stop} (the localiser's pose, within {self.pose_m!r} m and "
                     f"{self.pose_rad!r} rad, is not part of the argument)")
-        if self == ErrorBounds(decel=self.decel, latency=self.latency):
+        if self == ErrorBounds(decel=self.decel, latency=self.latency, obstacle_speed=self.obstacle_speed):
             return f"exact pose and ranges, the path followed exactly, {stop}"
         return (f"pose error <= {self.pose_m!r} m and {self.pose_rad!r} rad ({math.degrees(self.pose_rad):.4g} deg), "
                 f"range error <= {self.range_m!r} m, path tracking error <= {self.tracking_m!r} m, {stop}")

@@ -111,16 +111,22 @@ class OdometryDrift:
         first = first or float(self.margin(OLDEST_BAND_AGE_M / 32, near))
         if not first > 0:
             return (0.0,)
-        span = math.log(max(last / first, 1.0))
-        count = min(MAX_BANDS - len(zero), 1 + math.ceil(span / math.log(BAND_RATIO)))
-        ratio = math.exp(span / (count - 1)) if count > 1 else 1.0       # wider steps where MAX_BANDS cannot reach
-        return zero + tuple(first * ratio ** k for k in range(count))
+        return zero + geometric_bands(first, last, MAX_BANDS - len(zero))
 
     def describe(self) -> str:
         return (f"odometry drift <= {self.position_m!r} m + {self.position_per_m!r} m/m of travel and "
                 f"{self.heading_rad!r} rad ({math.degrees(self.heading_rad):.4g} deg) + {self.heading_rad_per_m!r} "
                 f"rad/m ({math.degrees(self.heading_rad_per_m):.4g} deg/m), a turn counted at "
                 f"{self.turn_radius_m!r} m per rad")
+
+
+def geometric_bands(first: float, last: float, most: int = MAX_BANDS) -> tuple[float, ...]:
+    """Margins (m) from ``first`` > 0 to ``last``, each BAND_RATIO times the one before (wider steps where ``most``
+    bands cannot reach)."""
+    span = math.log(max(last / first, 1.0))
+    count = min(most, 1 + math.ceil(span / math.log(BAND_RATIO)))
+    ratio = math.exp(span / (count - 1)) if count > 1 else 1.0
+    return tuple(first * ratio ** k for k in range(count))
 
 
 def check_bands(bands: Sequence[float], field: str = "bands") -> tuple[float, ...]:
@@ -132,58 +138,75 @@ def check_bands(bands: Sequence[float], field: str = "bands") -> tuple[float, ..
 
 
 class EvidenceStamps:
-    """For each band, the latest odometer reading (m) at which each cell of a ``shape`` grid was shown free
-    grown by that band's margin; -inf where never.  Readings are kept over the box of the cells ever stamped
-    (grown as scans reach further), so a large grid costs only what the robot has seen."""
+    """For each band, the latest odometer reading (m) and time (s) at which each cell of a ``shape`` grid was shown
+    free grown by that band's margin; -inf where never (a later scan has both the later reading and the later
+    time, so one scan's pair is kept).  Kept over the box of the cells ever stamped (grown as scans reach
+    further), so a large grid costs only what the robot has seen."""
 
     def __init__(self, shape: tuple[int, int], bands: Sequence[float]) -> None:
         self.shape, self.bands = shape, check_bands(bands)
         self._lo = np.zeros(2, dtype=int)
-        self._data = np.full((len(self.bands), 0, 0), -np.inf)
+        self._data = np.full((2, len(self.bands), 0, 0), -np.inf)      # [reading, time] x band x cells
 
-    def stamp(self, band: int, i: np.ndarray, j: np.ndarray, reading: float) -> None:
+    def stamp(self, band: int, i: np.ndarray, j: np.ndarray, reading: float, time: float = 0.0) -> None:
         if not len(i):
             return
         self._cover(np.array([i.min(), j.min()]), np.array([i.max(), j.max()]) + 1)
-        self._data[band, i - self._lo[0], j - self._lo[1]] = reading
+        self._data[:, band, i - self._lo[0], j - self._lo[1]] = np.array([[reading], [time]])
 
-    def readings(self, band: int, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-        """The readings of cells (i, j) in ``band`` (-inf outside the box stamped so far)."""
+    def readings(self, band: int, i: np.ndarray, j: np.ndarray, what: int = 0) -> np.ndarray:
+        """The readings (``what`` 0; 1: the times) of cells (i, j) in ``band`` (-inf outside the box stamped so
+        far)."""
         a, b = i - self._lo[0], j - self._lo[1]
-        inside = (a >= 0) & (b >= 0) & (a < self._data.shape[1]) & (b < self._data.shape[2])
+        inside = (a >= 0) & (b >= 0) & (a < self._data.shape[2]) & (b < self._data.shape[3])
         out = np.full(len(a), -np.inf)
-        out[inside] = self._data[band, a[inside], b[inside]]
+        out[inside] = self._data[what, band, a[inside], b[inside]]
         return out
 
     def usable(self, lo: np.ndarray, hi: np.ndarray, reading: float, lever: np.ndarray,
-               drift: OdometryDrift) -> np.ndarray:
+               drift: OdometryDrift | None, time: float = 0.0, speed: float = 0.0) -> np.ndarray:
         """Mask over cells [lo, hi) (index box): some band's evidence holds for a motion at ``reading`` (m)
-        whose points in each cell lie within ``lever`` (m, one per cell of the box) of its start:
-        drift.margin(reading - stamp, lever) <= margin of the band."""
+        whose points in each cell lie within ``lever`` (m, one per cell of the box) of its start and that ends
+        (braking included) by ``time`` (s): reach(reading - stamp, time - stamped time, lever) <= margin of the
+        band, reach the drift's margin plus ``speed`` (m/s, anything moving) times the age in seconds
+        (rawsafe.core.moving)."""
         out = np.zeros(tuple(np.maximum(hi - lo, 0)), dtype=bool)
-        a, b = np.maximum(lo, self._lo), np.minimum(hi, self._lo + self._data.shape[1:])
+        a, b = np.maximum(lo, self._lo), np.minimum(hi, self._lo + self._data.shape[2:])
         if (b <= a).any():
             return out
-        win = self._data[:, a[0] - self._lo[0]:b[0] - self._lo[0], a[1] - self._lo[1]:b[1] - self._lo[1]]
+        win = self._data[:, :, a[0] - self._lo[0]:b[0] - self._lo[0], a[1] - self._lo[1]:b[1] - self._lo[1]]
         lever = np.asarray(lever, dtype=float)[a[0] - lo[0]:b[0] - lo[0], a[1] - lo[1]:b[1] - lo[1]]
-        margins = drift.margin(_up(np.maximum(reading - win, 0.0)), lever[None])       # every band at once
+        reach = evidence_reach(drift, speed, np.maximum(reading - win[0], 0.0), np.maximum(time - win[1], 0.0),
+                               lever[None])                                     # every band at once
         out[a[0] - lo[0]:b[0] - lo[0], a[1] - lo[1]:b[1] - lo[1]] = \
-            (margins <= np.asarray(self.bands)[:, None, None]).any(axis=0)
+            (reach <= np.asarray(self.bands)[:, None, None]).any(axis=0)
         return out
 
     def _cover(self, lo: np.ndarray, hi: np.ndarray) -> None:
         """Grow the stored box (doubling, clipped to the grid) to hold cells [lo, hi)."""
-        cur_lo, cur_hi = self._lo, self._lo + self._data.shape[1:]
-        if self._data.shape[1] and (lo >= cur_lo).all() and (hi <= cur_hi).all():
+        cur_lo, cur_hi = self._lo, self._lo + self._data.shape[2:]
+        if self._data.shape[2] and (lo >= cur_lo).all() and (hi <= cur_hi).all():
             return
-        if self._data.shape[1]:
+        if self._data.shape[2]:
             size = cur_hi - cur_lo
             lo, hi = np.minimum(lo, cur_lo - size // 2), np.maximum(hi, cur_hi + size // 2)
         lo, hi = np.maximum(lo, 0), np.minimum(hi, self.shape)
-        data = np.full((len(self.bands), *(hi - lo)), -np.inf)
-        if self._data.shape[1]:
-            data[:, cur_lo[0] - lo[0]:cur_hi[0] - lo[0], cur_lo[1] - lo[1]:cur_hi[1] - lo[1]] = self._data
+        data = np.full((2, len(self.bands), *(hi - lo)), -np.inf)
+        if self._data.shape[2]:
+            data[:, :, cur_lo[0] - lo[0]:cur_hi[0] - lo[0], cur_lo[1] - lo[1]:cur_hi[1] - lo[1]] = self._data
         self._lo, self._data = lo, data
+
+
+def evidence_reach(drift: OdometryDrift | None, speed: float, age_m, age_s, lever):
+    """How far (m) a point of a later motion may lie from where a scan saw its cell free: the drift's margin over
+    ``age_m`` (m of travel) at ``lever`` (m), plus ``speed`` (m/s) x ``age_s`` (s), the farthest anything moving
+    at that speed gets meanwhile (rawsafe.core.moving; arrays broadcast, inf ages give inf)."""
+    age_s = np.asarray(age_s, dtype=float)
+    out = drift.margin(age_m, lever) if drift is not None else np.where(np.isfinite(age_m), 0.0, np.inf)
+    if speed > 0:
+        with np.errstate(invalid="ignore"):
+            out = out + np.where(np.isfinite(age_s), _up(speed * age_s), np.inf)
+    return out
 
 
 def _up(x):

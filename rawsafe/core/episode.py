@@ -80,7 +80,7 @@ from .bounds import BOUND_FIELDS, EXACT, ErrorBounds
 from .certificate import verify_certificate
 from .drift import DRIFT_FIELDS, OdometryDrift, check_bands
 from .footprint import Disc, Footprint, Pose
-from .known_free import KnownFree, SensorAssumption
+from .known_free import HIT_TOLERANCE_M, KnownFree, SensorAssumption
 from .motion_check import POSE_ROUNDING_M
 from .schema import array, ellipse_field, json_object, motion_field, number, one_of, pose_field, show, typed
 
@@ -94,10 +94,6 @@ UNITS = {"length": "m", "angle": "rad", "time": "s"}
 SIGNATURE_CONTEXT = b"rawsafe-episode-v2 chain head "
 #: problems reported per episode before the rest are counted only
 MAX_PROBLEMS = 20
-#: a recorded return this far (m) inside the start region or a known cell is a contradiction: an honest
-#: return lies on an obstacle, and cells are known only MARGIN_M (1e-6 m) inside space shown free, so honest
-#: returns stay MARGIN_M away from known cells (their float rounding is ~1e-11 m)
-HIT_TOLERANCE_M = 1e-7
 #: what a header may ask the verifier to build (memory: a bool per cell, ~300 bytes per box cell)
 MAX_GRID_CELLS = 2 ** 26
 MAX_SCAN_BOX_CELLS = 2 ** 21
@@ -182,6 +178,9 @@ class EpisodeVerdict:
     signed_by: str | None = None
     signatures_checked: bool = False
     run_id: str | None = None
+    #: where a scan contradicted the map (the static world, or the stated obstacle speed, proved false there) and
+    #: where the map was rebuilt: the argument holds up to each such step
+    world_changes: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -200,6 +199,7 @@ class EpisodeVerdict:
             return head + "\n" + "\n".join(f"  {p}" for p in self.problems)
         sig = self.signature
         lines = [f"  assumes: {a}" for a in self.assumptions]
+        lines += [f"  world changed: {c}" for c in self.world_changes]
         lines += [f"  {name}: {value}" for name, value in self.claims]
         lines += [f"  header sha256: {self.header_digest}", f"  signature: {sig}"]
         return head + "\n" + "\n".join(lines)
@@ -277,14 +277,22 @@ def _verify(decoded: list[tuple[dict, str]], signature_check: SignatureCheck | N
     last, signatures = _split_signatures(records, signer)
     steps = [_step(r, f"record {k}", mode, header) for k, r in enumerate(records[:last]) if 0 < k
              and r["record"] != "signature"]
-    final = _final(records[last], f"record {last}")
-    problems = _chain_problems(records, own)
+    final = _final(records[last], f"record {last}", header)
+    problems_in_time = []
+    for s, after in zip(steps, steps[1:] + [final], strict=True):      # when each step's motions were over
+        if "time" in s:
+            s["next_time"] = max(after.get("time", s["time"]), s["time"])
+            if after.get("time", s["time"]) < s["time"]:
+                problems_in_time.append(f"{s['field']}: the next record's time {after['time']!r} s is before its "
+                                        f"own, {s['time']!r} s")
+    problems = _chain_problems(records, own) + problems_in_time
     problems += _signature_problems(signatures, signer, signature_check, key_id)
     problems += _continuity_problems(header, steps, final, last)
     problems += _outcome_problems(header, final, last)
     assumptions: tuple[str, ...] = ()
+    changes: tuple[str, ...] = ()
     if not problems:        # a broken chain certifies nothing: the argument is replayed only on a whole one
-        argument, assumptions = _argument(mode, header, steps, fp)
+        argument, assumptions, changes = _argument(mode, header, steps, fp)
         problems += argument
     executed = sum(s["executed"] for s in steps)
     if problems:
@@ -295,7 +303,8 @@ def _verify(decoded: list[tuple[dict, str]], signature_check: SignatureCheck | N
         problems = problems[:MAX_PROBLEMS] + [f"... and {len(problems) - MAX_PROBLEMS} more"]
     return EpisodeVerdict(verdict, mode, assumptions, len(steps), executed, tuple(problems),
                           _claims(header, steps, executed), own[0], signer,
-                          signature_check is not None and signer is not None and not problems, header["run_id"])
+                          signature_check is not None and signer is not None and not problems, header["run_id"],
+                          changes)
 
 
 # ----------------------------------------------------------------------------- records
@@ -369,10 +378,12 @@ def _sound_header(d: dict) -> dict:
                                                                f"at max_range {max_range!r} m, more than "
                                                                f"{MAX_SCAN_BOX_CELLS}")
     bounds = _bounds_field(d.get("bounds"))
-    if ("bands" in g) != (bounds.odometry is not None):
-        raise InvalidArgument("record 0.known_free_grid.bands", "must be given exactly when bounds.odometry is "
-                                                                "(the evidence margins of an odometry argument)")
-    bands = None if bounds.odometry is None else \
+    aging = bounds.odometry is not None or bounds.moving
+    if ("bands" in g) != aging:
+        raise InvalidArgument("record 0.known_free_grid.bands", "must be given exactly when bounds.odometry or "
+                                                                "bounds.obstacle_speed is (the evidence margins of an "
+                                                                "argument whose evidence ages)")
+    bands = None if not aging else \
         check_bands(array(g["bands"], "record 0.known_free_grid.bands", (None,)).tolist(),
                     "record 0.known_free_grid.bands")
     return {"assumptions": {"start_region": {"centre": array(reg["centre"], "record 0.assumptions.start_region.centre",
@@ -389,7 +400,7 @@ def _step(r: dict, field: str, mode: str, header: dict) -> dict:
         raise InvalidArgument(f"{field}.record", f"must be \"step\" (between the header and the final record), "
                                                  f"got {show(r['record'])}")
     keys = _LINK | {"pose", "executed", "motions", "certificates", "info"} | ({"ranges"} if mode == "sound" else set())
-    d = json_object(r, field, keys, {"speed", "odometer"} if mode == "sound" else set())
+    d = json_object(r, field, keys, {"speed", "odometer", "time", "restart"} if mode == "sound" else set())
     executed = typed(d["executed"], f"{field}.executed", bool)
     raw = d["motions"]
     if not isinstance(raw, list) or bool(raw) != executed:
@@ -413,6 +424,17 @@ def _step(r: dict, field: str, mode: str, header: dict) -> dict:
         if not 0 <= out["odometer"] <= 1e9:
             raise InvalidArgument(f"{field}.odometer", f"must be a reading in [0, 1e9] m, got {d['odometer']!r}")
     if mode == "sound":
+        bounds = header["assumptions"]["bounds"]
+        if "time" in d or bounds.moving:
+            out["time"] = _time_field(d, field, "the time (s) of its scan: moving obstacles")
+        if bounds.moving and executed and "speed" not in d:
+            raise InvalidArgument(f"{field}.speed", "is missing (moving obstacles: the speed it brakes from)")
+        if "restart" in d:
+            reg = json_object(d["restart"], f"{field}.restart", {"centre", "radius"})
+            out["restart"] = {"centre": array(reg["centre"], f"{field}.restart.centre", (2,)),
+                              "radius": number(reg["radius"], f"{field}.restart.radius")}
+            if not 0 <= out["restart"]["radius"] <= 1e3:
+                raise InvalidArgument(f"{field}.restart.radius", f"must be in [0, 1000] m, got {reg['radius']!r}")
         n = len(header["sensor"]["ray_angles"])
         ranges = d["ranges"]
         if not isinstance(ranges, list) or len(ranges) != n:
@@ -423,15 +445,27 @@ def _step(r: dict, field: str, mode: str, header: dict) -> dict:
     return out
 
 
-def _final(r: dict, field: str) -> dict:
+def _final(r: dict, field: str, header: dict) -> dict:
     if r["record"] != "final":
         raise InvalidArgument(f"{field}.record", f"must be \"final\" (a log cut short certifies nothing), got "
                                                  f"{show(r['record'])}")
-    d = json_object(r, field, _LINK | {"pose", "status", "reason", "info"})
+    d = json_object(r, field, _LINK | {"pose", "status", "reason", "info"}, {"time"})
     if not isinstance(d["info"], dict):
         raise InvalidArgument(f"{field}.info", f"must be a JSON object, got {show(d['info'])}")
     typed(d["reason"], f"{field}.reason", str)
-    return {"pose": pose_field(d["pose"], f"{field}.pose"), "status": one_of(d["status"], f"{field}.status", STATUSES)}
+    out = {"pose": pose_field(d["pose"], f"{field}.pose"), "status": one_of(d["status"], f"{field}.status", STATUSES)}
+    if "time" in d or header["mode"] == "sound" and header["assumptions"]["bounds"].moving:
+        out["time"] = _time_field(d, field, "the time (s) the episode ended: moving obstacles")
+    return out
+
+
+def _time_field(d: dict, field: str, why: str) -> float:
+    if "time" not in d:
+        raise InvalidArgument(f"{field}.time", f"is missing ({why})")
+    t = number(d["time"], f"{field}.time")
+    if not 0 <= t <= 1e9:
+        raise InvalidArgument(f"{field}.time", f"must be a time in [0, 1e9] s, got {d['time']!r}")
+    return t
 
 
 def _split_signatures(records: list[dict], signer: str | None) -> tuple[int, list[tuple[int, dict]]]:
@@ -564,21 +598,29 @@ def _outcome_problems(header: dict, final: dict, last: int) -> list[str]:
     return []
 
 
-def _argument(mode: str, header: dict, steps: list[dict], fp: Footprint) -> tuple[list[str], tuple[str, ...]]:
-    """The mode's argument on a whole chain: its problems and the assumptions it rests on."""
+def _argument(mode: str, header: dict, steps: list[dict], fp: Footprint
+              ) -> tuple[list[str], tuple[str, ...], tuple[str, ...]]:
+    """The mode's argument on a whole chain: its problems, the assumptions it rests on and where the world
+    contradicted the map."""
     if mode == "sound":
         region, sensor = header["assumptions"]["start_region"], header["assumptions"]["sensor"]
-        return _sound_problems(header, steps, fp), (
+        bounds = header["assumptions"]["bounds"]
+        problems, changes = _sound_problems(header, steps, fp)
+        world = (f"anything in the world moves at <= {bounds.obstacle_speed!r} m/s, each scan taken at its step's "
+                 "time (passive safety: the robot is at rest before anything moving that fast can reach it)"
+                 if bounds.moving else "the world is static: space a scan showed free stays free (a scan that "
+                                       "contradicts it ends the argument)")
+        return problems, (
             f"the disc of radius {region['radius']!r} m about {tuple(region['centre'].tolist())!r} "
             "was free at the start",
             f"obstacles are convex pieces with corner angles >= {sensor.min_corner_angle!r} rad "
             f"({math.degrees(sensor.min_corner_angle):.6g} deg), each at least {sensor.min_width!r} m wide "
             "(sensor assumption S)",
-            _scan_assumption(header["assumptions"]["bounds"]))
+            _scan_assumption(bounds), world), tuple(changes)
     if mode == "paper":
         return _paper_problems(steps, fp), ("H1: every obstacle inside each ellipse was sensed (not checked; the "
-                                            "paper's argument needs it)",)
-    return [], ()
+                                            "paper's argument needs it)",), ()
+    return [], (), ()
 
 
 def _scan_assumption(bounds: ErrorBounds) -> str:
@@ -589,7 +631,7 @@ def _scan_assumption(bounds: ErrorBounds) -> str:
                 f"{bounds.odometry.describe()} between any two instants; each range within {bounds.range_m!r} m of the "
                 f"truth, each executed path within {bounds.tracking_m!r} m of the recorded motion (the localiser is "
                 "not part of the argument: a final \"reached\" is its word, not checked)" + braking)
-    if bounds == ErrorBounds(decel=bounds.decel, latency=bounds.latency):
+    if bounds == ErrorBounds(decel=bounds.decel, latency=bounds.latency, obstacle_speed=bounds.obstacle_speed):
         return ("each scan was taken at its step's pose, from the sensor offset stated, and its ranges are exact; "
                 "each motion was driven as recorded" + (braking or " (exact pose and ranges, the path followed "
                                                                    "exactly, instant stop)"))
@@ -598,38 +640,88 @@ def _scan_assumption(bounds: ErrorBounds) -> str:
             "of the recorded motion (stated error bounds)" + braking)
 
 
-def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> list[str]:
-    grid, sensor, region = header["grid"], header["sensor"], header["assumptions"]["start_region"]
+def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> tuple[list[str], list[str]]:
+    """The sound argument replayed step by step: its problems, and where the world contradicted the map (each
+    such step, and each map rebuilt after it, in words)."""
+    region, sensor, bounds = header["assumptions"]["start_region"], header["sensor"], header["assumptions"]["bounds"]
+    known = _fresh_map(header, region)
+    out: list[str] = []
+    changes: list[str] = []
+    epoch, change = 0, None         # the first step of the current map; the step that contradicted it (index)
+    for k, s in enumerate(steps):
+        pose = s["pose"]
+        try:
+            known.advance(s.get("odometer", known.odometer), s.get("time"))
+        except InvalidArgument as exc:
+            out.append(f"{s['field']}: {exc}")
+            return out, changes
+        if change is None:
+            seen = _world_change(header, s, known, _region(header, steps, epoch))
+            if seen:                # the evidence before this step is consistent: checked as a whole
+                if not bounds.moving:
+                    out += _contradictions(header, steps[epoch:k], known, _region(header, steps, epoch))
+                change = k
+                changes.append(f"{s['field']}: {seen}: certified up to this step; no motion after it unless a "
+                               "map is rebuilt")
+        if "restart" in s:
+            if change is None:
+                out.append(f"{s['field']}: rebuilds its map, but no scan has contradicted the map")
+                return out, changes
+            r = s["restart"]
+            known, epoch, change = _fresh_map(header, r, s), k, None
+            changes.append(f"{s['field']}: the map rebuilt from this scan, assuming the disc of radius "
+                           f"{r['radius']!r} m about {tuple(r['centre'].tolist())!r} free")
+        try:
+            known.add_scan(_sensor_at(pose, sensor), pose.theta, sensor["ray_angles"], s["ranges"], sensor["max_range"],
+                           sensor["full_circle"], float(np.hypot(*sensor["offset"])))
+        except InvalidArgument as exc:
+            out.append(f"{s['field']}: the scan cannot be added: {exc}")
+            return out, changes
+        if not s["executed"]:
+            continue
+        if change is not None and (k > change or not bounds.latency > 0):
+            out.append(f"{s['field']}: drives after the world contradicted the map at {steps[change]['field']} "
+                       f"({changes[-1].split(': ', 1)[1].split(': certified up to')[0]})")
+            continue
+        motions = list(s["motions"])
+        if bounds.decel > 0:            # passive safety: its stopping motion too
+            if "speed" not in s:
+                out.append(f"{s['field']}: no speed recorded, so its stopping motion under the stated braking "
+                           "cannot be checked")
+                continue
+            motions.append(bounds.stopping_motion(motions[-1], s["speed"]))
+        until = None
+        if bounds.moving:               # at rest by: the next record's time, the latency, braking
+            until = s["next_time"] + bounds.latency + bounds.rest_time(s["speed"])
+        check = known.motion_clear(fp, motions, until=until)
+        if not check.passed:
+            why = check.detail or f"margin {check.margin:g} m"
+            out.append(f"{s['field']}: motion_in_known_free failed ({why})"
+                       + (" with its stopping motion" if bounds.decel > 0 else "")
+                       + (f" (at rest by {until!r} s)" if until is not None else ""))
+    if change is None and not bounds.moving:
+        out += _contradictions(header, steps[epoch:], known, _region(header, steps, epoch))
+    return out, changes
+
+
+def _region(header: dict, steps: list[dict], epoch: int) -> dict:
+    """The free disc the current map started from: the stated start region, or the rebuilt map's."""
+    return steps[epoch]["restart"] if "restart" in steps[epoch] else header["assumptions"]["start_region"]
+
+
+def _fresh_map(header: dict, region: dict, at: dict | None = None) -> KnownFree:
+    """The known-free map of the header's grid, bounds and sensor assumption, with ``region`` (a disc) free at
+    step ``at``'s odometer reading and time (default the start)."""
+    grid = header["grid"]
     try:
         known = KnownFree(tuple(grid["extent"]), grid["cell"], header["assumptions"]["sensor"],
                           header["assumptions"]["bounds"], grid["bands"])
     except InvalidArgument as exc:
         raise InvalidArgument(f"record 0.known_free_grid.{exc.field}", str(exc).split(": ", 1)[-1]) from None
+    if at is not None:
+        known.advance(at.get("odometer", 0.0), at.get("time"))
     known.add_disc(region["centre"], region["radius"])
-    out = []
-    for s in steps:
-        pose = s["pose"]
-        try:
-            known.add_scan(_sensor_at(pose, sensor), pose.theta, sensor["ray_angles"], s["ranges"], sensor["max_range"],
-                           sensor["full_circle"], float(np.hypot(*sensor["offset"])), s.get("odometer"))
-        except InvalidArgument as exc:
-            out.append(f"{s['field']}: the scan cannot be added: {exc}")
-            return out
-        if s["executed"]:
-            bounds = header["assumptions"]["bounds"]
-            motions = list(s["motions"])
-            if bounds.decel > 0:            # passive safety: its stopping motion too
-                if "speed" not in s:
-                    out.append(f"{s['field']}: no speed recorded, so its stopping motion under the stated braking "
-                               "cannot be checked")
-                    continue
-                motions.append(bounds.stopping_motion(motions[-1], s["speed"]))
-            check = known.motion_clear(fp, motions)
-            if not check.passed:
-                why = check.detail or f"margin {check.margin:g} m"
-                out.append(f"{s['field']}: motion_in_known_free failed ({why})"
-                           + (" with its stopping motion" if bounds.decel > 0 else ""))
-    return out + _contradictions(header, steps, known)
+    return known
 
 
 def _sensor_at(pose: Pose, sensor: dict) -> np.ndarray:
@@ -638,84 +730,45 @@ def _sensor_at(pose: Pose, sensor: dict) -> np.ndarray:
     return pose.to_world(sensor["offset"][None])[0]
 
 
-def _contradictions(header: dict, steps: list[dict], known: KnownFree) -> list[str]:
-    """Recorded returns (0 < range <= max_range) inside the stated start region, or within HIT_TOLERANCE_M of a
-    cell some scan showed free: the evidence contradicts itself or the sensor assumption.  An honest return lies
-    on an obstacle, which every known cell keeps MARGIN_M away from."""
-    sensor, region = header["sensor"], header["assumptions"]["start_region"]
+def _returns(header: dict, s: dict) -> tuple[np.ndarray, np.ndarray]:
+    """A step's recorded returns (0 < range <= max_range): the mask over its rays and the points (m)."""
+    sensor = header["sensor"]
+    rho = s["ranges"]
+    hit = (rho > 0) & (rho <= sensor["max_range"])
+    bearing = s["pose"].theta + sensor["ray_angles"][hit]
+    return hit, _sensor_at(s["pose"], sensor) + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
+
+
+def _free_returns(header: dict, s: dict, p: np.ndarray, known: KnownFree) -> tuple[np.ndarray, np.ndarray]:
+    """The map's test (KnownFree.free_returns) of a step's returns ``p``: a return and the cells of any scan lie
+    within |offset| + max_range of the scan's position."""
+    sensor, bounds = header["sensor"], header["assumptions"]["bounds"]
+    lever = float(np.hypot(*sensor["offset"])) + sensor["max_range"]
+    return known.free_returns(p, s.get("odometer", 0.0), s.get("time", 0.0), lever, bounds.range_m + HIT_TOLERANCE_M)
+
+
+def _world_change(header: dict, s: dict, known: KnownFree, region: dict) -> str:
+    """Why step ``s``'s scan contradicts the map built before it (KnownFree.world_change), or ""."""
+    sensor = header["sensor"]
+    return known.world_change(_sensor_at(s["pose"], sensor), s["pose"].theta, sensor["ray_angles"], s["ranges"],
+                              sensor["max_range"], float(np.hypot(*sensor["offset"])),
+                              (region["centre"], region["radius"]), s.get("odometer", 0.0), s.get("time", 0.0))
+
+
+def _contradictions(header: dict, steps: list[dict], known: KnownFree, region: dict) -> list[str]:
+    """Recorded returns (0 < range <= max_range) inside the stated start region, or where the map built from all
+    of ``steps`` holds free space (KnownFree.free_returns, the ages taken either way): the evidence contradicts
+    itself or the sensor assumption.  An honest return lies on an obstacle, which every known cell keeps MARGIN_M
+    away from."""
     out: list[str] = []
-    h, (x0, y0) = known.cell, known.origin
     for s in steps:
-        rho = s["ranges"]
-        hit = (rho > 0) & (rho <= sensor["max_range"])
+        hit, p = _returns(header, s)
         if not hit.any():
             continue
-        pose = s["pose"]
-        bearing = pose.theta + sensor["ray_angles"][hit]
-        p = _sensor_at(pose, sensor) + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
-        bounds = header["assumptions"]["bounds"]
-        if bounds.odometry is not None:
-            out += _contradiction_lines(s, hit, p, *_drift_contradictions(header, s, p, known))
-            continue
-        if not bounds.exact:            # the true return lies within the bounds of the recorded one
-            t = bounds.scan_margin(float(np.hypot(*sensor["offset"])), sensor["max_range"]) + bounds.range_m \
-                + HIT_TOLERANCE_M
-            in_disc = np.hypot(*(p - region["centre"]).T) < region["radius"] - t
-            in_known, ij = _deep_in_known(known, p, t), np.floor((p - (x0, y0)) / h).astype(np.int64)
-            out += _contradiction_lines(s, hit, p, in_disc, in_known, ij)
-            continue
-        in_disc = np.hypot(*(p - region["centre"]).T) < region["radius"] - HIT_TOLERANCE_M
-        in_known = np.zeros(len(p), dtype=bool)
-        ij = np.floor((p - (x0, y0)) / h).astype(np.int64)
-        for dx in (-HIT_TOLERANCE_M, HIT_TOLERANCE_M):       # every cell within the tolerance of the return
-            for dy in (-HIT_TOLERANCE_M, HIT_TOLERANCE_M):
-                c = np.floor((p + (dx, dy) - (x0, y0)) / h).astype(np.int64)
-                ok = (c >= 0).all(axis=1) & (c < known.known.shape).all(axis=1)
-                near = np.zeros(len(p), dtype=bool)
-                near[ok] = known.known[c[ok, 0], c[ok, 1]]
-                ij[near & ~in_known] = c[near & ~in_known]
-                in_known |= near
+        lever = float(np.hypot(*header["sensor"]["offset"])) + header["sensor"]["max_range"]
+        in_disc = known.in_region(p, (region["centre"], region["radius"]), s.get("odometer", 0.0), lever)
+        in_known, ij = _free_returns(header, s, p, known)
         out += _contradiction_lines(s, hit, p, in_disc, in_known, ij)
-    return out
-
-
-def _drift_contradictions(header: dict, s: dict, p: np.ndarray, known: KnownFree):
-    """Under odometry: returns ``p`` (odometry frame, scan ``s``) that no drift within the model can put on an
-    obstacle -- inside the start region by more than the drift since the start, or inside a cell whose latest
-    evidence in some band, grown by that band's margin, holds the return's whole drift-and-range ball."""
-    bounds, sensor = header["assumptions"]["bounds"], header["sensor"]
-    drift, region = bounds.odometry, header["assumptions"]["start_region"]
-    # a return and the cells of either scan lie within |offset| + max_range of the later scan's position; the
-    # drift's inverse moves a point by one more position term (proofs/odometry_drift.py)
-    lever = float(np.hypot(*sensor["offset"])) + sensor["max_range"]
-    slack = bounds.range_m + HIT_TOLERANCE_M
-    in_disc = np.hypot(*(p - region["centre"]).T) < region["radius"] - float(drift.margin(s["odometer"], lever)) \
-        - slack
-    ij = np.floor((p - known.origin) / known.cell).astype(np.int64)
-    inside = (ij >= 0).all(axis=1) & (ij < known.known.shape).all(axis=1)
-    depth = np.minimum(p - (known.origin + known.cell * ij), known.origin + known.cell * (ij + 1) - p).min(axis=1)
-    in_known = np.zeros(len(p), dtype=bool)
-    for band, mu in enumerate(known.stamps.bands):
-        stamp = np.full(len(p), -np.inf)
-        stamp[inside] = known.stamps.readings(band, ij[inside, 0], ij[inside, 1])
-        age = np.abs(s["odometer"] - stamp)
-        reach = drift.margin(age, lever + drift.jump_m(age[np.isfinite(age)].max(initial=0.0))) + slack
-        in_known |= inside & (reach <= mu + np.maximum(depth, 0.0))
-    return in_disc, in_known, ij
-
-
-def _deep_in_known(known: KnownFree, p: np.ndarray, t: float) -> np.ndarray:
-    """Mask: every cell meeting the square [p - t, p + t] is known free (so is the disc B(p, t))."""
-    h, origin = known.cell, known.origin
-    lo = np.floor((p - t - origin) / h).astype(np.int64)
-    hi = np.floor((p + t - origin) / h).astype(np.int64)
-    inside = (lo >= 0).all(axis=1) & (hi < known.known.shape).all(axis=1)
-    out = inside.copy()
-    for a in range(int((hi - lo)[:, 0].max(initial=0)) + 1):
-        for b in range(int((hi - lo)[:, 1].max(initial=0)) + 1):
-            c = np.minimum(lo + (a, b), hi)
-            c[~inside] = 0
-            out &= known.known[c[:, 0], c[:, 1]]
     return out
 
 
@@ -840,12 +893,14 @@ def _bounds_field(value) -> ErrorBounds:
     absent: none (the exact robot)."""
     if value is None:
         return EXACT
-    d = json_object(value, "record 0.bounds", set(BOUND_FIELDS), {"odometry"})
+    d = json_object(value, "record 0.bounds", set(BOUND_FIELDS), {"odometry", "obstacle_speed"})
     drift = None
     if "odometry" in d:
         o = json_object(d["odometry"], "record 0.bounds.odometry", set(DRIFT_FIELDS))
         drift = OdometryDrift(**{k: number(o[k], f"record 0.bounds.odometry.{k}") for k in DRIFT_FIELDS})
-    return ErrorBounds(**{k: number(d[k], f"record 0.bounds.{k}") for k in BOUND_FIELDS}, odometry=drift)
+    speed = number(d["obstacle_speed"], "record 0.bounds.obstacle_speed") if "obstacle_speed" in d else 0.0
+    return ErrorBounds(**{k: number(d[k], f"record 0.bounds.{k}") for k in BOUND_FIELDS}, odometry=drift,
+                       obstacle_speed=speed)
 
 
 def _footprint_field(value) -> Footprint:

@@ -46,10 +46,11 @@ from ..errors import InvalidArgument
 from . import exact, sweep
 from .bounds import EXACT, ErrorBounds
 from .checks import Check
-from .drift import EvidenceStamps
+from .drift import EvidenceStamps, evidence_reach
 from .ellipse import Ellipse
 from .footprint import Footprint
 from .motion import Motion, prefix, travel
+from .moving import moving_bands
 from .validate import require_type
 
 #: Cells are marked known only this far (m) inside a free disc or sector: far above the rounding of the
@@ -73,6 +74,10 @@ _HALF_DIAGONAL = 0.71
 _CELL_BOUND_DEPTH = 20
 #: clear_duration finds the longest clear prefix to this many metres
 CLEAR_RESOLUTION_M = 1e-3
+#: a recorded return this far (m) inside the start region or a known cell is a contradiction: an honest
+#: return lies on an obstacle, and cells are known only MARGIN_M inside space shown free, so honest returns
+#: stay MARGIN_M away from known cells (their float rounding is ~1e-11 m)
+HIT_TOLERANCE_M = 1e-7
 #: under odometry a cell stamped in every band this little travel ago (m) is not re-stamped
 REFRESH_M = 0.05
 #: the body's reach and a motion's lever (m: circumradius, path and stopping length) the default odometry bands are
@@ -110,28 +115,36 @@ class KnownFree:
         #: whether a cell was ever shown free (under odometry: grown by the first band's margin); under odometry
         #: only a guide, the motion check reads the stamps
         self.known = np.zeros((math.ceil((x1 - x0) / cell), math.ceil((y1 - y0) / cell)), dtype=bool)
-        #: the odometer reading (m) of the latest scan or ``advance``: motions are certified as starting there
-        self.odometer = 0.0
+        #: the odometer reading (m) and the time (s) of the latest scan or ``advance``: motions are certified as
+        #: starting there
+        self.odometer, self.clock = 0.0, 0.0
         self.stamps: EvidenceStamps | None = None
-        self.max_span = _MAX_SPAN_RAD if bounds.odometry is None else _ODOMETRY_SPAN_RAD
-        if bounds.odometry is not None:
-            self.stamps = EvidenceStamps(self.known.shape, bounds.odometry.bands(DEFAULT_NEAR_M, DEFAULT_LEVER_M)
-                                         if bands is None else bands)
+        aging = bounds.odometry is not None or bounds.moving
+        self.max_span = _ODOMETRY_SPAN_RAD if aging else _MAX_SPAN_RAD
+        if aging:
+            default = moving_bands(bounds.obstacle_speed, bounds.odometry, DEFAULT_NEAR_M, DEFAULT_LEVER_M) \
+                if bounds.moving else bounds.odometry.bands(DEFAULT_NEAR_M, DEFAULT_LEVER_M)
+            self.stamps = EvidenceStamps(self.known.shape, default if bands is None else bands)
         elif bands is not None:
-            raise InvalidArgument("bands", "evidence bands are for odometry bounds (bounds.odometry)")
+            raise InvalidArgument("bands", "evidence bands are for odometry bounds or moving obstacles "
+                                           "(bounds.odometry, bounds.obstacle_speed)")
 
     @property
     def bands(self) -> tuple[float, ...] | None:
         """The evidence margins (m) under odometry, else None."""
         return None if self.stamps is None else self.stamps.bands
 
-    def advance(self, odometer: float) -> None:
-        """The odometer now reads ``odometer`` (m; never less than before): later motions start there."""
+    def advance(self, odometer: float, time: float | None = None) -> None:
+        """The odometer now reads ``odometer`` (m) and the clock ``time`` (s; default unchanged), neither less
+        than before: later scans and motions happen there."""
         odometer = float(odometer)
         if not (math.isfinite(odometer) and odometer >= self.odometer):
             raise InvalidArgument("odometer", f"must be finite and never decrease (it read {self.odometer!r} m), got "
                                               f"{odometer!r}")
-        self.odometer = odometer
+        clock = self.clock if time is None else float(time)
+        if not (math.isfinite(clock) and clock >= self.clock):
+            raise InvalidArgument("time", f"must be finite and never decrease (it read {self.clock!r} s), got {time!r}")
+        self.odometer, self.clock = odometer, clock
 
     # ------------------------------------------------------------------ marking
     def add_disc(self, centre: np.ndarray, radius: float) -> None:
@@ -158,7 +171,7 @@ class KnownFree:
 
     def add_scan(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, ranges: np.ndarray,
                  max_range: float, full_circle: bool = False, sensor_offset_m: float = 0.0,
-                 odometer: float | None = None) -> int:
+                 odometer: float | None = None, time: float | None = None) -> int:
         """Mark the cells a scan from ``sensor`` (m, world frame) looking along ``heading`` (rad) shows free:
         rays at ``ray_angles`` (rad about the heading, increasing), ``ranges`` (m) per ray, inf where nothing
         was hit within ``max_range``.  ``full_circle``: the rays go all the way round (a 360 deg lidar), so
@@ -167,7 +180,10 @@ class KnownFree:
         inside the free sectors (``sensor_offset_m``: the sensor's distance from the reference point, m).
         Under odometry bounds the scan is placed exactly (its pose an odometry pose) and every cell in reach
         is stamped, for each band, with ``odometer`` (m; default the current reading) when it lies, grown by
-        the band's margin, inside the free sectors; the cells' earlier stamps are refreshed.
+        the band's margin, inside the free sectors; the cells' earlier stamps are refreshed.  So are they with
+        moving obstacles (stamped with ``time``, s, default the current clock), and for a full circle every cell
+        within the smallest free radius of all its wedges counts too (the sectors cover that disc about the
+        sensor, which holds the cells too near it to fit in one run of wedges).
 
         Raises InvalidArgument when the rays are farther apart at ``max_range`` than the sensor assumption's
         width (an obstacle could hide between them).  Returns the number of newly known cells.
@@ -190,11 +206,12 @@ class KnownFree:
         if widest > self.assumption.min_width:
             raise InvalidArgument("ray_angles", f"rays {widest * 100:.2f} cm apart at {max_range:g} m exceed the "
                                                 f"sensor assumption's width {self.assumption.min_width * 100:g} cm")
-        if odometer is not None:
-            self.advance(odometer)
+        self.advance(self.odometer if odometer is None else odometer, time)
         rho = np.maximum(np.minimum(rho, max_range) - self.bounds.range_m, 0.0)
         offset = abs(float(sensor_offset_m))
         added = self._add_arc(sensor, float(heading), angles, rho, float(max_range), None, offset)
+        if full_circle and self.stamps is not None:
+            added += self._add_near_disc(sensor, angles, rho)
         if full_circle:
             # A pass marks no cell across the wedge between its last and first ray (its seam).  The second pass
             # starts half-way round, so its seam lies opposite; a cell that can be marked spans max_span at
@@ -204,6 +221,22 @@ class KnownFree:
                     float(heading) + float(angles[0]) + 2 * math.pi + self.max_span + 0.01)
             added += self._add_arc(sensor, float(heading), np.concatenate([angles[k:], angles[:k] + 2 * math.pi]),
                                    np.concatenate([rho[k:], rho[:k]]), float(max_range), seam, offset)
+        return added
+
+    def _add_near_disc(self, sensor: np.ndarray, angles: np.ndarray, rho: np.ndarray) -> int:
+        """A full circle's wedges (the seam's too) cover the disc of their smallest free radius about the sensor:
+        stamp the cells that lie in it grown by each band's margin."""
+        dphi = np.diff(np.append(angles, angles[0] + 2 * math.pi))
+        d = np.minimum(rho, np.roll(rho, -1))
+        depth = self.assumption.penetration(2 * d * np.sin(dphi / 2))
+        radius = float(np.maximum((d - depth / np.cos(dphi / 2)) * np.cos(dphi / 2) - MARGIN_M, 0.0).min())
+        if not radius > 0:
+            return 0
+        i, j, corners = self._cells_near(sensor, radius)
+        far = np.max(np.hypot(*(corners - sensor).transpose(2, 0, 1)), axis=0) * (1 + 1e-12)
+        added = int(np.count_nonzero((far <= radius - self.stamps.bands[0]) & ~self.known[i, j]))
+        for band, mu in enumerate(self.stamps.bands):
+            self._mark(i, j, far <= radius - mu, band)
         return added
 
     def _add_arc(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, rho: np.ndarray,
@@ -243,7 +276,8 @@ class KnownFree:
         within REFRESH_M of travel (a full circle's second pass, a shield called at 20 Hz) keep that evidence:
         a little older, as good.  Returns the cells newly known."""
         bands = np.asarray(self.stamps.bands)
-        done = self.stamps.readings(len(bands) - 1, i, j) >= self.odometer - REFRESH_M
+        done = (self.stamps.readings(len(bands) - 1, i, j) >= self.odometer - REFRESH_M) & \
+            (self.stamps.readings(len(bands) - 1, i, j, 1) >= self.clock)
         i, j, rel = i[~done], j[~done], rel[:, ~done]
         lo, hi = np.full(len(i), -1), np.full(len(i), len(bands) - 1)     # the widest band inside: lo <= w <= hi
 
@@ -307,7 +341,7 @@ class KnownFree:
         if band == 0:
             self.known[i[inside], j[inside]] = True
         if self.stamps is not None:
-            self.stamps.stamp(band, i[inside], j[inside], self.odometer)
+            self.stamps.stamp(band, i[inside], j[inside], self.odometer, self.clock)
 
     # ------------------------------------------------------------------ frontier and the check
     def frontier(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -360,8 +394,8 @@ class KnownFree:
         under odometry bounds (its evidence has ages; the ellipse argument has none): InvalidArgument.
         """
         if self.stamps is not None:
-            raise InvalidArgument("bounds.odometry", "the ellipse check decides a map without evidence ages; under "
-                                                     "odometry drift use motion_clear")
+            raise InvalidArgument("bounds", "the ellipse check decides a map without evidence ages; under odometry "
+                                            "drift or moving obstacles use motion_clear")
         pqr = exact.fraction_pqr(ellipse.coefficients)
         (p11, p12), (_, p22) = pqr[0]
         det = exact.det2(p11, p12, p22)
@@ -404,7 +438,7 @@ class KnownFree:
 
     # ------------------------------------------------------------------ motions inside known-free cells
     def motion_clear(self, footprint: Footprint, motions: Sequence[Motion], extra: float = 0.0,
-                     odometer: float | None = None) -> Check:
+                     odometer: float | None = None, until: float | None = None) -> Check:
         """Check ``motion_in_known_free``: the region the body sweeps along ``motions`` meets no unknown cell,
         so it lies in known-free cells (they tile the plane), decided exactly: the sweep polygons of
         :mod:`rawsafe.core.sweep` (grown by a :class:`~rawsafe.core.footprint.Disc`'s radius), against each
@@ -414,8 +448,15 @@ class KnownFree:
         margin is a lower bound (m) of the distance to the nearest unknown cell considered.  ``extra`` (m) grows
         the body further (a planner leaving room to re-localise: more margin, never less).  Under odometry
         bounds a cell counts when its evidence allows the drift from its scan to ``odometer`` (m; default the
-        current reading, never less: a planner asking whether it could still move after a motion)."""
+        current reading, never less: a planner asking whether it could still move after a motion).  With moving
+        obstacles ``until`` (s, required) is when the robot is at rest at the latest (rawsafe.core.moving.rest_by):
+        a cell counts when nothing moving at the stated speed can have reached it by then."""
         reading = self.odometer if odometer is None else max(float(odometer), self.odometer)
+        if self.bounds.moving:
+            if until is None or not until >= self.clock:
+                raise InvalidArgument("until", f"must be given with moving obstacles, the time (s) the robot is at "
+                                               f"rest by, not before the clock ({self.clock!r} s), got {until!r}")
+            until = float(until)
         margin, h = math.inf, Fraction(self.cell)
         ox, oy = Fraction(float(self.origin[0])), Fraction(float(self.origin[1]))
         radius = footprint.core_radius + self.bounds.motion_margin(footprint.circumradius, travel(motions)) \
@@ -431,7 +472,7 @@ class KnownFree:
                 if lo.min() < 1 or hi[0] >= shape[0] - 1 or hi[1] >= shape[1] - 1:
                     return Check("motion_in_known_free", False, -math.inf, "m", True,
                                  f"segment {i} reaches the edge of the known-free grid")
-                ii, jj = np.nonzero(~self._usable(lo, hi + 1, start, reading))
+                ii, jj = np.nonzero(~self._usable(lo, hi + 1, start, reading, until))
                 if not len(ii):
                     continue
                 cells = np.stack([ii + lo[0], jj + lo[1]], 1)
@@ -455,16 +496,102 @@ class KnownFree:
                                  f"{(self.origin + self.cell * c).tolist()}")
         return Check("motion_in_known_free", True, margin, "m", True, "")
 
-    def _usable(self, lo: np.ndarray, hi: np.ndarray, start: np.ndarray, reading: float) -> np.ndarray:
+    def _usable(self, lo: np.ndarray, hi: np.ndarray, start: np.ndarray, reading: float,
+                until: float | None = None) -> np.ndarray:
         """Mask of the cells [lo, hi) (index box) a motion starting now at ``start`` (m) may sweep: the known
         ones, or under odometry those whose evidence the drift since allows for points as far from the start as
-        the cell's farthest corner (rawsafe.core.drift)."""
+        the cell's farthest corner (rawsafe.core.drift), and with moving obstacles what they reach by ``until``
+        (s) too (rawsafe.core.moving)."""
         if self.stamps is None:
             return self.known[lo[0]:hi[0], lo[1]:hi[1]]
         edges = [self.origin[k] + self.cell * np.arange(lo[k], hi[k] + 1) - start[k] for k in (0, 1)]
         far = [np.maximum(np.abs(e[:-1]), np.abs(e[1:])) for e in edges]
         lever = np.hypot(far[0][:, None], far[1][None, :]) * (1 + 1e-12)
-        return self.stamps.usable(lo, hi, reading, lever, self.bounds.odometry)
+        return self.stamps.usable(lo, hi, reading, lever, self.bounds.odometry, self.clock if until is None else until,
+                                  self.bounds.obstacle_speed)
+
+    def free_returns(self, points: np.ndarray, reading: float, time: float, lever: float, slack: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
+        """Which returns (``points``, (k, 2) m, recorded at odometer ``reading`` and ``time``) lie where the map
+        holds free space: no obstacle within the bounds can be there (rawsafe.core.moving).  ``lever`` (m) bounds
+        the distance of the returns and of the cells from the scan's position, ``slack`` (m) the range error and
+        rounding.  Exact: within ``slack`` of a known cell; map-frame bounds: the disc of the scan margin plus
+        ``slack`` about it inside known cells; odometry or moving obstacles: inside a cell whose latest
+        evidence in some band, grown by its margin, holds the ball of the drift (over the age, D and its
+        inverse: one more position term), V times the age and ``slack`` about the return.  Also each return's
+        cell index."""
+        p = np.asarray(points, dtype=float).reshape(-1, 2)
+        ij = np.floor((p - self.origin) / self.cell).astype(np.int64)
+        inside = (ij >= 0).all(axis=1) & (ij < self.known.shape).all(axis=1)
+        if self.stamps is not None:
+            depth = np.minimum(p - (self.origin + self.cell * ij), self.origin + self.cell * (ij + 1) - p).min(axis=1)
+            out = np.zeros(len(p), dtype=bool)
+            drift = self.bounds.odometry
+            for band, mu in enumerate(self.stamps.bands):
+                stamp, stamped_at = (np.full(len(p), -np.inf) for _ in range(2))
+                stamp[inside] = self.stamps.readings(band, ij[inside, 0], ij[inside, 1])
+                stamped_at[inside] = self.stamps.readings(band, ij[inside, 0], ij[inside, 1], 1)
+                age = np.abs(reading - stamp)
+                longer = lever if drift is None else lever + drift.jump_m(age[np.isfinite(age)].max(initial=0.0))
+                reach = evidence_reach(drift, self.bounds.obstacle_speed, age, np.abs(time - stamped_at), longer)
+                out |= inside & (reach + slack <= mu + np.maximum(depth, 0.0))
+            return out, ij
+        if not self.bounds.exact:           # the true return lies within the bounds of the recorded one
+            return _deep_in_known(self, p, self.bounds.scan_margin(0.0, lever) + self.bounds.range_m + slack), ij
+        out = np.zeros(len(p), dtype=bool)
+        for dx in (-slack, slack):          # every cell within the slack of the return
+            for dy in (-slack, slack):
+                c = np.floor((p + (dx, dy) - self.origin) / self.cell).astype(np.int64)
+                ok = (c >= 0).all(axis=1) & (c < self.known.shape).all(axis=1)
+                near = np.zeros(len(p), dtype=bool)
+                near[ok] = self.known[c[ok, 0], c[ok, 1]]
+                ij[near & ~out] = c[near & ~out]
+                out |= near
+        return out, ij
+
+    def world_change(self, sensor: np.ndarray, heading: float, ray_angles: np.ndarray, ranges: np.ndarray,
+                     max_range: float, sensor_offset_m: float, region: tuple[np.ndarray, float],
+                     odometer: float | None = None, time: float | None = None) -> str:
+        """Why a scan (as for :meth:`add_scan`, at ``odometer`` m and ``time`` s, by default the current ones),
+        before it is added, contradicts the map: a return (0 < range <= max_range) where the map holds free space
+        (:meth:`free_returns`) or, in a static world, inside the free disc ``region`` (centre, radius m) the map
+        started from by more than the return's error; "" when none does (rawsafe.core.moving)."""
+        rho, angles = np.asarray(ranges, float).ravel(), np.asarray(ray_angles, float).ravel()
+        hit = (rho > 0) & (rho <= max_range)
+        if not hit.any():
+            return ""
+        bearing = heading + angles[hit]
+        p = np.asarray(sensor, float).reshape(2) + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], 1)
+        reading = self.odometer if odometer is None else float(odometer)
+        lever = abs(float(sensor_offset_m)) + float(max_range)
+        free, ij = self.free_returns(p, reading, self.clock if time is None else float(time), lever,
+                                     self.bounds.range_m + HIT_TOLERANCE_M)
+        speed = self.bounds.obstacle_speed
+        in_disc = np.zeros(len(p), dtype=bool) if speed else self.in_region(p, region, reading, lever)
+        if not (free | in_disc).any():
+            return ""
+        k = int(np.flatnonzero(free | in_disc)[0])
+        where = (f"inside the disc the map started from (radius {float(region[1])!r} m about "
+                 f"{tuple(np.asarray(region[0], float).tolist())!r})" if in_disc[k] else
+                 f"in cell {tuple(ij[k].tolist())}, which the map holds free")
+        return (f"the world contradicts the map: ray {int(np.flatnonzero(hit)[k])} (of {int((free | in_disc).sum())}) "
+                f"returns at {tuple(p[k].tolist())}, {where} "
+                + (f"of anything moving at <= {speed!r} m/s" if speed else "(the static world assumed)"))
+
+    def in_region(self, points: np.ndarray, region: tuple[np.ndarray, float], reading: float, lever: float
+                  ) -> np.ndarray:
+        """Mask: returns (``points`` m, at odometer ``reading``) inside the free disc ``region`` (centre, radius m)
+        by more than their error: the drift since the disc's reading 0 (odometry) or the scan margin (map-frame
+        bounds) at ``lever`` m, the range error and HIT_TOLERANCE_M."""
+        b = self.bounds
+        if b.odometry is not None:
+            t = float(b.odometry.margin(reading, lever)) + b.range_m
+        elif not b.exact:
+            t = b.scan_margin(0.0, lever) + b.range_m
+        else:
+            t = 0.0
+        centre, radius = np.asarray(region[0], float), float(region[1])
+        return np.hypot(*(np.asarray(points, float).reshape(-1, 2) - centre).T) < radius - t - HIT_TOLERANCE_M
 
     def clear_duration(self, footprint: Footprint, motions: Sequence[Motion], t_max: float,
                        resolution: float = CLEAR_RESOLUTION_M) -> tuple[float, list[Motion], Check]:
@@ -490,6 +617,21 @@ class KnownFree:
         return best
 
 
+
+
+def _deep_in_known(known: KnownFree, p: np.ndarray, t: float) -> np.ndarray:
+    """Mask: every cell meeting the square [p - t, p + t] is known free (so is the disc B(p, t))."""
+    h, origin = known.cell, known.origin
+    lo = np.floor((p - t - origin) / h).astype(np.int64)
+    hi = np.floor((p + t - origin) / h).astype(np.int64)
+    inside = (lo >= 0).all(axis=1) & (hi < known.known.shape).all(axis=1)
+    out = inside.copy()
+    for a in range(int((hi - lo)[:, 0].max(initial=0)) + 1):
+        for b in range(int((hi - lo)[:, 1].max(initial=0)) + 1):
+            c = np.minimum(lo + (a, b), hi)
+            c[~inside] = 0
+            out &= known.known[c[:, 0], c[:, 1]]
+    return out
 
 
 def _sector_box(sensor: np.ndarray, a0: float, a1: float, radius: float) -> tuple[np.ndarray, np.ndarray]:

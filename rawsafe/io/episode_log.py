@@ -94,20 +94,26 @@ class EpisodeLog:
             drift = known.bounds.odometry
             if drift is not None:
                 rec["bounds"]["odometry"] = {k: float(getattr(drift, k)) for k in DRIFT_FIELDS}
-                rec["known_free_grid"]["bands"] = [float(b) for b in known.bands]
                 self._drift, self._odometer = drift, 0.0
+            if known.bounds.moving:
+                rec["bounds"]["obstacle_speed"] = float(known.bounds.obstacle_speed)
+            if known.bands is not None:
+                rec["known_free_grid"]["bands"] = [float(b) for b in known.bands]
         self._seal(rec)
 
     def step(self, pose: Pose, motions: Sequence[Motion], *, ranges: Sequence[float] | None = None,
              certificates: Sequence[dict] = (), info: dict | None = None, speed: float | None = None,
-             odometer: float | None = None) -> None:
+             odometer: float | None = None, time: float | None = None,
+             restart: tuple[Sequence[float], float] | None = None) -> None:
         """One cycle from ``pose``: the executed ``motions`` (none: the robot did not move), the scan's
         ``ranges`` (sound mode; m, inf for nothing within range), the mode's certificates, and ``info``
         (recorded, never verified: numpy values become plain numbers, non-finite ones strings); ``speed`` (m/s, or
         rad/s for a turn) at the end of the motions, from which the verifier checks the stopping motion when the
         header states braking.  Under odometry bounds each step records the ``odometer`` (m) at its scan:
         by default the travel (rawsafe.core.drift) of every motion recorded before it; a robot whose odometer
-        reads more may give its own reading (the verifier takes the larger)."""
+        reads more may give its own reading (the verifier takes the larger).  ``time`` (s): when its scan was
+        taken (needed with moving obstacles); ``restart`` (centre, radius in m): the map is rebuilt from this scan
+        and that disc, assumed free, after a scan contradicted it."""
         rec = {"record": "step", "pose": _plain(pose.as_tuple()), "executed": bool(motions),
                "motions": [_plain(motion_to_dict(m)) for m in motions], "certificates": _plain(list(certificates)),
                "info": _plain(dict(info or {}))}
@@ -115,6 +121,10 @@ class EpisodeLog:
             rec["ranges"] = [None if math.isinf(r) else float(r) for r in ranges]
         if speed is not None and motions:
             rec["speed"] = float(speed)
+        if time is not None:
+            rec["time"] = float(time)
+        if restart is not None:
+            rec["restart"] = {"centre": _plain(restart[0]), "radius": float(restart[1])}
         if self._drift is not None:
             self._odometer = max(self._odometer, float(odometer if odometer is not None else self._odometer))
             rec["odometer"] = self._odometer
@@ -124,11 +134,14 @@ class EpisodeLog:
         if self.signer is not None and self._unsigned_steps >= self.sign_every:
             self._signature()
 
-    def final(self, pose: Pose, status: str, reason: str, info: dict | None = None) -> None:
-        """The final record: ``pose`` where the last executed motion ended, the outcome (then, signed, its
-        signature)."""
-        self._seal({"record": "final", "pose": _plain(pose.as_tuple()), "status": status, "reason": reason,
-                    "info": _plain(dict(info or {}))})
+    def final(self, pose: Pose, status: str, reason: str, info: dict | None = None, time: float | None = None) -> None:
+        """The final record: ``pose`` where the last executed motion ended, the outcome, and ``time`` (s; needed
+        with moving obstacles) (then, signed, its signature)."""
+        rec = {"record": "final", "pose": _plain(pose.as_tuple()), "status": status, "reason": reason,
+               "info": _plain(dict(info or {}))}
+        if time is not None:
+            rec["time"] = float(time)
+        self._seal(rec)
         if self.signer is not None:
             self._signature()
 

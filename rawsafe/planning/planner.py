@@ -149,6 +149,7 @@ class Planner:
         self.started: list[Pose] = []                      # ... and the poses themselves
         if cfg.mode == Mode.SOUND or cfg.policy == PolicyKind.MEMORY:
             self.known = _known_free_map(world, start, self.goal, cfg, self.sensor.ray_angles)
+            self.start_region = (start.position, cfg.start_region_radius)
         self.plan: list[Motion] = []              # the rest of a manoeuvre under way
         self.cramped = False                      # choosing without room for the next pose's error
         if cfg.policy == PolicyKind.MEMORY:
@@ -238,8 +239,14 @@ class Planner:
                         "paper's argument needs every obstacle in the FOV sensed)")
         if self.known is not None:
             origin, heading = self.sensor.lidar.sensor_pose(pose)
+            offset = float(np.hypot(*self.sensor.lidar.offset[:2]))
+            changed = self.config.mode == Mode.SOUND and \
+                self.known.world_change(origin, heading, self.sensor.ray_angles, ranges, self.config.trusted_range,
+                                        offset, self.start_region)
+            if changed:                 # the map's static world is false here: nothing is certified from it
+                raise _Stop(f"{changed}: stopped")
             self.known.add_scan(origin, heading, self.sensor.ray_angles, ranges, self.config.trusted_range,
-                                self.sensor.lidar.full_circle, float(np.hypot(*self.sensor.lidar.offset[:2])))
+                                self.sensor.lidar.full_circle, offset)
         scan = Scan(ranges, self.sensor.points(pose, hits))
         if self.nav is not None:
             self.nav.add_hits(pose.to_world(scan.points))
