@@ -23,6 +23,7 @@ from . import (
     occlusion,
     odometry_drift,
     overlap,
+    passive_safety,
     positive_radius,
     row_operations,
     swept_region,
@@ -32,7 +33,8 @@ from ._core import Claim, ProofFailed
 
 CLAIMS: tuple[Claim, ...] = tuple(m.CLAIM for m in (
     row_operations, congruence, level_gap, positive_radius, metric_gap, vertex_sufficiency, motion_segments,
-    occlusion, overlap, known_free, arc_cover, swept_region, disc_sweep, error_bounds, odometry_drift))
+    occlusion, overlap, known_free, arc_cover, swept_region, disc_sweep, error_bounds, odometry_drift,
+    passive_safety))
 
 __all__ = ["CLAIMS", "Claim", "Outcome", "ProofFailed", "run_all", "format_table"]
 

@@ -21,6 +21,7 @@ from proofs import (
     occlusion,
     odometry_drift,
     overlap,
+    passive_safety,
     positive_radius,
     row_operations,
     swept_region,
@@ -118,12 +119,56 @@ class _jump_without_tracking:
         self.jump, self.standstill = self.real.jump, self.real.standstill
 
 
+def _reach(*args):
+    from rawsafe.core.drift import evidence_reach
+
+    return evidence_reach(*args)
+
+
+def _rest_by(*args):
+    from rawsafe.core.moving import rest_by
+
+    return rest_by(*args)
+
+
+def _no_braking_time(**kw):
+    from rawsafe.core.bounds import ErrorBounds
+
+    class NoBraking(ErrorBounds):
+        def rest_time(self, speed: float) -> float:
+            return 0.0
+    return NoBraking(**kw)
+
+
+def _near_disc_without_margin():
+    """A map that stamps the near disc's cells in every band without growing them by the band's margin."""
+    import numpy as np
+
+    from rawsafe.core.known_free import KnownFree
+
+    class Careless(KnownFree):
+        def _add_near_disc(self, sensor, angles, rho):
+            i, j, corners = self._cells_near(sensor, float(np.max(rho)))
+            far = np.max(np.hypot(*(corners - sensor).transpose(2, 0, 1)), axis=0)
+            for band in range(len(self.stamps.bands)):
+                self._mark(i, j, far <= float(np.min(rho)), band)
+            return 0
+    return Careless
+
+
 MUTATIONS = {
     **{f"odometry_drift: the margin without its {t} term": (lambda t=t: odometry_drift.check(drift=_drift_without(t)))
        for t in "abcd"},
     "odometry_drift: a turn on the spot counted as no travel": lambda: odometry_drift.check(
         drift=_drift_without("rotation")),
     "odometry_drift: the jump without the tracking bound": lambda: odometry_drift.check(bounds=_jump_without_tracking),
+    "passive_safety: the reach without the obstacle speed": lambda: passive_safety.check(
+        reach=lambda drift, speed, *a: _reach(drift, 0.0, *a)),
+    "passive_safety: at rest without braking": lambda: passive_safety.check(bounds=_no_braking_time),
+    "passive_safety: at rest without the latency": lambda: passive_safety.check(
+        at_rest=lambda t, period, latency, rest, dt=0.0: _rest_by(t, period, 0.0, rest, dt)),
+    "passive_safety: the near disc stamped without the band's margin": lambda: passive_safety.check(
+        known_map=_near_disc_without_margin()),
     "row_operations: a sign in the first row operation": lambda: row_operations.check(_flipped_row_ops()),
     "congruence: centre +P^-1 q/2": lambda: congruence.check(centre_sign=1),
     "level_gap: body margin -1 -> -1/2": lambda: level_gap.check(body_level=-0.5),
