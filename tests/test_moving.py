@@ -9,6 +9,7 @@ import pytest
 
 import rawsafe.core.drift as drift_module
 from rawsafe import ErrorBounds, Footprint, InvalidArgument, Lidar, Pose, Shield, verify_episode
+from rawsafe.core.bounds import EXACT
 from rawsafe.core.known_free import KnownFree
 from rawsafe.planning import RangeSensor
 from rawsafe.testing.moving import go_to_goal, shield_episode
@@ -28,7 +29,7 @@ CROSSING = [Walker([[1.6, 3.0], [1.6, -3.0]], 1.0, 0.125, "once")]
 TOWARD = [Walker([[4.0, 0.0], [-4.0, 0.0]], 1.0, 0.125, "once")]
 
 
-def _drive(walkers, bounds=ErrorBounds(), cycles=30, on_change="stop"):
+def _drive(walkers, bounds=EXACT, cycles=30, on_change="stop"):
     """The issue's loop: the shield's decision each cycle, and the smallest gap (m) between body and person."""
     lines = []
     shield = Shield(BODY, LIDAR, Pose(0.0, 0.0, 0.0), no_return="free", bounds=bounds, log=lines.append,
