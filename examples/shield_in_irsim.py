@@ -21,6 +21,14 @@ With odometry (``--odometry-drift A B C_DEG D_DEG_PER_M``), as a ROS robot has `
 shield is given an odometry pose that drifts within that model (a random walk, rawsafe's simulated odometry;
 ``--drift-noise`` makes it drift by other sizes) and certifies on it alone, while the pose-noise localiser's pose
 goes with each call as ``map_pose`` (recorded only).
+
+With people (``--moving N``: N of IR-SIM's own moving obstacles, discs wandering the arena at up to
+``--walker-speed`` m/s on each axis, which do not avoid the robot) and ``--obstacle-speed V`` the shield certifies
+passive safety: every command leaves the robot at rest (braking at ``--max-decel``) before anything moving at V
+can reach it.  The shield then models IR-SIM's step as an arc within a stated 1 cm tracking error (IR-SIM's
+Euler step ends within v w dt^2 / 2 <= 7.5 mm of it) and certifies on odometry (``--odometry-drift``, by default
+0.01 0.02 0.5 1 with an odometry that does not drift).  A contact is told by when it happened: while the
+shielded robot moved (what passive safety rules out: exit 1), or when something ran into it standing still.
 """
 
 from __future__ import annotations
@@ -43,10 +51,12 @@ LENGTH, WIDTH = 0.4, 0.3          # the robot's rectangle (m), its reference poi
 STEPS = 300
 BEHAVIOUR = ["dash"]              # IR-SIM's controller: "dash" (straight at the goal) or "rvo" (velocity obstacles)
 RANGE_STD = [0.0]                 # IR-SIM's lidar noise (m)
+MOVING = [0, 0.8]                 # IR-SIM's moving obstacles: how many, and their speed limit per axis (m/s)
 
 
 def world_yaml(rng: np.random.Generator) -> str:
-    """An IR-SIM world: the robot at (1, 1) heading for (10, 10), obstacles scattered about the diagonal."""
+    """An IR-SIM world: the robot at (1, 1) heading for (10, 10), obstacles scattered about the diagonal, and
+    MOVING[0] discs wandering the arena."""
     obstacles = []
     for _ in range(int(rng.integers(3, 7))):
         t = float(rng.uniform(0.25, 0.85))
@@ -82,7 +92,25 @@ robot:
         noise: {RANGE_STD[0] > 0}
         std: {RANGE_STD[0]}
 obstacle:
-""" + "\n".join(obstacles) + "\n"
+""" + "\n".join(obstacles) + "\n" + _walkers_yaml(rng)
+
+
+def _walkers_yaml(rng: np.random.Generator) -> str:
+    n, speed = MOVING
+    if not n:
+        return ""
+    states = [[float(rng.uniform(3, 11)), float(rng.uniform(3, 11)), 0.0] for _ in range(n)]
+    goals = [[float(rng.uniform(1, 11)), float(rng.uniform(1, 11)), 0.0] for _ in range(n)]
+    return f"""  - number: {n}
+    distribution: {{name: 'manual'}}
+    state: {states}
+    goal: {goals}
+    kinematics: {{name: 'omni'}}
+    shape: {{name: 'circle', radius: 0.25}}
+    behavior: {{name: 'dash', wander: True, range_low: [1, 1, -3.14], range_high: [11, 11, 3.14]}}
+    vel_max: [{speed}, {speed}]
+    vel_min: [{-speed}, {-speed}]
+"""
 
 
 def episode(path: Path, shielded: bool, log: list[bytes] | None, pose_noise: tuple[float, float] = (0.0, 0.0),
@@ -98,12 +126,13 @@ def episode(path: Path, shielded: bool, log: list[bytes] | None, pose_noise: tup
     lidar = Lidar(angle_min=float(scan["angle_min"]), angle_increment=float(scan["angle_increment"]),
                   count=len(scan["ranges"]), range_min=float(scan["range_min"]), range_max=float(scan["range_max"]))
     x, y, th = (float(v) for v in robot.state.ravel()[:3])
-    shield = Shield(Footprint.rectangle(LENGTH, WIDTH, LENGTH / 2), lidar, Pose(x, y, th), plant="line-then-turn",
+    plant = "arc" if bounds.moving else "line-then-turn"     # braking is certified on arcs (module docstring)
+    shield = Shield(Footprint.rectangle(LENGTH, WIDTH, LENGTH / 2), lidar, Pose(x, y, th), plant=plant,
                     no_return="free", start_region_radius=0.4 if bounds.exact else None, goal=[10.0, 10.0],
                     limits=(-1.0, 1.0, -1.5, 1.5), log=log.append if log is not None else None,
                     policy="IR-SIM dash", bounds=bounds) \
         if shielded else None
-    out = {"collided": False, "reached": False, "stops": 0, "slowed": 0, "lost": ""}
+    out = {"collided": False, "reached": False, "stops": 0, "slowed": 0, "lost": "", "at_rest": False}
     rng, stuck = np.random.default_rng(seed), 0
     odometry = None if drift is None else ErrorModel(SimulatedError(
         drift_m=drift.position_m, drift_per_m=drift.position_per_m, drift_rad=drift.heading_rad,
@@ -127,27 +156,32 @@ def episode(path: Path, shielded: bool, log: list[bytes] | None, pose_noise: tup
             out["stops"] += d.action == "stop"
             stuck = stuck + 1 if d.action == "stop" else 0
             out["slowed"] += d.action in ("slow", "turn")
-            if d.action == "stop" and shield.lost:
-                out["lost"] = shield.lost
+            if d.action == "stop" and (shield.lost or shield.changed):
+                out["lost"] = shield.lost or shield.changed
                 break
         env.step(np.array([[v], [w]]))
         if robot.collision:
             out["collided"] = True
+            out["at_rest"] = max(abs(v), abs(w)) == 0.0       # something ran into a robot standing still
             break
         if robot.arrive:
             out["reached"] = True
             break
         if stuck > 30:                      # stuck: 3 s of stops (the dash controller keeps pushing)
             break
-    if shield is not None:
-        shield.close("collided" if out["collided"] else "reached" if out["reached"] else "stopped-safe",
+    if shield is not None:              # a contact at rest is not one the certificate rules out
+        moved_into = out["collided"] and not out["at_rest"]
+        shield.close("collided" if moved_into else "reached" if out["reached"] else "stopped-safe",
+                     "something ran into the robot at rest" if out["collided"] and not moved_into else
                      "IR-SIM episode ended")
     env.end(0)
     return out
 
 
 def _outcome(r: dict) -> str:
-    return "COLLIDED" if r["collided"] else "reached" if r["reached"] else "stopped"
+    if r["collided"]:
+        return "hit at rest" if r["at_rest"] else "COLLIDED"
+    return "reached" if r["reached"] else "stopped"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -167,7 +201,15 @@ def main(argv: list[str] | None = None) -> int:
                     help="the shield certifies on odometry drifting at most A + B s m, C + D s deg (s: travel)")
     ap.add_argument("--drift-noise", type=float, nargs=4, default=None, metavar=("A", "B", "C_DEG", "D_DEG_M"),
                     help="the simulated odometry drifts by these sizes (default: the --odometry-drift model)")
+    ap.add_argument("--moving", type=int, default=0, metavar="N", help="N of IR-SIM's moving obstacles (default 0)")
+    ap.add_argument("--walker-speed", type=float, default=0.8, help="their speed limit per axis (m/s, default 0.8)")
+    ap.add_argument("--obstacle-speed", type=float, default=None, metavar="V",
+                    help="certify passive safety against anything moving at <= V m/s")
+    ap.add_argument("--max-decel", type=float, default=1.0, help="braking stated with --obstacle-speed (m/s^2)")
     args = ap.parse_args(argv)
+    MOVING[:] = [args.moving, args.walker_speed]
+    if args.obstacle_speed is not None and args.odometry_drift is None:
+        args.odometry_drift, args.drift_noise = [0.01, 0.02, 0.5, 1.0], args.drift_noise or [0.0, 0.0, 0.0, 0.0]
     rng = np.random.default_rng(args.seed)
     BEHAVIOUR[0] = args.controller
     RANGE_STD[0] = args.range_std
@@ -175,10 +217,13 @@ def main(argv: list[str] | None = None) -> int:
     b = args.bounds or (args.pose_noise[0], args.pose_noise[1], 6 * args.range_std)
     model = None if args.odometry_drift is None else odometry_drift(args.odometry_drift, "--odometry-drift")
     noise_drift = odometry_drift(args.drift_noise, "--drift-noise") if args.drift_noise is not None else model
-    bounds = ErrorBounds(pose_m=b[0], pose_rad=math.radians(b[1]), range_m=b[2], odometry=model)
+    moving = {} if args.obstacle_speed is None else {"obstacle_speed": args.obstacle_speed, "decel": args.max_decel,
+                                                     "tracking_m": 0.01}
+    bounds = ErrorBounds(pose_m=b[0], pose_rad=math.radians(b[1]), range_m=b[2], odometry=model, **moving)
     out = Path(args.out or tempfile.mkdtemp(prefix="rawsafe-irsim-"))
     out.mkdir(parents=True, exist_ok=True)
-    totals = {"unshielded collisions": 0, "shielded collisions": 0, "shielded reached": 0, "logs certified": 0}
+    totals = {"unshielded collisions": 0, "shielded collisions": 0, "shielded hit at rest": 0, "shielded reached": 0,
+              "logs certified": 0}
     for k in tqdm(range(args.worlds), unit="world"):
         world = out / f"world_{k}.yaml"
         world.write_text(world_yaml(rng))
@@ -189,7 +234,8 @@ def main(argv: list[str] | None = None) -> int:
         checked = verify_episode(lines)
         verdict = checked.verdict
         totals["unshielded collisions"] += plain["collided"]
-        totals["shielded collisions"] += shielded["collided"]
+        totals["shielded collisions"] += shielded["collided"] and not shielded["at_rest"]
+        totals["shielded hit at rest"] += shielded["collided"] and shielded["at_rest"]
         totals["shielded reached"] += shielded["reached"]
         totals["logs certified"] += verdict == "certified"
         tqdm.write(f"world {k:2d}: unshielded {_outcome(plain)}; shielded {_outcome(shielded)} ({shielded['slowed']} "

@@ -530,12 +530,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_reproduce)
     p = sub.add_parser("fuzz", help="hypothesis campaign of a named property; saves replayable counterexamples")
-    p.add_argument("--property", choices=["filter", "degenerate", "step", "episode", "faults", "errors"],
+    p.add_argument("--property", choices=["filter", "degenerate", "step", "episode", "faults", "errors", "moving"],
                    default="episode",
                    help="degenerate: scenes with an obvious ellipse the structured solver must answer; faults: random "
                         "fault schedules of the sensor, filter and policy; errors: pose, range and tracking errors "
-                        "within the stated typical bounds (5 cm / 1 deg, 3 cm, 2 cm), must never collide (default: "
-                        "episode)")
+                        "within the stated typical bounds (5 cm / 1 deg, 3 cm, 2 cm), must never collide; moving: "
+                        "shielded episodes among walkers, none faster than the stated 1.5 m/s may meet the robot "
+                        "while it moves (default: episode)")
     p.add_argument("--mode", choices=MODE_CHOICES, default=Mode.SOUND.value,
                    help="planner mode (paper or raw = the paper-faithful RAW; default sound)")
     p.add_argument("--examples", type=int, default=100, help="examples in total (default 100)")

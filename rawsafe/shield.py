@@ -243,17 +243,18 @@ class Shield:
             self._record([], "")                                       # the previous scan, without a motion
         origin, heading = self.lidar.sensor_pose(self.pose)
         offset = float(np.hypot(*self.lidar.offset[:2]))
-        if not self.changed:
-            self.changed = self.known.world_change(origin, heading, self.lidar.ray_angles, rho, self.trusted_range,
-                                                   offset, self._region, self.odometer, self.clock)
-            if self.changed and self.on_change == "rebuild":        # a new map: this scan and the body's disc
-                self._region = self._restart = (self.pose.position, self.start_region_radius)
-                self.known = self._new_map()
-                self.known.advance(self.odometer, self.clock)
-                self.known.add_disc(*self._region)
-                self.changed = ""
-        self.known.add_scan(origin, heading, self.lidar.ray_angles, rho, self.trusted_range, self.lidar.full_circle,
-                            offset, self.odometer, self.clock)
+        args = (origin, heading, self.lidar.ray_angles, rho, self.trusted_range)
+        why = "" if self.changed else self.known.world_change(*args, offset, self._region, self.odometer, self.clock)
+        self.known.add_scan(*args, self.lidar.full_circle, offset, self.odometer, self.clock)
+        why = why or ("" if self.changed else self.known.vacated)
+        if why and self.on_change == "rebuild":          # a new map: this scan and the body's disc
+            self._region = self._restart = (self.pose.position, self.start_region_radius)
+            self.known = self._new_map()
+            self.known.advance(self.odometer, self.clock)
+            self.known.add_disc(*self._region)
+            self.known.add_scan(*args, self.lidar.full_circle, offset, self.odometer, self.clock)
+        elif why:
+            self.changed = why
         self._scan = rho
 
     # ------------------------------------------------------------------ commands
@@ -415,8 +416,9 @@ class Shield:
         jump_m, jump_rad = self.bounds.jump(motions)
         room = jump_m + jump_rad * self.footprint.circumradius
         after = None if self.bounds.odometry is None else self.odometer + self.bounds.odometry.travel(motions)
+        # room to re-localise is for the next call to find a motion, not for this one's safety: today's evidence
         rest = self.known.motion_clear(self.footprint, [LineMotion(motions[-1].end, 0.0)], extra=room, odometer=after,
-                                       until=until)
+                                       until=self.clock)
         return check if rest.passed else Check(check.name, False, -0.0, check.unit, True,
                                                f"no room at its end for the next pose's {room * 100:.3g} cm of drift "
                                                f"and tracking beyond the body ({rest.detail})")

@@ -135,7 +135,7 @@ def test_a_later_scan_blanked_over_an_earlier_return_is_a_contradiction(sound):
     assert bad is not None
     v = verify_episode(_reseal(bad))
     assert v.verdict == "violated" and any("contradictory evidence" in p or "motion_in_known_free" in p
-                                           for p in v.problems)
+                                           or "drives after the world contradicted the map" in p for p in v.problems)
 
 
 def test_a_start_region_grown_over_recorded_returns_is_a_contradiction(sound):
@@ -247,14 +247,14 @@ def test_a_version_1_log_is_refused_by_name(sound):
 
 
 def test_each_new_check_is_what_catches_its_forgery(sound, monkeypatch):
-    """Mutation probes: without the contradiction checks (the evidence as a whole, and each scan against the map
-    before it) the blanked scan verifies, and without the heading tolerance an honest heading written as
-    theta + 2 pi is refused."""
+    """Mutation probes: without the contradiction checks (the evidence as a whole, each scan's returns against the
+    map before it, and the earlier returns in what each scan shows free) the blanked scan verifies, and without
+    the heading tolerance an honest heading written as theta + 2 pi is refused."""
     import math
 
     import rawsafe.core.episode as episode
     from property_tests.episode_mutations import mutate
-    from rawsafe.core.known_free import MARGIN_M
+    from rawsafe.core.known_free import MARGIN_M, KnownFree
 
     assert 0 < episode.HIT_TOLERANCE_M < MARGIN_M           # honest returns stay MARGIN_M away from known cells
     forged = _reseal(mutate(sound, sound, "blank_later_scan", 0, 0.0))
@@ -263,6 +263,8 @@ def test_each_new_check_is_what_catches_its_forgery(sound, monkeypatch):
         m.setattr(episode, "_contradictions", lambda *a: [])
         assert verify_episode(forged).verdict == "violated"
         m.setattr(episode, "_world_change", lambda *a: "")
+        assert verify_episode(forged).verdict == "violated"
+        m.setattr(KnownFree, "_note_hits", lambda *a: None)
         assert verify_episode(forged).verdict == "certified"
     turned = copy.deepcopy(sound)                 # headings integrated over 50 turns, never wrapped
     turned[2]["pose"][2] += 100 * math.pi

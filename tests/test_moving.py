@@ -42,7 +42,7 @@ def _drive(walkers, bounds=EXACT, cycles=30, on_change="stop"):
         decisions.append(d)
         if d.motions:
             pose = d.motions[-1].end
-        person = walkers[0].position(t + 0.1)
+        person = walkers[0].position(t + 0.1)          # the person walks on, undisturbed
         gaps.append(float(np.hypot(person[0] - pose.x, person[1] - pose.y)) - 0.125 - BODY.circumradius)
     shield.close("stopped-safe")
     return decisions, gaps, lines, shield
@@ -60,8 +60,10 @@ def test_in_a_static_world_the_shield_stops_the_cycle_whose_scan_shows_the_perso
 
 
 def test_without_the_test_the_shield_drives_into_the_person_and_the_verifier_says_so(monkeypatch):
-    """The mutant: no world-change test in the loop -- the issue's measurement: certified into the person."""
+    """The mutant: no world-change test in the loop (neither a return in free space nor free space where a return
+    was) -- the issue's measurement: certified into the person."""
     monkeypatch.setattr(KnownFree, "world_change", lambda self, *a, **k: "")
+    monkeypatch.setattr(KnownFree, "_note_hits", lambda self, *a, **k: None)
     decisions, gaps, lines, _ = _drive(STEP_IN)
     assert min(gaps) < 0 and all(d.certified for d in decisions if d.motions)
     monkeypatch.undo()

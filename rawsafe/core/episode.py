@@ -643,26 +643,28 @@ def _scan_assumption(bounds: ErrorBounds) -> str:
 def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> tuple[list[str], list[str]]:
     """The sound argument replayed step by step: its problems, and where the world contradicted the map (each
     such step, and each map rebuilt after it, in words)."""
-    region, sensor, bounds = header["assumptions"]["start_region"], header["sensor"], header["assumptions"]["bounds"]
+    region, bounds = header["assumptions"]["start_region"], header["assumptions"]["bounds"]
     known = _fresh_map(header, region)
     out: list[str] = []
     changes: list[str] = []
     epoch, change = 0, None         # the first step of the current map; the step that contradicted it (index)
     for k, s in enumerate(steps):
-        pose = s["pose"]
         try:
             known.advance(s.get("odometer", known.odometer), s.get("time"))
         except InvalidArgument as exc:
             out.append(f"{s['field']}: {exc}")
             return out, changes
-        if change is None:
-            seen = _world_change(header, s, known, _region(header, steps, epoch))
-            if seen:                # the evidence before this step is consistent: checked as a whole
-                if not bounds.moving:
-                    out += _contradictions(header, steps[epoch:k], known, _region(header, steps, epoch))
-                change = k
-                changes.append(f"{s['field']}: {seen}: certified up to this step; no motion after it unless a "
-                               "map is rebuilt")
+        seen = "" if change is not None else _world_change(header, s, known, _region(header, steps, epoch))
+        if not _add_scan(header, s, known, out):
+            return out, changes
+        seen = seen or ("" if change is not None else known.vacated)
+        if seen:                        # the evidence before this step is consistent: checked as a whole
+            if not bounds.moving:
+                out += _contradictions(header, steps[epoch:k], _replayed(header, steps, epoch, k),
+                                       _region(header, steps, epoch))
+            change = k
+            changes.append(f"{s['field']}: {seen}: certified up to this step; no motion after it unless a map is "
+                           "rebuilt")
         if "restart" in s:
             if change is None:
                 out.append(f"{s['field']}: rebuilds its map, but no scan has contradicted the map")
@@ -671,12 +673,8 @@ def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> tuple[lis
             known, epoch, change = _fresh_map(header, r, s), k, None
             changes.append(f"{s['field']}: the map rebuilt from this scan, assuming the disc of radius "
                            f"{r['radius']!r} m about {tuple(r['centre'].tolist())!r} free")
-        try:
-            known.add_scan(_sensor_at(pose, sensor), pose.theta, sensor["ray_angles"], s["ranges"], sensor["max_range"],
-                           sensor["full_circle"], float(np.hypot(*sensor["offset"])))
-        except InvalidArgument as exc:
-            out.append(f"{s['field']}: the scan cannot be added: {exc}")
-            return out, changes
+            if not _add_scan(header, s, known, out):
+                return out, changes
         if not s["executed"]:
             continue
         if change is not None and (k > change or not bounds.latency > 0):
@@ -707,6 +705,27 @@ def _sound_problems(header: dict, steps: list[dict], fp: Footprint) -> tuple[lis
 def _region(header: dict, steps: list[dict], epoch: int) -> dict:
     """The free disc the current map started from: the stated start region, or the rebuilt map's."""
     return steps[epoch]["restart"] if "restart" in steps[epoch] else header["assumptions"]["start_region"]
+
+
+def _add_scan(header: dict, s: dict, known: KnownFree, out: list[str]) -> bool:
+    """Add step ``s``'s scan to ``known``; False (the problem in ``out``) when it cannot be added."""
+    sensor = header["sensor"]
+    try:
+        known.add_scan(_sensor_at(s["pose"], sensor), s["pose"].theta, sensor["ray_angles"], s["ranges"],
+                       sensor["max_range"], sensor["full_circle"], float(np.hypot(*sensor["offset"])))
+    except InvalidArgument as exc:
+        out.append(f"{s['field']}: the scan cannot be added: {exc}")
+        return False
+    return True
+
+
+def _replayed(header: dict, steps: list[dict], epoch: int, k: int) -> KnownFree:
+    """The map of steps[epoch:k] alone (from the epoch's free disc), as it stood before step k."""
+    known = _fresh_map(header, _region(header, steps, epoch), steps[epoch] if epoch else None)
+    for s in steps[epoch:k]:
+        known.advance(s.get("odometer", known.odometer), s.get("time"))
+        _add_scan(header, s, known, [])
+    return known
 
 
 def _fresh_map(header: dict, region: dict, at: dict | None = None) -> KnownFree:

@@ -128,6 +128,13 @@ class KnownFree:
         elif bands is not None:
             raise InvalidArgument("bands", "evidence bands are for odometry bounds or moving obstacles "
                                            "(bounds.odometry, bounds.obstacle_speed)")
+        #: in a static world every return so far (points m, odometer m, time s) and, per cell within a return's
+        #: error, the returns there: a scan that shows free where an earlier return lies shows that something
+        #: moved away (``vacated`` then says where)
+        self._hits: dict[tuple[int, int], list[int]] | None = None if bounds.moving else {}
+        self._returns = [np.zeros((0, 2)), np.zeros(0), np.zeros(0)]
+        self._marked: list[tuple[np.ndarray, np.ndarray]] = []
+        self.vacated = ""
 
     @property
     def bands(self) -> tuple[float, ...] | None:
@@ -207,6 +214,7 @@ class KnownFree:
             raise InvalidArgument("ray_angles", f"rays {widest * 100:.2f} cm apart at {max_range:g} m exceed the "
                                                 f"sensor assumption's width {self.assumption.min_width * 100:g} cm")
         self.advance(self.odometer if odometer is None else odometer, time)
+        recorded, self._marked = rho, []
         rho = np.maximum(np.minimum(rho, max_range) - self.bounds.range_m, 0.0)
         offset = abs(float(sensor_offset_m))
         added = self._add_arc(sensor, float(heading), angles, rho, float(max_range), None, offset)
@@ -221,7 +229,46 @@ class KnownFree:
                     float(heading) + float(angles[0]) + 2 * math.pi + self.max_span + 0.01)
             added += self._add_arc(sensor, float(heading), np.concatenate([angles[k:], angles[:k] + 2 * math.pi]),
                                    np.concatenate([rho[k:], rho[:k]]), float(max_range), seam, offset)
+        if self._hits is not None:
+            self._note_hits(sensor, float(heading), angles, recorded, float(max_range), offset)
         return added
+
+    def _note_hits(self, sensor: np.ndarray, heading: float, angles: np.ndarray, rho: np.ndarray, max_range: float,
+                   offset: float) -> None:
+        """Static world: the earlier returns in the cells this scan marked, tested against the map as it is now
+        (:meth:`free_returns`, each at its own odometer reading and time: the verifier's test of every return
+        against the whole map, rawsafe.core.episode, made when the map changes), then this scan's returns kept."""
+        lever, slack = offset + max_range, self.bounds.range_m + HIT_TOLERANCE_M
+        marked = [(i, j) for i, j in self._marked if len(i)]
+        if marked and self._hits and not self.vacated:
+            cells = {c for i, j in marked for c in zip(i.tolist(), j.tolist(), strict=True)}
+            near = sorted({k for c in cells for k in self._hits.get(c, ())})
+            if near:
+                p, readings, times = (a[near] for a in self._returns)
+                for r, t in sorted(set(zip(readings.tolist(), times.tolist(), strict=True))):
+                    group = (readings == r) & (times == t)
+                    free, ij = self.free_returns(p[group], r, t, lever, slack)
+                    if free.any():
+                        cell = tuple(ij[int(np.flatnonzero(free)[0])].tolist())
+                        self.vacated = (f"the world contradicts the map: a scan shows free cell {cell}, where an "
+                                        f"earlier scan's return at {tuple(p[group][free][0].tolist())} lay "
+                                        "(something moved away; the static world assumed)")
+                        break
+        hit = (rho > 0) & (rho <= max_range)
+        bearing = heading + angles[hit]
+        p = sensor + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], 1)
+        t = 0.0 if self.stamps is not None else slack if self.bounds.exact else \
+            self.bounds.scan_margin(0.0, lever) + slack
+        lo = np.floor((p - t - self.origin) / self.cell).astype(np.int64)
+        hi = np.floor((p + t - self.origin) / self.cell).astype(np.int64)
+        first = len(self._returns[0])
+        for n in range(len(p)):
+            for a in range(int(lo[n, 0]), int(hi[n, 0]) + 1):
+                for b in range(int(lo[n, 1]), int(hi[n, 1]) + 1):
+                    self._hits.setdefault((a, b), []).append(first + n)
+        self._returns = [np.concatenate([self._returns[0], p]),
+                         np.concatenate([self._returns[1], np.full(len(p), self.odometer)]),
+                         np.concatenate([self._returns[2], np.full(len(p), self.clock)])]
 
     def _add_near_disc(self, sensor: np.ndarray, angles: np.ndarray, rho: np.ndarray) -> int:
         """A full circle's wedges (the seam's too) cover the disc of their smallest free radius about the sensor:
@@ -340,6 +387,7 @@ class KnownFree:
         """Mark cells known (band 0) and, under odometry, stamp them in ``band`` with the current reading."""
         if band == 0:
             self.known[i[inside], j[inside]] = True
+            self._marked.append((i[inside], j[inside]))
         if self.stamps is not None:
             self.stamps.stamp(band, i[inside], j[inside], self.odometer, self.clock)
 
@@ -516,10 +564,10 @@ class KnownFree:
         holds free space: no obstacle within the bounds can be there (rawsafe.core.moving).  ``lever`` (m) bounds
         the distance of the returns and of the cells from the scan's position, ``slack`` (m) the range error and
         rounding.  Exact: within ``slack`` of a known cell; map-frame bounds: the disc of the scan margin plus
-        ``slack`` about it inside known cells; odometry or moving obstacles: inside a cell whose latest
-        evidence in some band, grown by its margin, holds the ball of the drift (over the age, D and its
-        inverse: one more position term), V times the age and ``slack`` about the return.  Also each return's
-        cell index."""
+        ``slack`` about it inside known cells (``slack`` holds the range error); odometry or moving obstacles:
+        inside a cell whose latest evidence in some band, grown by its margin, holds the ball of the drift (over
+        the age, D and its inverse: one more position term), V times the age and ``slack`` about the return.
+        Also each return's cell index."""
         p = np.asarray(points, dtype=float).reshape(-1, 2)
         ij = np.floor((p - self.origin) / self.cell).astype(np.int64)
         inside = (ij >= 0).all(axis=1) & (ij < self.known.shape).all(axis=1)
@@ -537,7 +585,7 @@ class KnownFree:
                 out |= inside & (reach + slack <= mu + np.maximum(depth, 0.0))
             return out, ij
         if not self.bounds.exact:           # the true return lies within the bounds of the recorded one
-            return _deep_in_known(self, p, self.bounds.scan_margin(0.0, lever) + self.bounds.range_m + slack), ij
+            return _deep_in_known(self, p, self.bounds.scan_margin(0.0, lever) + slack), ij
         out = np.zeros(len(p), dtype=bool)
         for dx in (-slack, slack):          # every cell within the slack of the return
             for dy in (-slack, slack):

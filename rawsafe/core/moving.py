@@ -34,7 +34,7 @@ from .drift import OdometryDrift, _up, geometric_bands
 #: default bands for moving obstacles: from V times this (s: a fast cycle) ...
 FRESHEST_S = 0.05
 #: ... to V times this (s), plus the drift's margins over the odometry bands' range
-OLDEST_S = 2.0
+OLDEST_S = 1.0
 
 
 def moving_bands(speed: float, drift: OdometryDrift | None, near: float, lever: float) -> tuple[float, ...]:

@@ -243,10 +243,11 @@ class Planner:
             changed = self.config.mode == Mode.SOUND and \
                 self.known.world_change(origin, heading, self.sensor.ray_angles, ranges, self.config.trusted_range,
                                         offset, self.start_region)
-            if changed:                 # the map's static world is false here: nothing is certified from it
-                raise _Stop(f"{changed}: stopped")
             self.known.add_scan(origin, heading, self.sensor.ray_angles, ranges, self.config.trusted_range,
                                 self.sensor.lidar.full_circle, offset)
+            changed = changed or self.config.mode == Mode.SOUND and self.known.vacated
+            if changed:                 # the map's static world is false here: nothing is certified from it
+                raise _Stop(f"{changed}: stopped")
         scan = Scan(ranges, self.sensor.points(pose, hits))
         if self.nav is not None:
             self.nav.add_hits(pose.to_world(scan.points))

@@ -106,6 +106,10 @@ def _strategy(c: Campaign):
     if c.level == "step":
         return scenarios(mode=mode, max_steps=2, random_footprint=True, random_sensor=True,
                          start_clearance=1.5 if mode == Mode.SOUND else 0.8).map(lambda s: s.to_dict())
+    if c.level == "moving":
+        from .moving import moving_scenes
+
+        return moving_scenes()
     if c.level == "errors":
         from hypothesis import strategies as st
 
@@ -131,6 +135,11 @@ def _evaluate(c: Campaign, doc: dict) -> tuple[list[str], str | None]:
 
         check = filter_property if c.level == "filter" else degenerate_property
         return check(scene_from_dict(doc)[0]), None
+    if c.level == "moving":
+        from .moving import moving_property
+
+        violations, summary = moving_property(doc)
+        return violations, summary["status"]
     from ..io.scenario import scenario_from_dict
 
     if c.level == "errors":

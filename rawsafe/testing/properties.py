@@ -43,7 +43,7 @@ from ..planning.records import EpisodeStatus
 from ..world import motion_collides
 
 #: the properties rawsafe fuzz runs (``faults``: rawsafe.testing.faults)
-PROPERTIES = ("filter", "degenerate", "step", "episode", "faults", "errors")
+PROPERTIES = ("filter", "degenerate", "step", "episode", "faults", "errors", "moving")
 #: the bounds the errors property states: 5 cm and 1 deg of pose, 3 cm of range, 2 cm of path tracking
 TYPICAL_BOUNDS = {"pose_m": 0.05, "pose_deg": 1.0, "range_m": 0.03, "tracking_m": 0.02}
 #: ... and with odometry: drift of 1 cm + 2 % of travel, 0.5 deg + 1 deg/m (the localiser's pose error as above)

@@ -1,5 +1,5 @@
 """Moving obstacles for the simulation: people and other robots as discs walking along paths, and the ground truth
-that tells a collision while the robot moves from something running into a robot at rest.
+that tells a collision while the robot moves from something running into a robot at rest (:class:`Crowd`).
 
 A :class:`Walker` is a disc of ``radius`` m that starts at ``path[0]`` and, after ``delay`` s, walks along the
 polyline ``path`` at ``speed`` m/s: ``"once"`` (then stands at the end), ``"pace"`` (back and forth) or ``"loop"``
@@ -35,6 +35,8 @@ class Walker:
     radius: float = 0.25
     mode: str = "once"
     delay: float = 0.0
+    #: steps around a robot standing still instead of walking into it (rawsafe.world.walkers.Crowd)
+    yields: bool = False
 
     def __post_init__(self) -> None:
         path = np.asarray(self.path, dtype=float)
@@ -48,11 +50,14 @@ class Walker:
         object.__setattr__(self, "delay", as_scalar(self.delay, "walker.delay", low=0.0, high=1e6))
 
     def position(self, t: float) -> np.ndarray:
-        """Where the walker's centre is (m) at time ``t`` (s)."""
+        """Where the walker's centre is (m) at time ``t`` (s), walking undisturbed."""
+        return self.along(max(t - self.delay, 0.0) * self.speed)
+
+    def along(self, s: float) -> np.ndarray:
+        """Where the walker's centre is (m) after walking ``s`` m of its path (as its mode repeats it)."""
         pts = np.vstack([self.path, self.path[:1]]) if self.mode == "loop" else self.path
         seg = np.hypot(*np.diff(pts, axis=0).T)
         total = float(seg.sum())
-        s = max(t - self.delay, 0.0) * self.speed
         if total <= 0:
             return pts[0].copy()
         if self.mode == "once":
@@ -68,26 +73,75 @@ class Walker:
         return pts[k] + f * (pts[k + 1] - pts[k])
 
 
+class Crowd:
+    """Walkers as the simulation moves them: each walks its path, and one that ``yields`` steps sideways
+    instead of walking into a robot that stands still (a person stepping around it; a walker never yields to
+    a robot that moves -- that contact is what passive safety rules out); one that does not yield walks into
+    it, then steps around it.  ``contacts`` tells each contact by
+    when it begins: while the robot moves, or while it stands still."""
+
+    #: a yielding walker keeps this far (m) from a robot at rest
+    CLEARANCE_M = 0.05
+
+    def __init__(self, walkers: Sequence[Walker], bounds: tuple[float, float, float, float]) -> None:
+        self.walkers, self.bounds = list(walkers), bounds
+        self.travelled = [0.0] * len(self.walkers)
+        self.offsets = [np.zeros(2) for _ in self.walkers]
+        self.touching = [False] * len(self.walkers)
+        self.time = 0.0
+
+    def positions(self) -> np.ndarray:
+        return np.array([w.along(s) + o for w, s, o in zip(self.walkers, self.travelled, self.offsets,
+                                                          strict=True)]).reshape(-1, 2)
+
+    def world(self, world: World) -> World:
+        """``world`` with every walker where it is now."""
+        return World(world.bounds, world.obstacles + tuple(Circle(p, w.radius) for w, p in
+                                                            zip(self.walkers, self.positions(), strict=True)))
+
+    def advance(self, dt: float, footprint: Footprint, motions: Sequence[Motion], pose: Pose
+                ) -> tuple[float, Pose, bool] | None:
+        """Move every walker over the next ``dt`` s while the robot drives ``motions`` from ``pose`` (none: it
+        stands still) and return the first contact that begins meanwhile -- (time s, the robot's pose, whether it
+        was moving) -- or None.  Checked every GROUND_TRUTH_STEP_M of the robot's travel and at least every 20 ms,
+        the walkers moving linearly between their positions at the cycle's ends."""
+        before = self.positions()
+        for k, w in enumerate(self.walkers):
+            step = w.speed * max(0.0, min(dt, self.time + dt - w.delay))
+            ahead = w.along(self.travelled[k] + step) + self.offsets[k]
+            keep = self.CLEARANCE_M if w.yields else 0.0       # one that does not look steps around once it bumps
+            if (w.yields or self.touching[k]) and not motions and _touches(footprint, pose, ahead, w.radius + keep):
+                heading = ahead - before[k]
+                side = np.array([-heading[1], heading[0]])
+                side = side / (np.hypot(*side) or 1.0)
+                if np.dot(side, before[k] - pose.position) < 0:
+                    side = -side                    # step away from the robot
+                self.offsets[k] = self.offsets[k] + step * side
+            else:
+                self.travelled[k] += step
+        after = self.positions()
+        total = sum(m.length for m in motions)
+        n = max(1, math.ceil(total / GROUND_TRUTH_STEP_M), math.ceil(dt / 0.02))
+        found = None
+        for i in range(n + 1):
+            f = i / n
+            here = pose if not motions else _pose_along(motions, f * total)
+            for k, w in enumerate(self.walkers):
+                touch = _touches(footprint, here, before[k] + f * (after[k] - before[k]), w.radius)
+                if touch and not self.touching[k] and found is None:
+                    found = (self.time + f * dt, here, bool(motions))
+                self.touching[k] = touch
+        self.time += dt
+        return found
+
+
+def _touches(footprint: Footprint, pose: Pose, centre: np.ndarray, radius: float) -> bool:
+    return World((-1e6, -1e6, 1e6, 1e6), (Circle(centre, radius),)).collides(footprint, pose)
+
+
 def world_at(world: World, walkers: Sequence[Walker], t: float) -> World:
     """The world at time ``t`` (s): its obstacles and every walker where it is then."""
     return World(world.bounds, world.obstacles + tuple(Circle(w.position(t), w.radius) for w in walkers))
-
-
-def walker_collision(world: World, walkers: Sequence[Walker], footprint: Footprint, motions: Sequence[Motion],
-                     t0: float, t1: float, pose: Pose) -> tuple[float, Pose] | None:
-    """The first (time s, pose) at which the body meets a walker while it drives ``motions`` over [t0, t1] (s)
-    at constant speed, checked every GROUND_TRUTH_STEP_M of travel and at least every 20 ms; with no motions, at
-    rest at ``pose`` over [t0, t1].  None if it meets none."""
-    total = sum(m.length for m in motions)
-    n = max(1, math.ceil(total / GROUND_TRUTH_STEP_M), math.ceil((t1 - t0) / 0.02))
-    for k in range(n + 1):
-        f = k / n
-        t = t0 + f * (t1 - t0)
-        here = pose if not motions else _pose_along(motions, f * total)
-        people = World(world.bounds, tuple(Circle(w.position(t), w.radius) for w in walkers))
-        if walkers and people.collides(footprint, here):
-            return t, here
-    return None
 
 
 def _pose_along(motions: Sequence[Motion], s: float) -> Pose:
