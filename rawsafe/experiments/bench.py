@@ -281,9 +281,9 @@ def bench_planner() -> str:
 
 def bench_shield(calls: int = 300, seed: int = 7) -> str:
     """The command shield's call (add_scan + filter) with a 360-ray 0.5 deg lidar (180 deg) and a 720-ray one
-    (full circle), both at 5 m, on a drive among random discs, beside what the simulated world costs in the
-    same run: ray casting the same scan (the simulator's share of a step) -- the cost a user adds by shielding
-    a controller."""
+    (full circle), both at 5 m, exact, under odometry drift and with a stated obstacle speed, on a drive among
+    random discs, beside what the simulated world costs in the same run: ray casting the same scan (the
+    simulator's share of a step) -- the cost a user adds by shielding a controller."""
     import math
 
     from ..planning.sensing import Lidar, RangeSensor
@@ -302,8 +302,9 @@ def bench_shield(calls: int = 300, seed: int = 7) -> str:
 
     drift = ErrorBounds(range_m=0.03, tracking_m=0.02,
                         odometry=OdometryDrift(0.01, 0.02, math.radians(0.5), math.radians(1.0)))
+    moving = ErrorBounds(decel=1.0, obstacle_speed=1.5)
     rows, notes = [], []
-    for count, bounds in ((360, EXACT), (720, EXACT), (720, drift)):
+    for count, bounds in ((360, EXACT), (720, EXACT), (720, drift), (720, moving)):
         lidar = Lidar(angle_min=-math.radians(0.5) * count / 2, angle_increment=math.radians(0.5), count=count,
                       range_max=5.0)
         sensor, body = RangeSensor(lidar=lidar), Footprint.rectangle(0.4, 0.3, 0.2)
@@ -322,7 +323,8 @@ def bench_shield(calls: int = 300, seed: int = 7) -> str:
             if d.motions:
                 end = d.motions[-1].end
                 pose = Pose(end.x, end.y, math.remainder(end.theta, 2 * math.pi))
-        name = f"{count} rays ({count // 2} deg)" + ("" if bounds.exact else ", odometry drift + range, tracking")
+        name = f"{count} rays ({count // 2} deg)" + ("" if bounds.exact else ", obstacle speed 1.5 m/s, braking 1 m/s^2"
+                                                   if bounds.moving else ", odometry drift + range, tracking")
         rows.append(f"| {name}: add_scan + filter | {calls} | {_ms(call, 2)} | {_p95(call, 2)} |\n"
                     f"| {name}: ray casting the scan alone | {calls} | {_ms(cast, 2)} | {_p95(cast, 2)} |\n")
         notes.append(f"{name}: {', '.join(f'{k} {v}' for k, v in sorted(actions.items()))}, "

@@ -277,10 +277,10 @@ def write_suite(suite: Suite, path: str | Path) -> Path:
 
 
 def scenario_bounds(d: object) -> ErrorBounds:
-    """A scenario's ``params.bounds`` {pose_m, pose_deg, range_m, tracking_m, decel, latency, odometry} (each
-    optional, default 0) as ErrorBounds; ``odometry`` is [a_m, b_per_m, c_deg, d_deg_per_m] or an object
-    {position_m, position_per_m, heading_deg, heading_deg_per_m, turn_radius_m}."""
-    keys = {"pose_m", "pose_deg", "range_m", "tracking_m", "decel", "latency", "odometry"}
+    """A scenario's ``params.bounds`` {pose_m, pose_deg, range_m, tracking_m, decel, latency, odometry,
+    obstacle_speed} (each optional, default 0) as ErrorBounds; ``odometry`` is [a_m, b_per_m, c_deg, d_deg_per_m]
+    or an object {position_m, position_per_m, heading_deg, heading_deg_per_m, turn_radius_m}."""
+    keys = {"pose_m", "pose_deg", "range_m", "tracking_m", "decel", "latency", "odometry", "obstacle_speed"}
     if not isinstance(d, dict) or set(d) - keys:
         raise InvalidArgument("params.bounds", f"must be an object with {', '.join(sorted(keys))}, got {d!r}")
     deg = d.get("pose_deg", 0.0)
@@ -288,7 +288,7 @@ def scenario_bounds(d: object) -> ErrorBounds:
         raise InvalidArgument("params.bounds.pose_deg", f"must be a number of degrees, got {deg!r}")
     return ErrorBounds(pose_m=d.get("pose_m", 0.0), pose_rad=math.radians(deg), range_m=d.get("range_m", 0.0),
                        tracking_m=d.get("tracking_m", 0.0), decel=d.get("decel", 0.0),
-                       latency=d.get("latency", 0.0),
+                       latency=d.get("latency", 0.0), obstacle_speed=d.get("obstacle_speed", 0.0),
                        odometry=None if d.get("odometry") is None else odometry_drift(d["odometry"],
                                                                                      "params.bounds.odometry"))
 
