@@ -36,7 +36,7 @@ _EXPORTS = {
     "InfeasibleScene": "rawsafe.errors", "InvalidArgument": "rawsafe.errors", "RawsafeError": "rawsafe.errors",
     "SolverFailed": "rawsafe.errors",
     "Mode": "rawsafe.modes",
-    "Circle": "rawsafe.world", "Polygon": "rawsafe.world", "World": "rawsafe.world",
+    "Circle": "rawsafe.world", "Polygon": "rawsafe.world", "World": "rawsafe.world", "Walker": "rawsafe.world",
     "Backend": "rawsafe.filter", "FieldOfView": "rawsafe.filter", "FilterResult": "rawsafe.filter",
     "LocalScene": "rawsafe.filter", "safety_filter": "rawsafe.filter",
     "EpisodeLog": "rawsafe.io", "Scenario": "rawsafe.io", "load_scenario": "rawsafe.io",

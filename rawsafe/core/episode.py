@@ -22,16 +22,19 @@ null in the header) and ``hash``.
   ``assumptions`` {``start_region`` {``centre`` [x, y], ``radius``}, ``sensor`` {``min_corner_angle``,
   ``min_width``}}, ``sensor`` {``ray_angles`` [...] (rad about the heading), ``max_range`` (the range the
   map trusts), ``full_circle``, ``offset`` [x, y] (the sensor's position in the body frame)},
-  ``known_free_grid`` {``extent`` [x0, y0, x1, y1], ``cell``, and under odometry bounds ``bands``} and
-  optionally ``bounds`` (rawsafe.core.bounds; with ``odometry``: every step records its ``odometer``).
+  ``known_free_grid`` {``extent`` [x0, y0, x1, y1], ``cell``, and under odometry bounds or an obstacle speed
+  ``bands``} and optionally ``bounds`` (rawsafe.core.bounds; with ``odometry``: every step records its
+  ``odometer``; with ``obstacle_speed``: every step and the final record their ``time``).
 * **step**: ``pose`` [x, y, theta] (where the cycle starts), ``executed`` (whether a motion was driven),
   ``motions`` (the executed motions, empty when not executed), ``ranges`` (sound mode: the scan from
   ``pose`` as the known-free map read it, one range per ray, null for nothing within ``max_range``; 0
   for a ray that showed nothing, all 0 for a scan the planner refused), ``certificates`` (paper mode:
   the step, transition and motion certificates of rawsafe.core.certificate) and ``info`` (anything:
-  recorded, never verified).
+  recorded, never verified); optionally ``time`` (s, when its scan was taken; never decreasing) and ``restart``
+  {``centre``, ``radius``} (the map rebuilt from this step's scan and that disc, assumed free, after a scan
+  contradicted it).
 * **final**: ``pose`` (after the last executed motion), ``status`` (one of :data:`STATUSES`), ``reason``
-  and ``info`` (recorded).
+  and ``info`` (recorded), optionally ``time``.
 * **signature** (signed logs): ``key_id`` and ``signature``, the hex Ed25519 signature of
   :data:`SIGNATURE_CONTEXT` followed by ``prev`` (the hash of the record before it, which chains every
   record before).  A signed log has one after the final record and may have checkpoints after steps.
@@ -50,9 +53,13 @@ null in the header) and ``hash``.
 4. the mode's argument.  **sound**: the known-free map is rebuilt from the stated start region and every
    recorded scan, in order, by the trusted :class:`~rawsafe.core.known_free.KnownFree` (which refuses
    rays farther apart than the sensor assumption's width), and every executed motion's swept body must
-   lie in it (``motion_in_known_free``); and the evidence must not contradict itself: no recorded return
-   (a range in (0, max_range]) may lie inside the stated start region or in a cell any scan showed free
-   (by more than HIT_TOLERANCE_M) -- certified under the stated assumptions.  **paper**: every executed
+   lie in it (``motion_in_known_free``; with an obstacle speed, as the map stands when the robot is at rest:
+   rawsafe.core.moving); and the evidence must not contradict itself: no recorded return (a range in (0,
+   max_range]) may lie inside the stated start region or in a cell any scan showed free (by more than
+   HIT_TOLERANCE_M) -- certified under the stated assumptions.  A scan that contradicts the map built before it
+   (KnownFree.world_change; in a static world also KnownFree.vacated) is where the world changed: the episode is
+   certified up to it (the verdict's ``world_changes`` says where and why), and a motion after it is a
+   violation unless a later ``restart`` rebuilt the map.  **paper**: every executed
    step has a valid step certificate at its pose, a valid motion certificate of exactly its motions in
    the same ellipse and, after the first, a valid transition certificate from the ellipse recorded in the
    previous executed step -- conditional on H1 (every obstacle inside each ellipse was sensed).

@@ -128,11 +128,11 @@ class KnownFree:
         elif bands is not None:
             raise InvalidArgument("bands", "evidence bands are for odometry bounds or moving obstacles "
                                            "(bounds.odometry, bounds.obstacle_speed)")
-        #: in a static world every return so far (points m, odometer m, time s) and, per cell within a return's
-        #: error, the returns there: a scan that shows free where an earlier return lies shows that something
-        #: moved away (``vacated`` then says where)
-        self._hits: dict[tuple[int, int], list[int]] | None = None if bounds.moving else {}
-        self._returns = [np.zeros((0, 2)), np.zeros(0), np.zeros(0)]
+        #: in a static world every scan's returns (points m, odometer m, time s) and, per cell within a return's
+        #: error, the returns there (scan, ray): a scan that shows free where an earlier return lies shows that
+        #: something moved away (``vacated`` then says where)
+        self._hits: dict[tuple[int, int], list[tuple[int, int]]] | None = None if bounds.moving else {}
+        self._returns: list[tuple[np.ndarray, float, float]] = []
         self._marked: list[tuple[np.ndarray, np.ndarray]] = []
         self.vacated = ""
 
@@ -242,18 +242,20 @@ class KnownFree:
         marked = [(i, j) for i, j in self._marked if len(i)]
         if marked and self._hits and not self.vacated:
             cells = {c for i, j in marked for c in zip(i.tolist(), j.tolist(), strict=True)}
-            near = sorted({k for c in cells for k in self._hits.get(c, ())})
-            if near:
-                p, readings, times = (a[near] for a in self._returns)
-                for r, t in sorted(set(zip(readings.tolist(), times.tolist(), strict=True))):
-                    group = (readings == r) & (times == t)
-                    free, ij = self.free_returns(p[group], r, t, lever, slack)
-                    if free.any():
-                        cell = tuple(ij[int(np.flatnonzero(free)[0])].tolist())
-                        self.vacated = (f"the world contradicts the map: a scan shows free cell {cell}, where an "
-                                        f"earlier scan's return at {tuple(p[group][free][0].tolist())} lay "
-                                        "(something moved away; the static world assumed)")
-                        break
+            near: dict[int, set[int]] = {}
+            for c in cells:
+                for scan, ray in self._hits.get(c, ()):
+                    near.setdefault(scan, set()).add(ray)
+            for scan in sorted(near):
+                points, reading, time = self._returns[scan]
+                p = points[sorted(near[scan])]
+                free, ij = self.free_returns(p, reading, time, lever, slack)
+                if free.any():
+                    cell = tuple(ij[int(np.flatnonzero(free)[0])].tolist())
+                    self.vacated = (f"the world contradicts the map: a scan shows free cell {cell}, where an earlier "
+                                    f"scan's return at {tuple(p[free][0].tolist())} lay (something moved away; the "
+                                    "static world assumed)")
+                    break
         hit = (rho > 0) & (rho <= max_range)
         bearing = heading + angles[hit]
         p = sensor + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], 1)
@@ -261,14 +263,12 @@ class KnownFree:
             self.bounds.scan_margin(0.0, lever) + slack
         lo = np.floor((p - t - self.origin) / self.cell).astype(np.int64)
         hi = np.floor((p + t - self.origin) / self.cell).astype(np.int64)
-        first = len(self._returns[0])
+        scan = len(self._returns)
         for n in range(len(p)):
             for a in range(int(lo[n, 0]), int(hi[n, 0]) + 1):
                 for b in range(int(lo[n, 1]), int(hi[n, 1]) + 1):
-                    self._hits.setdefault((a, b), []).append(first + n)
-        self._returns = [np.concatenate([self._returns[0], p]),
-                         np.concatenate([self._returns[1], np.full(len(p), self.odometer)]),
-                         np.concatenate([self._returns[2], np.full(len(p), self.clock)])]
+                    self._hits.setdefault((a, b), []).append((scan, n))
+        self._returns.append((p, self.odometer, self.clock))
 
     def _add_near_disc(self, sensor: np.ndarray, angles: np.ndarray, rho: np.ndarray) -> int:
         """A full circle's wedges (the seam's too) cover the disc of their smallest free radius about the sensor:
