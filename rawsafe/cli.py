@@ -221,7 +221,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         try:
             result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=lambda _: bar.update(), log=write,
-                                 policy=weights, signer=signer, error=error)
+                                 policy=weights, signer=signer, error=error, walkers=sc.walkers)
         except InvalidArgument as exc:   # the world or the start breaks what the mode assumes
             raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy),
@@ -263,6 +263,8 @@ def _bounds_param(args: argparse.Namespace, given: dict | None) -> dict | None:
         out["latency"] = args.latency
     if args.odometry_drift is not None:
         out["odometry"] = list(args.odometry_drift)
+    if args.obstacle_speed is not None:
+        out["obstacle_speed"] = args.obstacle_speed
     return out or None
 
 
@@ -502,6 +504,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="stated latency from a scan to its command taking effect (s; the planner's robot is at "
                         "rest while it plans, so only the log states it; the shield certifies the motion driven "
                         "meanwhile)")
+    p.add_argument("--obstacle-speed", type=float, default=None, metavar="M_S",
+                   help="sound mode: anything may move at up to this speed (people, robots; needs --max-decel): every "
+                        "motion leaves the robot at rest before anything that fast can reach it (passive safety); "
+                        "a scenario's walkers move through the world")
     p.add_argument("--tracking-error", type=float, default=None, metavar="M",
                    help="stated bound of the path-tracking error (m): the executed path within it of the commanded")
     p.add_argument("--simulate-error", default=None, metavar="SPEC",

@@ -147,3 +147,31 @@ def test_the_stated_speed_needs_braking_and_no_map_frame_pose_error():
     known = KnownFree((-1, -1, 1, 1), 0.1, bounds=b)
     with pytest.raises(InvalidArgument, match="until"):
         known.motion_clear(BODY, [])
+
+
+def test_the_planner_among_walkers_is_at_rest_before_any_contact_and_its_log_verifies(tmp_path):
+    """rawsafe run with people: a scenario's walkers move through the world; with --obstacle-speed the planner's
+    evidence ages with its clock (each cycle its motion at the recorded speed) and the log verifies."""
+    import json
+
+    from rawsafe.cli import main
+    from rawsafe.io.scenario import scenario_from_dict
+
+    doc = {"name": "hallway with people",
+           "world": {"bounds": [-3, -3, 9, 3], "obstacles": []}, "start": [0, 0, 0], "goal": [6, 0],
+           "params": {"footprint": [[0.2, 0.15], [-0.2, 0.15], [-0.2, -0.15], [0.2, -0.15]],
+                      "kinematics": "diff-drive", "max_steps": 120,
+                      "lidar": {"angle_min": -math.pi, "angle_increment": math.radians(1.0), "count": 360,
+                                "range_min": 0.05, "range_max": 5.0}},
+           "walkers": [{"path": [[3, -2.5], [3, 2.5]], "speed": 1.0, "mode": "pace"},
+                       {"path": [[8, 0.6], [0, 0.6]], "speed": 0.8, "delay": 1.0, "yields": True}]}
+    assert scenario_from_dict(doc).to_dict()["walkers"][1]["yields"] is True
+    path = tmp_path / "people.json"
+    path.write_text(json.dumps(doc))
+    out = tmp_path / "o"
+    code = main(["run", str(path), "--quiet", "--out", str(out), "--obstacle-speed", "1.5", "--max-decel", "1"])
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] != "collided" and summary["time_s"] > 0 and code in (0, 1)
+    assert main(["verify", str(out / "steps.jsonl"), "--require", "sound"]) == 0
+    records = [json.loads(line) for line in (out / "steps.jsonl").read_text().splitlines()]
+    assert records[0]["bounds"]["obstacle_speed"] == 1.5 and all("time" in r for r in records[1:])

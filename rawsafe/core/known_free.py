@@ -642,22 +642,25 @@ class KnownFree:
         return np.hypot(*(np.asarray(points, float).reshape(-1, 2) - centre).T) < radius - t - HIT_TOLERANCE_M
 
     def clear_duration(self, footprint: Footprint, motions: Sequence[Motion], t_max: float,
-                       resolution: float = CLEAR_RESOLUTION_M) -> tuple[float, list[Motion], Check]:
+                       resolution: float = CLEAR_RESOLUTION_M, until: float | None = None
+                       ) -> tuple[float, list[Motion], Check]:
         """The longest prefix (s at 1 m/s, <= t_max) of ``motions`` whose swept region lies in known-free
         cells, to ``resolution`` metres (exact decisions; prefixes of a clear motion are clear), the
-        truncated motions and their ``motion_in_known_free`` check."""
+        truncated motions and their ``motion_in_known_free`` check (with moving obstacles, as the cells are at
+        ``until``, s, for every prefix)."""
         total = min(t_max, sum(m.length for m in motions))
         kept = prefix(motions, total)
-        check = self.motion_clear(footprint, kept)
+        check = self.motion_clear(footprint, kept, until=until)
         if check.passed:
             return total, kept, check
-        lo, hi, best = 0.0, total, (0.0, prefix(motions, 0.0), self.motion_clear(footprint, prefix(motions, 0.0)))
+        lo, hi = 0.0, total
+        best = (0.0, prefix(motions, 0.0), self.motion_clear(footprint, prefix(motions, 0.0), until=until))
         if not best[2].passed:
             return 0.0, best[1], best[2]
         while hi - lo > resolution:
             mid = 0.5 * (lo + hi)
             trial = prefix(motions, mid)
-            c = self.motion_clear(footprint, trial)
+            c = self.motion_clear(footprint, trial, until=until)
             if c.passed:
                 lo, best = mid, (mid, trial, c)
             else:

@@ -50,7 +50,7 @@ _INTEGER_PARAMS = {"max_steps", "candidates"}
 #: the planner's kinematics (rawsafe.planning.config.Kinematics)
 KINEMATICS = ("car", "diff-drive")
 #: top-level keys of a scenario file (name, description and found_by are free text)
-_KEYS = {"name", "description", "found_by", "world", "start", "goal", "params"}
+_KEYS = {"name", "description", "found_by", "world", "start", "goal", "params", "walkers"}
 #: file name endings load_scenario reads
 SUFFIXES = (".json", ".toml")
 
@@ -72,11 +72,14 @@ class Scenario:
     start: Pose
     goal: np.ndarray
     params: dict
+    #: people and other robots moving through the world (rawsafe.world.walkers; need ``bounds.obstacle_speed``)
+    walkers: tuple = ()
 
     def to_dict(self) -> dict:
         return {"name": self.name, "world": world_to_dict(self.world),
                 "start": [self.start.x, self.start.y, math.degrees(self.start.theta)],
-                "goal": self.goal.tolist(), "params": self.params}
+                "goal": self.goal.tolist(), "params": self.params,
+                **({"walkers": [walker_to_dict(w) for w in self.walkers]} if self.walkers else {})}
 
 
 def scenario_from_dict(doc: object, base: Path | None = None) -> Scenario:
@@ -110,9 +113,36 @@ def scenario_from_dict(doc: object, base: Path | None = None) -> Scenario:
         bad = sorted(set(params) - _PARAMS) if isinstance(params, dict) else params
         raise InvalidArgument("params", f"unknown parameter(s) {bad!r}; known: {sorted(_PARAMS)}")
     _check_params(params)
-    sc = Scenario(str(doc.get("name", "scenario")), world, pose, np.array(goal, dtype=float), dict(params))
+    walkers = doc.get("walkers", [])
+    if not isinstance(walkers, list):
+        raise InvalidArgument("walkers", f"must be a list of walkers, got {walkers!r}")
+    sc = Scenario(str(doc.get("name", "scenario")), world, pose, np.array(goal, dtype=float), dict(params),
+                  tuple(walker_from_dict(w, f"walkers[{i}]") for i, w in enumerate(walkers)))
     validate_start_goal(world, pose, sc.goal, scenario_footprint(sc.params))
     return sc
+
+
+def walker_from_dict(d: object, field: str):
+    """{path [[x, y], ...] (m), speed (m/s), radius (m, default 0.25), mode ("once" | "pace" | "loop"), delay (s),
+    yields (bool)}: a person or robot walking a path (rawsafe.world.walkers.Walker)."""
+    from ..world.walkers import Walker
+
+    keys = {"path", "speed", "radius", "mode", "delay", "yields"}
+    if not isinstance(d, dict) or set(d) - keys or not {"path", "speed"} <= set(d):
+        raise InvalidArgument(field, "must be an object with path and speed (and radius, mode, delay, yields), "
+                                     f"got {d!r}")
+    if not isinstance(d.get("yields", False), bool):
+        raise InvalidArgument(f"{field}.yields", f"must be true or false, got {d['yields']!r}")
+    try:
+        return Walker(d["path"], d["speed"], d.get("radius", 0.25), d.get("mode", "once"), d.get("delay", 0.0),
+                      d.get("yields", False))
+    except InvalidArgument as exc:
+        raise InvalidArgument(f"{field}.{exc.field.removeprefix('walker.')}", str(exc).split(": ", 1)[-1]) from None
+
+
+def walker_to_dict(w) -> dict:
+    return {"path": w.path.tolist(), "speed": w.speed, "radius": w.radius, "mode": w.mode, "delay": w.delay,
+            "yields": w.yields}
 
 
 def scenario_fov(params: dict) -> FieldOfView:

@@ -155,10 +155,6 @@ class PlannerConfig:
         if self.lidar is not None and not isinstance(self.lidar, Lidar):
             raise InvalidArgument("lidar", f"must be a rawsafe.planning.Lidar or None, got {self.lidar!r}")
         require_type(self.bounds, ErrorBounds, "bounds")
-        if self.bounds.moving:
-            raise InvalidArgument("bounds.obstacle_speed", "moving obstacles are certified by the command shield "
-                                                           "(rawsafe.Shield; rawsafe fuzz --property moving): the "
-                                                           "planner's episodes keep no clock for its evidence yet")
         cell = self.known_free_cell
         if cell is None:
             small = self.footprint.circumradius < SMALL_BODY_M

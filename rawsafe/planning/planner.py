@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -43,6 +43,7 @@ from ..io.episode_log import EpisodeLog, Signer
 from ..modes import Mode
 from ..world import World, motion_collides, obstacle_distance, validate_start_goal
 from ..world.assumption import sensor_assumption_violations
+from ..world.walkers import Crowd, Walker
 from .config import Kinematics, PlannerConfig, PolicyKind
 from .maneuver import PROGRESS_M, ManeuverSearch
 from .navigation import MemoryPolicy, NavigationMap
@@ -71,6 +72,9 @@ BLOCK_MARGIN_M = 0.1
 PLANNER_SPEED = 1.0
 #: under stated braking, the speeds it may drive a motion at (m/s, fastest first): slower near the unknown
 PLANNER_SPEEDS = (1.0, 0.5, 0.25)
+#: with moving obstacles: a cycle lasts its motion's length at its speed, and at least this (s: sensing and
+#: planning), so the clock of a robot standing still runs too
+CYCLE_MIN_S = 0.1
 
 
 @dataclass(frozen=True)
@@ -145,6 +149,8 @@ class Planner:
         self.known: KnownFree | None = None
         self.nav: NavigationMap | None = None
         self.driven: list[list[Motion]] = []     # the certified motions of each cycle, for backing out
+        #: the clock (s): this cycle's scan time (with moving obstacles its evidence ages with it)
+        self.clock = 0.0
         self.visited: set[tuple[int, int, int]] = set()   # the poses cycles started at (_pose_key)
         self.started: list[Pose] = []                      # ... and the poses themselves
         if cfg.mode == Mode.SOUND or cfg.policy == PolicyKind.MEMORY:
@@ -474,8 +480,9 @@ class Planner:
         (``safe_duration``, with its motion verdict); AWGS drives the whole budget unchecked.
         Returns (dt, executed motions, the ellipse motion verdict or None, the known-free check or None)."""
         cfg = self.config
-        if cfg.mode == Mode.SOUND:
-            dt, kept, check = self.known.clear_duration(cfg.footprint, motions, budget)
+        if cfg.mode == Mode.SOUND:      # moving obstacles: the soonest it can be at rest; braking_speed decides
+            dt, kept, check = self.known.clear_duration(cfg.footprint, motions, budget,
+                                                        until=self.clock + CYCLE_MIN_S)
             if not cfg.bounds.exact and dt > 0:
                 dt, kept = self._leaves_room(motions, dt, kept)
             return dt, [m for m in kept if m.length > 0] if dt > 0 else [], None, check
@@ -493,9 +500,16 @@ class Planner:
         if not b.decel > 0:
             return PLANNER_SPEED
         for speed in PLANNER_SPEEDS:
-            if self.known.motion_clear(fp, driven + [b.stopping_motion(driven[-1], speed)]).passed:
+            until = self.clock + self.duration(driven, speed) + b.rest_time(speed) if b.moving else None
+            if self.known.motion_clear(fp, driven + [b.stopping_motion(driven[-1], speed)], until=until).passed:
                 return speed
         return None
+
+    @staticmethod
+    def duration(driven: list[Motion], speed: float) -> float:
+        """How long (s) a cycle lasts that drives ``driven`` at ``speed`` (m/s, rad/s turning): at least
+        CYCLE_MIN_S."""
+        return max(sum(m.length for m in driven) / speed, CYCLE_MIN_S)
 
     def _leaves_room(self, motions: list[Motion], dt: float, kept: list[Motion]):
         """Under stated bounds, the longest prefix (to 1 cm) whose stopping motion (braking from one of the
@@ -515,7 +529,8 @@ class Planner:
             # the odometer reads the true path: up to the tracking bound more than the commanded one
             after = self.known.odometer + b.odometry.travel(driven) + b.tracking_m if b.odometry is not None else None
             return (room == 0 and after is None) or \
-                self.known.motion_clear(fp, [LineMotion(driven[-1].end, 0.0)], extra=room, odometer=after).passed
+                self.known.motion_clear(fp, [LineMotion(driven[-1].end, 0.0)], extra=room, odometer=after,
+                                        until=self.clock).passed
 
         if fits(dt):
             return dt, kept
@@ -529,16 +544,25 @@ class Planner:
 def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig | None = None,
                 policy: LinearPolicy | None = None, on_step: Callable[[StepRecord], None] | None = None,
                 log: Callable[[bytes], None] | None = None, signer: Signer | None = None,
-                error: SimulatedError | None = None) -> EpisodeResult:
+                error: SimulatedError | None = None, walkers: Sequence[Walker] = ()) -> EpisodeResult:
     """Run one RAW (or AWGS) episode from ``start`` to ``goal`` (world frame, metres).  ``on_step`` receives
     each cycle's record, ``log`` each line (bytes, without its newline) of the episode log
     (rawsafe.core.episode) as it is sealed; a ``signer`` (rawsafe.signing) signs the log.  ``error``
     (rawsafe.planning.simulated_error): the simulated robot errs by that much -- the scans, the motions and the
     ground truth use its true pose, the planner and the log its believed one (the trajectory is the true one).
     Under odometry bounds (sound mode) the planner plans from, and the log records, the odometry pose and
-    reading; the believed (localiser's) pose only places the goal in the odometry frame."""
+    reading; the believed (localiser's) pose only places the goal in the odometry frame.  ``walkers``
+    (rawsafe.world.walkers): people and robots moving through the world, sensed where they are at each cycle's
+    time; a contact that begins while the robot moves is a collision, one with the robot at rest is recorded
+    (``contacts_at_rest``).  With a stated obstacle speed every cycle lasts its motion at the recorded speed (at
+    least CYCLE_MIN_S) and the log records each step's time."""
     planner = Planner(world, start, goal, config, policy)
     cfg = planner.config
+    crowd = Crowd(walkers, world.bounds) if walkers else None
+    if crowd is not None and cfg.sensor is None:
+        planner.read = lambda p, k: planner.sensor.read(crowd.world(world), p, k)
+    moving = cfg.mode == Mode.SOUND and cfg.bounds.moving
+    clock, at_rest = 0.0, []
     pose, traj, steps, length = start, [start], [], 0.0
     true, logged_end = start, start             # the true pose; where the last recorded motion ended
     errors = ErrorModel(error, world) if error is not None else None
@@ -558,13 +582,18 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
                      full_circle=planner.sensor.lidar.full_circle, sensor_offset=planner.sensor.lidar.offset[:2])
 
     def end(status: EpisodeStatus, reason: str, hit: Pose | None = None) -> EpisodeResult:
-        result = EpisodeResult(status, reason, tuple(steps), tuple(traj), length, hit, assumptions, planner.known)
+        result = EpisodeResult(status, reason, tuple(steps), tuple(traj), length, hit, assumptions, planner.known,
+                               tuple(at_rest), clock if crowd is not None or moving else None)
         if chain:
             chain.final(logged_end, str(status), reason, {"path_length_m": length, "collision_pose": None if hit is
-                                                          None else list(hit.as_tuple())})
+                                                          None else list(hit.as_tuple())},
+                        time=clock if moving else None)
         return result
 
     for k in range(cfg.max_steps):
+        planner.clock = clock
+        if moving:
+            planner.known.advance(odometer, clock)
         if drift is not None:
             planner.known.advance(odometer)
             planner.retarget(pose.to_world(localised.to_local(goal_map))[0])
@@ -576,18 +605,27 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
         steps.append(cyc.record)
         if on_step:
             on_step(cyc.record)
+        speed = planner.braking_speed(list(cyc.motions)) if cyc.motions and cfg.mode == Mode.SOUND \
+            and cfg.bounds.decel > 0 else None
         if chain:
             rec = cyc.record
             chain.step(Pose(*rec.pose), cyc.motions, ranges=cyc.ranges if cfg.mode == Mode.SOUND else None,
                        certificates=rec.certificates if cfg.mode == Mode.PAPER else (),
-                       info={k: getattr(rec, k) for k in _LOGGED_INFO},
-                       speed=planner.braking_speed(list(cyc.motions)) if cyc.motions and cfg.mode == Mode.SOUND
-                       and cfg.bounds.decel > 0 else None, odometer=odometer if drift is not None else None)
+                       info={k: getattr(rec, k) for k in _LOGGED_INFO}, speed=speed,
+                       odometer=odometer if drift is not None else None, time=clock if moving else None)
         logged_end = pose                       # the step's (re-localised) pose, until a motion moves it
         if cyc.stop:
             return end(EpisodeStatus.STOPPED_SAFE, cyc.stop)
         driven = list(cyc.motions) if errors is None else errors.executed(list(cyc.motions), pose, true)
         hit = motion_collides(world, cfg.footprint, driven)
+        period = planner.duration(list(cyc.motions), speed or PLANNER_SPEED)
+        if crowd is not None:
+            contact = crowd.advance(period, cfg.footprint, driven, true if errors is not None else pose)
+            if contact is not None and contact[2]:
+                hit = hit or contact[1]
+            elif contact is not None:
+                at_rest.append(contact[:2])
+        clock += period
         length += sum(m.distance for m in driven)
         last = cyc.motions[-1].end
         pose = logged_end = Pose(last.x, last.y, math.remainder(last.theta, 2 * math.pi))
@@ -604,7 +642,9 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
                 localised = pose
         if hit is not None:
             traj.append(hit)
-            return end(EpisodeStatus.COLLIDED, "ground truth: the body touched an obstacle", hit)
+            return end(EpisodeStatus.COLLIDED, "ground truth: the body touched an obstacle (or a walker, while it "
+                                               "moved)" if crowd is not None else
+                       "ground truth: the body touched an obstacle", hit)
         traj.append(true if errors is not None else pose)
         previous = cyc.ellipse
         w = cfg.oscillation_window

@@ -94,6 +94,10 @@ class EpisodeResult:
     assumptions: dict | None = None
     #: the known-free map at the end (sound mode and the memory policy; not serialised)
     known_free: object | None = None
+    #: with walkers: when (s) and where something walked into the robot standing still (not a collision of the
+    #: robot's: passive safety), and how long the episode lasted (s)
+    contacts_at_rest: tuple = ()
+    time: float | None = None
 
     def summary(self) -> dict:
         times = [sum(s.timings_ms.values()) for s in self.steps]
@@ -102,4 +106,7 @@ class EpisodeResult:
                 else list(self.collision_pose.as_tuple()),
                 "step_ms_mean": float(np.mean(times)) if times else 0.0,
                 "step_ms_sd": float(np.std(times)) if times else 0.0,
-                "executed_steps": sum(bool(s.motions) for s in self.steps), "assumptions": self.assumptions}
+                "executed_steps": sum(bool(s.motions) for s in self.steps), "assumptions": self.assumptions,
+                **({"time_s": self.time, "contacts_at_rest": [[t, list(p.as_tuple())] for t, p in
+                                                              self.contacts_at_rest]} if self.time is not None
+                   else {})}
