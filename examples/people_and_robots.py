@@ -10,6 +10,8 @@ toward a goal 6 m ahead, and a person (a 0.25 m disc) who steps in 1.2 m ahead a
 the same rooms without their walkers.  For each mode: reached, contacts while the robot moved (what passive safety
 rules out), contacts at rest (something walked into a standing robot), the median time to the goal, and whether
 every log verified certified.  A figure (``moving.png``) shows one scene's robot path and walkers' tracks.
+``--planner``: rawsafe's own planner in the same rooms too (sound mode, memory policy, the same body and a 360 deg
+/ 1 deg lidar), static and with the stated speed.
 Exit 1 if a contact while moving happens in the obstacle-speed mode, or one of its logs does not verify.
 """
 
@@ -54,6 +56,22 @@ def _row(name: str, outs: list[MovingOutcome]) -> str:
     return (f"| {name} | {len(reached)}/{len(outs)} | {sum(o.moving_collision is not None for o in outs)} | "
             f"{sum(o.rest_collision is not None for o in outs)} | {ttg} | "
             f"{sum(o.verdict == 'certified' for o in outs)}/{len(outs)} |")
+
+
+def _planner(world: World, walkers: list[Walker], start: Pose, goal: np.ndarray, bounds: ErrorBounds
+             ) -> MovingOutcome:
+    """rawsafe's planner in the room (rawsafe run with the scenario's walkers), as a MovingOutcome."""
+    from rawsafe.core.episode import verify_episode
+    from rawsafe.core.footprint import Footprint
+    from rawsafe.planning import PlannerConfig, run_episode
+
+    cfg = PlannerConfig(footprint=Footprint.rectangle(0.4, 0.3, 0.2), kinematics="diff-drive", lidar=LIDAR,
+                        bounds=bounds, max_steps=3000 if bounds.moving else 400, goal_tolerance=0.3)
+    lines: list[bytes] = []
+    res = run_episode(world, start, goal, cfg, log=lines.append, walkers=walkers)
+    moved_into = (0.0, res.collision_pose) if str(res.status) == "collided" else None
+    return MovingOutcome(str(res.status), moved_into, res.contacts_at_rest[0] if res.contacts_at_rest else None,
+                         len(res.steps), res.time or 0.0, verify_episode(lines).verdict)
 
 
 def _scenes(n: int, seed: int) -> list[dict]:
@@ -111,6 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenes", type=int, default=40, help="random rooms (default 40)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default="rawsafe-people", help="folder for the figure")
+    ap.add_argument("--planner", action="store_true", help="rawsafe's planner in the same rooms too")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -139,6 +158,10 @@ def main(argv: list[str] | None = None) -> int:
             if mode != "static, rebuild":           # what the argument costs when nothing moves
                 rows.setdefault(f"{mode}, the room without its walkers", []).append(
                     shield_episode(world, [], start, goal, bounds, on_change=on_change))
+            if args.planner and mode != "static, rebuild":
+                o = _planner(world, walkers, start, goal, bounds)
+                rows.setdefault(f"planner, {mode}", []).append(o)
+                bad += bounds.moving and (o.moving_collision is not None or o.verdict != "certified")
     print(f"\n{len(docs)} random rooms (rawsafe fuzz --property moving, walkers within {CAMPAIGN_SPEED:g} m/s):\n")
     print("| mode | reached | contacts while moving | contacts at rest | median time to goal (s) | logs certified |\n"
           "|---|---:|---:|---:|---:|---:|")

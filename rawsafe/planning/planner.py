@@ -75,6 +75,10 @@ PLANNER_SPEEDS = (1.0, 0.5, 0.25)
 #: with moving obstacles: a cycle lasts its motion's length at its speed, and at least this (s: sensing and
 #: planning), so the clock of a robot standing still runs too
 CYCLE_MIN_S = 0.1
+#: ... and drives at most this far (m): with moving obstacles a long cycle asks the world to hold still longer
+MOVING_STEP_M = 0.1
+#: ... and counts a step from this length (m; creeping near what it has not seen free)
+MOVING_MIN_M = 0.01
 
 
 @dataclass(frozen=True)
@@ -256,6 +260,8 @@ class Planner:
                 raise _Stop(f"{changed}: stopped")
         scan = Scan(ranges, self.sensor.points(pose, hits))
         if self.nav is not None:
+            if self.config.bounds.moving:       # things move: the way is blocked where the last scan says
+                self.nav.hits[:] = False
             self.nav.add_hits(pose.to_world(scan.points))
             self.nav.visit(pose.position)
         return scan
@@ -369,7 +375,7 @@ class Planner:
                     raise _Stop(f"Delta-T = {dt:.2g} s is below paper_min_step = {cfg.paper_min_step:g} m "
                                 "(creeping toward an obstacle)")
                 continue
-            if not (dt > 0 and dt >= min(cfg.min_step, budget)):
+            if not (dt > 0 and dt >= min(cfg.min_step, budget, MOVING_MIN_M if cfg.bounds.moving else math.inf)):
                 continue
             value = (-math.inf, rank) if is_goal and dt >= budget else (self._value(executed[-1].end), rank)
             key = (self._returns(executed), value)
@@ -481,6 +487,7 @@ class Planner:
         Returns (dt, executed motions, the ellipse motion verdict or None, the known-free check or None)."""
         cfg = self.config
         if cfg.mode == Mode.SOUND:      # moving obstacles: the soonest it can be at rest; braking_speed decides
+            budget = min(budget, MOVING_STEP_M) if cfg.bounds.moving else budget
             dt, kept, check = self.known.clear_duration(cfg.footprint, motions, budget,
                                                         until=self.clock + CYCLE_MIN_S)
             if not cfg.bounds.exact and dt > 0:
@@ -647,7 +654,7 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
                        "ground truth: the body touched an obstacle", hit)
         traj.append(true if errors is not None else pose)
         previous = cyc.ellipse
-        w = cfg.oscillation_window
+        w = cfg.oscillation_window * (round(1.0 / MOVING_STEP_M) if moving else 1)    # steps of <= 0.1 m, not 1 m
         if len(traj) > w and max(math.hypot(p.x - pose.x, p.y - pose.y) for p in traj[-w:]) < cfg.oscillation_radius:
             return end(EpisodeStatus.OSCILLATION, f"stayed within {cfg.oscillation_radius} m for {w} steps")
     return end(EpisodeStatus.STEP_LIMIT, f"{cfg.max_steps} steps")
