@@ -247,8 +247,8 @@ class Shield:
         why = "" if self.changed else self.known.world_change(*args, offset, self._region, self.odometer, self.clock)
         self.known.add_scan(*args, self.lidar.full_circle, offset, self.odometer, self.clock)
         why = why or ("" if self.changed else self.known.vacated)
-        if why and self.on_change == "rebuild":          # a new map: this scan and the body's disc
-            self._region = self._restart = (self.pose.position, self.start_region_radius)
+        if why and self.on_change == "rebuild":          # a new map: this scan and the body's disc, clear of it
+            self._region = self._restart = (self.pose.position, self._clear_disc(origin, heading, rho))
             self.known = self._new_map()
             self.known.advance(self.odometer, self.clock)
             self.known.add_disc(*self._region)
@@ -256,6 +256,15 @@ class Shield:
         elif why:
             self.changed = why
         self._scan = rho
+
+    def _clear_disc(self, origin: np.ndarray, heading: float, rho: np.ndarray) -> float:
+        """The radius (m) of the disc about the pose a rebuilt map assumes free: start_region_radius, less where
+        this scan's returns lie nearer (the disc the verifier checks them against)."""
+        hit = (rho > 0) & (rho <= self.trusted_range)
+        bearing = heading + self.lidar.ray_angles[hit]
+        p = origin + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], 1)
+        nearest = float(np.hypot(*(p - self.pose.position).T).min(initial=math.inf))
+        return max(min(self.start_region_radius, nearest - 1e-6), 0.0)
 
     # ------------------------------------------------------------------ commands
     def filter(self, v: float, w: float, dt: float, pose: Pose, map_pose: Pose | None = None) -> Decision:

@@ -175,3 +175,16 @@ def test_the_planner_among_walkers_is_at_rest_before_any_contact_and_its_log_ver
     assert main(["verify", str(out / "steps.jsonl"), "--require", "sound"]) == 0
     records = [json.loads(line) for line in (out / "steps.jsonl").read_text().splitlines()]
     assert records[0]["bounds"]["obstacle_speed"] == 1.5 and all("time" in r for r in records[1:])
+
+
+@pytest.mark.parametrize("walkers", [CROSSING, TOWARD], ids=["crossing", "toward"])
+def test_a_rebuilt_map_never_assumes_free_what_its_scan_shows(walkers):
+    """on_change="rebuild" assumes the body's disc free again -- shrunk clear of the scan's returns, the disc the
+    verifier checks them against; it protects no one who keeps walking (a contact while moving is its own)."""
+    import json
+
+    out = shield_episode(OPEN, walkers, Pose(0.0, 0.0, 0.0), [6.0, 0.0], EXACT, lidar=LIDAR, max_time=15.0,
+                         on_change="rebuild")
+    restarts = [json.loads(line)["restart"] for line in out.lines if b'"restart"' in line]
+    assert restarts and all(r["radius"] <= 0.45 for r in restarts)
+    assert out.verdict == ("violated" if out.moving_collision is not None else "certified")
