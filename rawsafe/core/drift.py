@@ -152,7 +152,9 @@ class EvidenceStamps:
         if not len(i):
             return
         self._cover(np.array([i.min(), j.min()]), np.array([i.max(), j.max()]) + 1)
-        self._data[:, band, i - self._lo[0], j - self._lo[1]] = np.array([[reading], [time]])
+        a, b = i - self._lo[0], j - self._lo[1]
+        self._data[0, band, a, b] = reading
+        self._data[1, band, a, b] = time
 
     def readings(self, band: int, i: np.ndarray, j: np.ndarray, what: int = 0) -> np.ndarray:
         """The readings (``what`` 0; 1: the times) of cells (i, j) in ``band`` (-inf outside the box stamped so

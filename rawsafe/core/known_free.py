@@ -132,6 +132,7 @@ class KnownFree:
         #: error, the returns there (scan, ray): a scan that shows free where an earlier return lies shows that
         #: something moved away (``vacated`` then says where)
         self._hits: dict[tuple[int, int], list[tuple[int, int]]] | None = None if bounds.moving else {}
+        self._hit_cells = None if bounds.moving else np.zeros(self.known.shape, dtype=bool)     # its keys
         self._returns: list[tuple[np.ndarray, float, float]] = []
         self._marked: list[tuple[np.ndarray, np.ndarray]] = []
         self.vacated = ""
@@ -241,7 +242,9 @@ class KnownFree:
         lever, slack = offset + max_range, self.bounds.range_m + HIT_TOLERANCE_M
         marked = [(i, j) for i, j in self._marked if len(i)]
         if marked and self._hits and not self.vacated:
-            cells = {c for i, j in marked for c in zip(i.tolist(), j.tolist(), strict=True)}
+            i, j = np.concatenate([m[0] for m in marked]), np.concatenate([m[1] for m in marked])
+            hit = self._hit_cells[i, j]
+            cells = set(zip(i[hit].tolist(), j[hit].tolist(), strict=True))
             near: dict[int, set[int]] = {}
             for c in cells:
                 for scan, ray in self._hits.get(c, ()):
@@ -264,10 +267,12 @@ class KnownFree:
         lo = np.floor((p - t - self.origin) / self.cell).astype(np.int64)
         hi = np.floor((p + t - self.origin) / self.cell).astype(np.int64)
         scan = len(self._returns)
+        shape = self.known.shape
         for n in range(len(p)):
-            for a in range(int(lo[n, 0]), int(hi[n, 0]) + 1):
-                for b in range(int(lo[n, 1]), int(hi[n, 1]) + 1):
+            for a in range(max(int(lo[n, 0]), 0), min(int(hi[n, 0]) + 1, shape[0])):
+                for b in range(max(int(lo[n, 1]), 0), min(int(hi[n, 1]) + 1, shape[1])):
                     self._hits.setdefault((a, b), []).append((scan, n))
+                    self._hit_cells[a, b] = True
         self._returns.append((p, self.odometer, self.clock))
 
     def _add_near_disc(self, sensor: np.ndarray, angles: np.ndarray, rho: np.ndarray) -> int:
