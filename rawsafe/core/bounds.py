@@ -95,9 +95,10 @@ class ErrorBounds:
         speed = as_scalar(self.obstacle_speed, "bounds.obstacle_speed", low=0.0, high=MAX_BOUND)
         object.__setattr__(self, "obstacle_speed", speed)
         if speed > 0 and not self.decel > 0:
-            raise InvalidArgument("bounds.obstacle_speed", f"{speed!r} m/s needs braking stated (bounds.decel > 0): "
-                                                           "passive safety is being at rest before anything moving "
-                                                           "arrives, and an instant stop is no such statement")
+            raise InvalidArgument("bounds.obstacle_speed", f"{speed!r} m/s needs braking stated (bounds.decel > 0; "
+                                                           "rawsafe run --max-decel A): passive safety is being at "
+                                                           "rest before anything moving arrives, and an instant stop "
+                                                           "is no such statement")
         if speed > 0 and self.odometry is None and (self.pose_m > 0 or self.pose_rad > 0):
             raise InvalidArgument("bounds.obstacle_speed", "moving obstacles are certified with exact poses or under "
                                                            "odometry bounds (bounds.odometry), not with a map-frame "
