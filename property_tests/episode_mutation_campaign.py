@@ -6,9 +6,10 @@ For every kind of ``episode_mutations.KINDS`` (raw: the chain as written), ``HAR
 every hash recomputed) and ``BYTE_KINDS`` (the bytes of a resealed log), ``--per-kind`` mutated logs
 drawn from the logs of prop_episode_mutations.py;
 a mutation that does not apply to a log, or changes nothing, is drawn again.  Prints and writes
-(``OUT/episode-mutation-campaign.json``) how many were rejected (exit 1), malformed (exit 2) or
-accepted, and whether the honest re-encodings (``HONEST_ENCODINGS``) still verify; exit 1 when any
-mutation was accepted or an honest encoding was not.
+(``OUT/episode-mutation-campaign.json``) how many were rejected (exit 1), malformed (exit 2), flagged
+(certified only up to the step whose scan, the verdict says, contradicts the map: a blanked scan after which
+nothing was driven) or accepted, and whether the honest re-encodings (``HONEST_ENCODINGS``) still verify;
+exit 1 when any mutation was accepted or an honest encoding was not.
 """
 
 from __future__ import annotations
@@ -81,9 +82,11 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "episode-mutation-campaign.json").write_text(json.dumps(summary, indent=1) + "\n")
-    print("| mutation | logs | rejected (exit 1) | malformed (exit 2) | accepted |\n|---|---:|---:|---:|---:|")
+    print("| mutation | logs | rejected (exit 1) | malformed (exit 2) | flagged (world change named) | accepted |\n"
+          "|---|---:|---:|---:|---:|---:|")
     for k, c in tally.items():
-        print(f"| {k} | {sum(c.values())} | {c['rejected']} | {c['malformed']} | {c['accepted'] + c['crashed']} |")
+        print(f"| {k} | {sum(c.values())} | {c['rejected']} | {c['malformed']} | {c['flagged']} | "
+              f"{c['accepted'] + c['crashed']} |")
     print(f"{sum(total.values())} mutated logs in {summary['seconds']:.0f} s; accepted {total['accepted']}, "
           f"crashed {total['crashed']}")
     print("honest re-encodings: " + ", ".join(f"{k} {v}" for k, v in honest.items()))

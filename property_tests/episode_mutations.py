@@ -339,7 +339,9 @@ def file_outcome(data: bytes) -> str:
 
 def outcome(log: list[dict] | bytes) -> str:
     """What ``rawsafe verify`` would make of a log (its records, or a file's bytes): "accepted" (certified
-    or conditional), "rejected" (violated or uncertified: exit 1) or "malformed" (exit 2)."""
+    or conditional), "flagged" (certified up to a step where the verdict says the world contradicted the map:
+    the evidence there is named, and nothing after it was driven), "rejected" (violated or uncertified: exit 1)
+    or "malformed" (exit 2)."""
     try:
         lines = split_lines(log) if isinstance(log, bytes) else as_lines(log)
         v = verify_episode(lines)
@@ -347,7 +349,9 @@ def outcome(log: list[dict] | bytes) -> str:
         return "malformed"
     except Exception:  # noqa: BLE001 - anything else is a crash, which the campaign counts
         return "crashed"
-    return "accepted" if v.verdict in ("certified", "conditional") else "rejected"
+    if v.verdict in ("certified", "conditional"):
+        return "flagged" if v.world_changes else "accepted"
+    return "rejected"
 
 
 def is_noop(a: list[dict], b: list[dict]) -> bool:

@@ -72,6 +72,12 @@ def _mutated(name, kind, pick, how):
     return mutated
 
 
+def _refused(kind: str) -> tuple[str, ...]:
+    """What a harmful mutation may get: rejected, malformed, or -- a later scan blanked, nothing driven after it --
+    certified only up to that scan, which the verdict names as where the world contradicted the map."""
+    return ("rejected", "malformed") + (("flagged",) if kind == "blank_later_scan" else ())
+
+
 @given(_cases(em.KINDS))
 def test_no_raw_mutation_verifies(case):
     assert em.outcome(_mutated(*case)) in ("rejected", "malformed"), case
@@ -79,12 +85,12 @@ def test_no_raw_mutation_verifies(case):
 
 @given(_cases(em.HARMFUL))
 def test_no_resealed_harmful_mutation_verifies(case):
-    assert em.outcome(em.reseal(_mutated(*case))) in ("rejected", "malformed"), case
+    assert em.outcome(em.reseal(_mutated(*case))) in _refused(case[1]), case
 
 
 @given(st.sampled_from(em.DRIFT_HARMFUL), st.integers(0, 10**6), st.sampled_from([1e-9, 1.0]))
 def test_no_resealed_harmful_mutation_of_an_odometry_log_verifies(kind, pick, how):
-    assert em.outcome(em.reseal(_mutated("sound-drift", kind, pick, how))) in ("rejected", "malformed"), \
+    assert em.outcome(em.reseal(_mutated("sound-drift", kind, pick, how))) in _refused(kind), \
         (kind, pick, how)
 
 
