@@ -10,8 +10,8 @@ toward a goal 6 m ahead, and a person (a 0.25 m disc) who steps in 1.2 m ahead a
 the same rooms without their walkers.  For each mode: reached, contacts while the robot moved (what passive safety
 rules out), contacts at rest (something walked into a standing robot), the median time to the goal, and whether
 every log verified certified.  A figure (``moving.png``) shows one scene's robot path and walkers' tracks.
-``--planner``: rawsafe's own planner in the same rooms too (sound mode, memory policy, the same body and a 360 deg
-/ 1 deg lidar), static and with the stated speed.
+``--planner``: rawsafe's own planner in the first ``--planner-rooms`` of them too (sound mode, memory policy, the
+same body and a 360 deg / 1 deg lidar), static and with the stated speed, with and without the walkers.
 Exit 1 if a contact while moving happens in the obstacle-speed mode, or one of its logs does not verify.
 """
 
@@ -52,7 +52,8 @@ MODES = {"static, stop": (ErrorBounds(), "stop"), "static, rebuild": (ErrorBound
 
 def _row(name: str, outs: list[MovingOutcome]) -> str:
     reached = [o for o in outs if o.status == "reached"]
-    ttg = f"{statistics.median(o.time for o in reached):.1f}" if reached else "-"
+    timed = [o.time for o in reached if o.time is not None]       # a static planner keeps no clock
+    ttg = f"{statistics.median(timed):.1f}" if timed else "-"
     return (f"| {name} | {len(reached)}/{len(outs)} | {sum(o.moving_collision is not None for o in outs)} | "
             f"{sum(o.rest_collision is not None for o in outs)} | {ttg} | "
             f"{sum(o.verdict == 'certified' for o in outs)}/{len(outs)} |")
@@ -71,7 +72,7 @@ def _planner(world: World, walkers: list[Walker], start: Pose, goal: np.ndarray,
     res = run_episode(world, start, goal, cfg, log=lines.append, walkers=walkers)
     moved_into = (0.0, res.collision_pose) if str(res.status) == "collided" else None
     return MovingOutcome(str(res.status), moved_into, res.contacts_at_rest[0] if res.contacts_at_rest else None,
-                         len(res.steps), res.time or 0.0, verify_episode(lines).verdict)
+                         len(res.steps), res.time, verify_episode(lines).verdict)
 
 
 def _scenes(n: int, seed: int) -> list[dict]:
@@ -129,12 +130,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenes", type=int, default=40, help="random rooms (default 40)")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--out", default="rawsafe-people", help="folder for the figure")
-    ap.add_argument("--planner", action="store_true", help="rawsafe's planner in the same rooms too")
+    ap.add_argument("--planner", action="store_true", help="rawsafe's planner in the first rooms too")
+    ap.add_argument("--planner-rooms", type=int, default=10, help="how many rooms the planner runs (default 10)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    print("| the issue's scene | mode | outcome | contact while moving | contact at rest | log |\n"
-          "|---|---|---|---|---|---|")
+    print("| the issue's scene | mode | outcome | contact while moving | contact at rest | log | decisions |\n"
+          "|---|---|---|---|---|---|---|")
     bad = 0
     for scene, walkers in ISSUE_SCENES.items():
         for mode, (bounds, on_change) in MODES.items():
@@ -142,11 +144,12 @@ def main(argv: list[str] | None = None) -> int:
                                on_change=on_change)
             bad += bounds.moving and (o.moving_collision is not None or o.verdict != "certified")
             print(f"| {scene} | {mode} | {o.status} ({o.time:.1f} s) | {'yes' if o.moving_collision else 'no'} | "
-                  f"{'yes' if o.rest_collision else 'no'} | {o.verdict} |")
+                  f"{'yes' if o.rest_collision else 'no'} | {o.verdict} | "
+                  f"{', '.join(f'{k} {v}' for k, v in sorted(o.actions.items()))} |")
     docs = _scenes(args.scenes, args.seed)
     rows: dict[str, list[MovingOutcome]] = {}
     shown = None
-    for doc in tqdm(docs, unit="scene"):
+    for n, doc in enumerate(tqdm(docs, unit="scene")):
         world, walkers, start, goal = scene_world(doc)
         for mode, (bounds, on_change) in MODES.items():
             o = shield_episode(world, walkers, start, goal, bounds, on_change=on_change)
@@ -158,10 +161,12 @@ def main(argv: list[str] | None = None) -> int:
             if mode != "static, rebuild":           # what the argument costs when nothing moves
                 rows.setdefault(f"{mode}, the room without its walkers", []).append(
                     shield_episode(world, [], start, goal, bounds, on_change=on_change))
-            if args.planner and mode != "static, rebuild":
-                o = _planner(world, walkers, start, goal, bounds)
-                rows.setdefault(f"planner, {mode}", []).append(o)
-                bad += bounds.moving and (o.moving_collision is not None or o.verdict != "certified")
+            if args.planner and n < args.planner_rooms and mode != "static, rebuild":
+                for name, people in ((f"planner, {mode}", walkers), (f"planner, {mode}, the room without its walkers",
+                                                                      [])):
+                    o = _planner(world, people, start, goal, bounds)
+                    rows.setdefault(name, []).append(o)
+                    bad += bounds.moving and (o.moving_collision is not None or o.verdict != "certified")
     print(f"\n{len(docs)} random rooms (rawsafe fuzz --property moving, walkers within {CAMPAIGN_SPEED:g} m/s):\n")
     print("| mode | reached | contacts while moving | contacts at rest | median time to goal (s) | logs certified |\n"
           "|---|---:|---:|---:|---:|---:|")

@@ -59,7 +59,7 @@ from .core.bounds import EXACT, ErrorBounds
 from .core.checks import Check
 from .core.episode import STATUSES
 from .core.footprint import Footprint, Pose
-from .core.known_free import KnownFree, SensorAssumption
+from .core.known_free import KnownFree, SensorAssumption, scan_returns
 from .core.motion import ArcMotion, LineMotion, Motion, TurnMotion
 from .core.moving import rest_by
 from .core.validate import as_scalar, require_type
@@ -260,9 +260,7 @@ class Shield:
     def _clear_disc(self, origin: np.ndarray, heading: float, rho: np.ndarray) -> float:
         """The radius (m) of the disc about the pose a rebuilt map assumes free: start_region_radius, less where
         this scan's returns lie nearer (the disc the verifier checks them against)."""
-        hit = (rho > 0) & (rho <= self.trusted_range)
-        bearing = heading + self.lidar.ray_angles[hit]
-        p = origin + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], 1)
+        _, p = scan_returns(origin, heading, self.lidar.ray_angles, rho, self.trusted_range)
         nearest = float(np.hypot(*(p - self.pose.position).T).min(initial=math.inf))
         return max(min(self.start_region_radius, nearest - 1e-6), 0.0)
 

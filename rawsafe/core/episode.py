@@ -87,7 +87,7 @@ from .bounds import BOUND_FIELDS, EXACT, ErrorBounds
 from .certificate import verify_certificate
 from .drift import DRIFT_FIELDS, OdometryDrift, check_bands
 from .footprint import Disc, Footprint, Pose
-from .known_free import HIT_TOLERANCE_M, KnownFree, SensorAssumption
+from .known_free import HIT_TOLERANCE_M, KnownFree, SensorAssumption, scan_returns
 from .motion_check import POSE_ROUNDING_M
 from .schema import array, ellipse_field, json_object, motion_field, number, one_of, pose_field, show, typed
 
@@ -759,18 +759,20 @@ def _sensor_at(pose: Pose, sensor: dict) -> np.ndarray:
 def _returns(header: dict, s: dict) -> tuple[np.ndarray, np.ndarray]:
     """A step's recorded returns (0 < range <= max_range): the mask over its rays and the points (m)."""
     sensor = header["sensor"]
-    rho = s["ranges"]
-    hit = (rho > 0) & (rho <= sensor["max_range"])
-    bearing = s["pose"].theta + sensor["ray_angles"][hit]
-    return hit, _sensor_at(s["pose"], sensor) + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], axis=1)
+    return scan_returns(_sensor_at(s["pose"], sensor), s["pose"].theta, sensor["ray_angles"], s["ranges"],
+                        sensor["max_range"])
+
+
+def _lever(header: dict) -> float:
+    """How far (m) a return, and the cells of any scan, lie from the scan's position: |offset| + max_range."""
+    return float(np.hypot(*header["sensor"]["offset"])) + header["sensor"]["max_range"]
 
 
 def _free_returns(header: dict, s: dict, p: np.ndarray, known: KnownFree) -> tuple[np.ndarray, np.ndarray]:
     """The map's test (KnownFree.free_returns) of a step's returns ``p``: a return and the cells of any scan lie
     within |offset| + max_range of the scan's position."""
-    sensor, bounds = header["sensor"], header["assumptions"]["bounds"]
-    lever = float(np.hypot(*sensor["offset"])) + sensor["max_range"]
-    return known.free_returns(p, s.get("odometer", 0.0), s.get("time", 0.0), lever, bounds.range_m + HIT_TOLERANCE_M)
+    slack = header["assumptions"]["bounds"].range_m + HIT_TOLERANCE_M
+    return known.free_returns(p, s.get("odometer", 0.0), s.get("time", 0.0), _lever(header), slack)
 
 
 def _world_change(header: dict, s: dict, known: KnownFree, region: dict) -> str:
@@ -791,8 +793,7 @@ def _contradictions(header: dict, steps: list[dict], known: KnownFree, region: d
         hit, p = _returns(header, s)
         if not hit.any():
             continue
-        lever = float(np.hypot(*header["sensor"]["offset"])) + header["sensor"]["max_range"]
-        in_disc = known.in_region(p, (region["centre"], region["radius"]), s.get("odometer", 0.0), lever)
+        in_disc = known.in_region(p, (region["centre"], region["radius"]), s.get("odometer", 0.0), _lever(header))
         in_known, ij = _free_returns(header, s, p, known)
         out += _contradiction_lines(s, hit, p, in_disc, in_known, ij)
     return out

@@ -259,9 +259,7 @@ class KnownFree:
                                     f"scan's return at {tuple(p[free][0].tolist())} lay (something moved away; the "
                                     "static world assumed)")
                     break
-        hit = (rho > 0) & (rho <= max_range)
-        bearing = heading + angles[hit]
-        p = sensor + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], 1)
+        _, p = scan_returns(sensor, heading, angles, rho, max_range)
         t = 0.0 if self.stamps is not None else slack if self.bounds.exact else \
             self.bounds.scan_margin(0.0, lever) + slack
         lo = np.floor((p - t - self.origin) / self.cell).astype(np.int64)
@@ -609,12 +607,9 @@ class KnownFree:
         before it is added, contradicts the map: a return (0 < range <= max_range) where the map holds free space
         (:meth:`free_returns`) or, in a static world, inside the free disc ``region`` (centre, radius m) the map
         started from by more than the return's error; "" when none does (rawsafe.core.moving)."""
-        rho, angles = np.asarray(ranges, float).ravel(), np.asarray(ray_angles, float).ravel()
-        hit = (rho > 0) & (rho <= max_range)
+        hit, p = scan_returns(sensor, heading, ray_angles, ranges, max_range)
         if not hit.any():
             return ""
-        bearing = heading + angles[hit]
-        p = np.asarray(sensor, float).reshape(2) + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], 1)
         reading = self.odometer if odometer is None else float(odometer)
         lever = abs(float(sensor_offset_m)) + float(max_range)
         free, ij = self.free_returns(p, reading, self.clock if time is None else float(time), lever,
@@ -673,6 +668,16 @@ class KnownFree:
         return best
 
 
+
+
+def scan_returns(sensor: np.ndarray, heading: float, ray_angles: np.ndarray, ranges: np.ndarray, max_range: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """A scan's returns: the mask of its rays with 0 < range <= ``max_range`` and their points (m), from
+    ``sensor`` (m) looking along ``heading`` (rad), rays at ``ray_angles`` (rad about it)."""
+    rho, angles = np.asarray(ranges, float).ravel(), np.asarray(ray_angles, float).ravel()
+    hit = (rho > 0) & (rho <= max_range)
+    bearing = heading + angles[hit]
+    return hit, np.asarray(sensor, float).reshape(2) + rho[hit, None] * np.stack([np.cos(bearing), np.sin(bearing)], 1)
 
 
 def _deep_in_known(known: KnownFree, p: np.ndarray, t: float) -> np.ndarray:

@@ -612,7 +612,8 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
         steps.append(cyc.record)
         if on_step:
             on_step(cyc.record)
-        speed = planner.braking_speed(list(cyc.motions)) if cyc.motions and cfg.mode == Mode.SOUND \
+        timed = chain is not None or crowd is not None or moving      # what the speed is needed for
+        speed = planner.braking_speed(list(cyc.motions)) if timed and cyc.motions and cfg.mode == Mode.SOUND \
             and cfg.bounds.decel > 0 else None
         if chain:
             rec = cyc.record

@@ -41,7 +41,7 @@ class MovingOutcome:
     moving_collision: tuple[float, Pose] | None
     rest_collision: tuple[float, Pose] | None
     steps: int
-    time: float
+    time: float | None
     verdict: str
     actions: dict = field(default_factory=dict)
     lines: list = field(default_factory=list, repr=False)
