@@ -131,18 +131,23 @@ def _spaced(n: int, count: int) -> list[int]:
 
 
 def draw_world(ax, world) -> None:
-    """The bounds and the obstacles of a world on a matplotlib axis (metres)."""
-    from matplotlib.patches import Circle as CirclePatch
-    from matplotlib.patches import Polygon as PolygonPatch
+    """The bounds and the obstacles of a world on a matplotlib axis (metres), as two collections (one artist
+    each however many obstacles: a building floor's 10^4 draw as fast as a room's ten)."""
+    from matplotlib.collections import EllipseCollection, PolyCollection
 
     from .world.model import Circle
 
     x0, y0, x1, y1 = world.bounds
     ax.plot([x0, x1, x1, x0, x0], [y0, y0, y1, y1, y0], "k-", lw=1)
-    for o in world.obstacles:
-        patch = CirclePatch(tuple(o.centre), o.radius) if isinstance(o, Circle) else PolygonPatch(o.vertices)
-        patch.set(facecolor="#555555", edgecolor="k", alpha=0.85)
-        ax.add_patch(patch)
+    style = {"facecolor": "#555555", "edgecolor": "k", "alpha": 0.85, "linewidth": 0.5}
+    polygons = [o.vertices for o in world.obstacles if not isinstance(o, Circle)]
+    if polygons:
+        ax.add_collection(PolyCollection(polygons, **style))
+    discs = [o for o in world.obstacles if isinstance(o, Circle)]
+    if discs:
+        d = np.array([2 * c.radius for c in discs])
+        ax.add_collection(EllipseCollection(d, d, 0.0, units="xy", offsets=np.array([c.centre for c in discs]),
+                                            offset_transform=ax.transData, **style))
 
 
 def draw_cycle(ax, ellipse: dict | None, pose, fov, colour: str, *, ellipse_alpha: float, fov_alpha: float) -> None:

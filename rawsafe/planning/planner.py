@@ -551,7 +551,8 @@ class Planner:
 def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig | None = None,
                 policy: LinearPolicy | None = None, on_step: Callable[[StepRecord], None] | None = None,
                 log: Callable[[bytes], None] | None = None, signer: Signer | None = None,
-                error: SimulatedError | None = None, walkers: Sequence[Walker] = ()) -> EpisodeResult:
+                error: SimulatedError | None = None, walkers: Sequence[Walker] = (),
+                world_lacks: Sequence[str] = ()) -> EpisodeResult:
     """Run one RAW (or AWGS) episode from ``start`` to ``goal`` (world frame, metres).  ``on_step`` receives
     each cycle's record, ``log`` each line (bytes, without its newline) of the episode log
     (rawsafe.core.episode) as it is sealed; a ``signer`` (rawsafe.signing) signs the log.  ``error``
@@ -562,7 +563,8 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
     (rawsafe.world.walkers): people and robots moving through the world, sensed where they are at each cycle's
     time; a contact that begins while the robot moves is a collision, one with the robot at rest is recorded
     (``contacts_at_rest``).  With a stated obstacle speed every cycle lasts its motion at the recorded speed (at
-    least CYCLE_MIN_S) and the log records each step's time."""
+    least CYCLE_MIN_S) and the log records each step's time.  ``world_lacks``: what the world is assumed to lack
+    (a world file's models not imported, :meth:`rawsafe.io.WorldImport.lacks`), stated in the log's header."""
     planner = Planner(world, start, goal, config, policy)
     cfg = planner.config
     crowd = Crowd(walkers, world.bounds) if walkers else None
@@ -586,7 +588,8 @@ def run_episode(world: World, start: Pose, goal: object, config: PlannerConfig |
                      goal=planner.goal, goal_tolerance=cfg.goal_tolerance, known=planner.known,
                      start_region=(start.position, cfg.start_region_radius),
                      ray_angles=planner.sensor.ray_angles, max_range=cfg.trusted_range,
-                     full_circle=planner.sensor.lidar.full_circle, sensor_offset=planner.sensor.lidar.offset[:2])
+                     full_circle=planner.sensor.lidar.full_circle, sensor_offset=planner.sensor.lidar.offset[:2],
+                     world_lacks=world_lacks)
 
     def end(status: EpisodeStatus, reason: str, hit: Pose | None = None) -> EpisodeResult:
         result = EpisodeResult(status, reason, tuple(steps), tuple(traj), length, hit, assumptions, planner.known,
@@ -671,7 +674,7 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
     default the body's circumradius plus ``start_free_margin`` (room to turn on the spot).  The planner
     assumes it; the simulation refuses a world in which it does not hold (the guarantee would not apply)."""
     radius = cfg.start_region_radius
-    clear = float(obstacle_distance(world, start.position[None])[0])
+    clear = float(obstacle_distance(world, start.position[None], within=radius + 1.0)[0])
     if clear < radius:
         raise InvalidArgument("start_free_margin" if cfg.initial_free_radius is None else "initial_free_radius",
                               f"the assumed free start disc (radius {radius:.3f} m) is not free here: the nearest "
@@ -684,18 +687,24 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
         if cfg.mode == Mode.SOUND:
             raise InvalidArgument("sensor_resolution" if cfg.lidar is None else "lidar.trusted_range",
                                   f"{math.degrees(float(gaps.max())):g} deg leaves "
-                                  f"{ray_gap * 100:.1f} cm between rays at the trusted range, wider than the sensor "
-                                  f"assumption's {assumption.min_width * 100:g} cm (sound mode)")
+                                  f"{ray_gap * 100:.1f} cm between rays at the trusted range "
+                                  f"{cfg.trusted_range:g} m, wider than the sensor assumption's "
+                                  f"{assumption.min_width * 100:g} cm (sound mode): "
+                                  f"{_ray_gap_fix(cfg, float(gaps.max()), assumption.min_width)}")
         # the memory policy's map only guides a planner without the sound argument: obstacles are taken to be
         # as wide as the ray gap
         assumption = SensorAssumption(assumption.min_corner_angle, ray_gap * (1 + 1e-9))
     if cfg.mode == Mode.SOUND and cfg.check_sensor_assumption:
         bad = sensor_assumption_violations(world, assumption)
         if bad:
+            widths = [v.width for v in bad if v.width is not None]
+            fix = (f"S holds with min_width {min(widths):.3g} m, the narrowest of them (rawsafe run --min-width "
+                   f"{math.floor(min(widths) * 1e4) / 1e4:g}; "
+                   f"{_ray_gap_fix(cfg, float(gaps.max()), min(widths), what='the lidar then')})"
+                   if len(widths) == len(bad) else "an obstacle's corner is sharper than S allows")
             raise InvalidArgument(f"world.obstacles[{bad[0].index}]",
                                   f"{bad[0].reason}: the sound mode's sensor assumption S does not hold "
-                                  f"({len(bad)} obstacle(s) break it); a grid map meets S with min_width = its "
-                                  "resolution (rawsafe run --min-width RES), and check_sensor_assumption=False "
+                                  f"({len(bad)} obstacle(s) break it); {fix}; check_sensor_assumption=False "
                                   "(rawsafe run --ignore-sensor-assumption) drives without its guarantee")
     sensing = max(cfg.fov.radius, cfg.lidar.range_max) if cfg.lidar is not None else cfg.fov.radius
     # and never more cells than a log may ask the verifier for (with room for the goal's part)
@@ -707,6 +716,21 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
                       cfg.known_free_cell, assumption, cfg.bounds, cfg.evidence_bands)
     known.add_disc(start.position, radius)
     return known
+
+
+def _ray_gap_fix(cfg: PlannerConfig, gap: float, width: float, what: str = "meet it with") -> str:
+    """How a sensor of widest ray gap ``gap`` (rad) meets obstacles ``width`` (m) wide: the range it may be
+    trusted to, and the ray spacing that would meet it at today's trusted range."""
+    reach = width / (2 * math.sin(gap / 2))
+    finer = math.degrees(2 * math.asin(min(1.0, width / (2 * cfg.trusted_range))))
+    if cfg.lidar is None:
+        return (f"{what} a trusted range of {reach:.3g} m (the default sensor as a lidar with it: rawsafe run --lidar "
+                f"{-cfg.fov.half_angle:.6g} {cfg.sensor_resolution:.6g} "
+                f"{round(2 * cfg.fov.half_angle / cfg.sensor_resolution) + 1} 0 {cfg.fov.radius:g} --trusted-range "
+                f"{math.floor(reach * 1e3) / 1e3:g}) or rays at most {finer:.3g} deg apart (sensor_resolution_deg)")
+    trusted = "trusts ranges up to" if what != "meet it with" else "trust ranges only up to"
+    return (f"{what} {trusted} {reach:.3g} m (rawsafe run --trusted-range {math.floor(reach * 1e3) / 1e3:g}), or "
+            f"rays at most {finer:.3g} deg apart would reach {cfg.trusted_range:g} m")
 
 
 def _backwards(motions: list[Motion], pose: Pose) -> list[Motion]:

@@ -289,7 +289,8 @@ class RangeSensor:
         d = np.stack([np.cos(angles), np.sin(angles)], axis=1)
         p = origin
         t = np.full(len(angles), np.inf)
-        seg = world.wall_segments()
+        reach = np.full(2, self.lidar.range_max)      # nothing beyond range_max is read: only the obstacles near
+        seg = world.wall_segments(p - reach, p + reach)
         if len(seg):
             q, s = seg[:, 0, :], seg[:, 1, :] - seg[:, 0, :]
             denom = d[:, None, 0] * s[None, :, 1] - d[:, None, 1] * s[None, :, 0]
@@ -299,7 +300,7 @@ class RangeSensor:
                 uu = (qp[..., 0] * d[:, None, 1] - qp[..., 1] * d[:, None, 0]) / denom
             ok = (np.abs(denom) > _PARALLEL) & (tt >= 0) & (uu >= 0) & (uu <= 1)
             t = np.minimum(t, np.where(ok, tt, np.inf).min(axis=1))
-        for c in world.circles():
+        for c in world.circles(p - reach, p + reach):
             pc = p - c.centre
             b = d @ pc
             disc = b * b - (pc @ pc - c.radius**2)

@@ -106,6 +106,10 @@ class SimulatedError:
                 f"of tracking (seed {self.seed})")
 
 
+#: how far the worst-case errors look for the nearest obstacle to err toward (m)
+NEAREST_M = 5.0
+
+
 class ErrorModel:
     """The draws of one episode: :meth:`believed`, :meth:`ranges`, :meth:`executed`."""
 
@@ -116,11 +120,12 @@ class ErrorModel:
         self.walk, self.shift = np.zeros(2), 0.0        # the odometry's position walk q; the last tracking shift
 
     def _toward_obstacle(self, position: np.ndarray) -> np.ndarray:
-        """The unit direction from ``position`` to the nearest obstacle (numerical gradient of the distance)."""
+        """The unit direction from ``position`` to the nearest obstacle within NEAREST_M (numerical gradient of
+        the distance; beyond it, +x)."""
         h = 1e-4
-        grad = np.array([obstacle_distance(self.world, (position + d)[None])[0]
-                         - obstacle_distance(self.world, (position - d)[None])[0] for d in (np.array([h, 0.0]),
-                                                                                             np.array([0.0, h]))])
+        steps = (np.array([h, 0.0]), np.array([0.0, h]))
+        grad = np.array([obstacle_distance(self.world, (position + d)[None], NEAREST_M)[0]
+                         - obstacle_distance(self.world, (position - d)[None], NEAREST_M)[0] for d in steps])
         n = float(np.hypot(*grad))
         return -grad / n if n > 0 else np.array([1.0, 0.0])
 

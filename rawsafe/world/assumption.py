@@ -28,10 +28,12 @@ CONVEX_TOLERANCE = 1e-12      # |cross| below this (m^2) is a straight vertex
 
 @dataclass(frozen=True)
 class AssumptionViolation:
-    """Obstacle ``index`` of the world breaks S: ``reason`` says how (angle in degrees, width in metres)."""
+    """Obstacle ``index`` of the world breaks S: ``reason`` says how (angle in degrees, width in metres);
+    ``width``: the narrow piece's width (m), when too narrow is what breaks it."""
 
     index: int
     reason: str
+    width: float | None = None
 
     def __str__(self) -> str:
         return f"obstacles[{self.index}] {self.reason}"
@@ -41,11 +43,18 @@ def sensor_assumption_violations(world: World, assumption: SensorAssumption) -> 
     """Every obstacle of ``world`` that S(alpha, w) does not hold for (empty: S holds, shown piece by piece)."""
     alpha, w = assumption.min_corner_angle, assumption.min_width
     out = []
+    # a grid map's cells: right angles (S allows them when alpha <= 90 deg), the shorter side the width
+    boxes = _axis_aligned_boxes(world) if alpha <= math.pi / 2 + ANGLE_TOLERANCE_RAD else {}
     for i, obstacle in enumerate(world.obstacles):
+        if i in boxes:
+            width = boxes[i]
+            if width < w * (1 - WIDTH_TOLERANCE):
+                out.append(AssumptionViolation(i, f"is {width:.3g} m wide, narrower than min_width = {w:g} m", width))
+            continue
         if isinstance(obstacle, Circle):
             if 2 * obstacle.radius < w:
                 out.append(AssumptionViolation(i, f"is a disc {2 * obstacle.radius:.3g} m wide, narrower than "
-                                                  f"min_width = {w:g} m"))
+                                                  f"min_width = {w:g} m", 2 * obstacle.radius))
             continue
         assert isinstance(obstacle, Polygon)
         for k, piece in enumerate(convex_pieces(obstacle.vertices)):
@@ -57,9 +66,24 @@ def sensor_assumption_violations(world: World, assumption: SensorAssumption) -> 
                 break
             width = convex_width(piece)
             if width < w * (1 - WIDTH_TOLERANCE):
-                out.append(AssumptionViolation(i, f"is {width:.3g} m wide{where}, narrower than min_width = {w:g} m"))
+                out.append(AssumptionViolation(i, f"is {width:.3g} m wide{where}, narrower than min_width = {w:g} m",
+                                               width))
                 break
     return out
+
+
+def _axis_aligned_boxes(world: World) -> dict[int, float]:
+    """{index: width} of the obstacles that are axis-aligned rectangles (4 vertices, each edge along x or y; the
+    width the shorter side), found for all at once."""
+    quads = [(i, o.vertices) for i, o in enumerate(world.obstacles) if isinstance(o, Polygon) and len(o.vertices) == 4]
+    if not quads:
+        return {}
+    v = np.array([q for _, q in quads])
+    e = np.roll(v, -1, axis=1) - v
+    aligned = np.all((e[..., 0] == 0) != (e[..., 1] == 0), axis=1) & np.all(
+        (e[:, 0] == 0) != (e[:, 1] == 0), axis=1)      # each edge along an axis, consecutive edges across
+    width = np.minimum(np.abs(e[:, :2]).sum(axis=2)[:, 0], np.abs(e[:, :2]).sum(axis=2)[:, 1])
+    return {quads[k][0]: float(width[k]) for k in np.flatnonzero(aligned)}
 
 
 def interior_angles(v: np.ndarray) -> np.ndarray:

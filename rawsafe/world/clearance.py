@@ -58,12 +58,17 @@ class ClearanceMap:
         return self.world.collides(self.footprint, Pose(x, y, theta))
 
 
-def obstacle_distance(world: World, points: np.ndarray) -> np.ndarray:
-    """Distance (m) from each point to the union of the obstacles and the outside of the bounds."""
+def obstacle_distance(world: World, points: np.ndarray, within: float | None = None) -> np.ndarray:
+    """Distance (m) from each point to the union of the obstacles and the outside of the bounds; with ``within``
+    (m), the distance or ``within``, whichever is less (only the obstacles that near are looked at)."""
     p = np.asarray(points, dtype=float).reshape(-1, 2)
     x0, y0, x1, y1 = world.bounds
     d = np.minimum.reduce([p[:, 0] - x0, x1 - p[:, 0], p[:, 1] - y0, y1 - p[:, 1]]).clip(min=0.0)
-    for o in world.obstacles:
+    near = world.obstacles if within is None else \
+        [world.obstacles[i] for i in world.near(p.min(axis=0) - within, p.max(axis=0) + within)]
+    if within is not None:
+        d = np.minimum(d, within)
+    for o in near:
         if isinstance(o, Circle):
             d = np.minimum(d, (np.hypot(*(p - o.centre).T) - o.radius).clip(min=0.0))
         elif isinstance(o, Polygon):

@@ -33,8 +33,23 @@ def motion_collides(world: World, footprint: Footprint, motions: list[Motion], s
 
 
 def validate_start_goal(world: World, start: Pose, goal: np.ndarray, footprint: Footprint) -> None:
-    """Raise InvalidArgument when the start pose collides or the goal is not free space."""
+    """Raise InvalidArgument when the start pose collides or the goal is not free space, saying which: outside
+    the world's bounds (and what they are) or in which obstacle."""
+    x0, y0, x1, y1 = world.bounds
+    walls = f"the world's bounds x {x0:g}..{x1:g}, y {y0:g}..{y1:g} m"
     if world.collides(footprint, start):
-        raise InvalidArgument("start", f"{start.as_tuple()} puts the body in collision or outside the bounds")
+        body = footprint.at(start)
+        where = f"outside {walls}" if not world.inside_bounds(body).all() else \
+            f"in collision with {_touched(world, body)}"
+        raise InvalidArgument("start", f"{start.as_tuple()} puts the body {where}")
     if not world.point_is_free(goal):
-        raise InvalidArgument("goal", f"{np.asarray(goal).tolist()} lies inside an obstacle or outside the bounds")
+        p = np.asarray(goal, dtype=float).reshape(2)
+        where = f"outside {walls}" if not world.inside_bounds(p[None])[0] else \
+            f"inside {_touched(world, p[None])}"
+        raise InvalidArgument("goal", f"{p.tolist()} lies {where}")
+
+
+def _touched(world: World, points: np.ndarray) -> str:
+    """The obstacles near the points' box, named by index (a few)."""
+    near = world.near(points.min(axis=0), points.max(axis=0))
+    return ", ".join(f"obstacles[{i}]" for i in near[:3]) + (" ..." if len(near) > 3 else "") or "an obstacle"

@@ -15,6 +15,7 @@ from ..core.footprint import Footprint, Pose
 from ..core.geometry import convex_contains
 from ..core.validate import as_points, as_scalar, as_vector
 from ..errors import InvalidArgument
+from .index import BoxIndex
 
 #: Polygons of smaller area (m^2) are refused as degenerate.
 _DEGENERATE_AREA_M2 = 1e-12
@@ -37,12 +38,15 @@ class Polygon:
             v = v[::-1].copy()
         edges = _edges(v)
         n = len(edges)
-        for i in range(n):
-            for j in range(i + 2, n):
-                if i == 0 and j == n - 1:
-                    continue
-                if _segments_intersect(edges[i][None], edges[j][None])[0, 0]:
-                    raise InvalidArgument("polygon", f"edges {i} and {j} cross: the polygon must be simple")
+        i, j = np.triu_indices(n, 2)                 # pairs of edges that share no vertex
+        keep = ~((i == 0) & (j == n - 1))
+        i, j = i[keep], j[keep]
+        if len(i):
+            cross = _segments_intersect(edges, edges)[i, j] if n <= 64 else \
+                np.array([_segments_intersect(edges[a][None], edges[b][None])[0, 0] for a, b in zip(i, j, strict=True)])
+            if cross.any():
+                k = int(np.argmax(cross))
+                raise InvalidArgument("polygon", f"edges {i[k]} and {j[k]} cross: the polygon must be simple")
         v.setflags(write=False)
         object.__setattr__(self, "vertices", v)
 
@@ -92,21 +96,40 @@ class World:
             if not isinstance(o, (Polygon, Circle)):
                 raise InvalidArgument(f"obstacles[{i}]", f"must be a Polygon or Circle, got {type(o).__name__}")
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
-        circles = self.circles()
-        object.__setattr__(self, "_discs", (np.array([c.centre for c in circles]).reshape(-1, 2),
-                                            np.array([c.radius for c in circles])))
-        polygons = [o for o in self.obstacles if isinstance(o, Polygon)]
-        object.__setattr__(self, "_polygons", [(o, o.vertices.min(0), o.vertices.max(0)) for o in polygons])
+        object.__setattr__(self, "_index", None)
 
-    def wall_segments(self) -> np.ndarray:
-        """Every straight edge (polygons and bounds) as an (n, 2, 2) array."""
+    def _boxes(self) -> tuple[BoxIndex, np.ndarray, np.ndarray]:
+        """The obstacles' bounding boxes bucketed (built on first use), and every polygon edge with the starts of
+        each obstacle's edges in it (a circle has none)."""
+        if self._index is None:
+            lo = np.array([o.vertices.min(0) if isinstance(o, Polygon) else o.centre - o.radius
+                           for o in self.obstacles]).reshape(-1, 2)
+            hi = np.array([o.vertices.max(0) if isinstance(o, Polygon) else o.centre + o.radius
+                           for o in self.obstacles]).reshape(-1, 2)
+            edges = [o.edges() if isinstance(o, Polygon) else np.zeros((0, 2, 2)) for o in self.obstacles]
+            starts = np.cumsum([0] + [len(e) for e in edges])
+            object.__setattr__(self, "_index", (BoxIndex(lo, hi), np.concatenate(edges or [np.zeros((0, 2, 2))]),
+                                                starts))
+        return self._index
+
+    def near(self, lo: np.ndarray, hi: np.ndarray) -> list[int]:
+        """Indices of the obstacles whose bounding boxes meet the box [lo, hi] (m): every obstacle that can."""
+        return self._boxes()[0].meeting(lo, hi).tolist()
+
+    def wall_segments(self, lo: np.ndarray | None = None, hi: np.ndarray | None = None) -> np.ndarray:
+        """Every straight edge (polygons and bounds) as an (n, 2, 2) array; with a box [lo, hi], the bounds'
+        edges and those of the polygons near it (:meth:`near`)."""
         x0, y0, x1, y1 = self.bounds
-        box = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
-        parts = [_edges(box)] + [o.edges() for o in self.obstacles if isinstance(o, Polygon)]
-        return np.concatenate(parts)
+        box = _edges(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]]))
+        _, edges, starts = self._boxes()
+        if lo is None:
+            return np.concatenate([box, edges])
+        return np.concatenate([box] + [edges[starts[i]:starts[i + 1]] for i in self.near(lo, hi)])
 
-    def circles(self) -> list[Circle]:
-        return [o for o in self.obstacles if isinstance(o, Circle)]
+    def circles(self, lo: np.ndarray | None = None, hi: np.ndarray | None = None) -> list[Circle]:
+        """The disc obstacles (with a box [lo, hi]: those near it)."""
+        found = self.obstacles if lo is None else [self.obstacles[i] for i in self.near(lo, hi)]
+        return [o for o in found if isinstance(o, Circle)]
 
     def inside_bounds(self, points: np.ndarray) -> np.ndarray:
         x0, y0, x1, y1 = self.bounds
@@ -118,16 +141,13 @@ class World:
         body = footprint.at(pose)
         if not self.inside_bounds(body).all():
             return True
-        lo, hi = body.min(0), body.max(0)
-        centres, radii = self._discs
-        near = np.all((centres >= lo - radii[:, None]) & (centres <= hi + radii[:, None]), axis=1)
-        if near.any() and np.any(_polygon_circle_distances(body, centres[near]) <= radii[near]):
-            return True
         body_edges = _edges(body)
-        for o, o_lo, o_hi in self._polygons:  # bounding boxes that miss the body's cannot touch it
-            if np.any(o_lo > hi) or np.any(o_hi < lo):
-                continue
-            if (_segments_intersect(body_edges, o.edges()).any() or o.contains(body).any()
+        for i in self.near(body.min(0), body.max(0)):  # bounding boxes that miss the body's cannot touch it
+            o = self.obstacles[i]
+            if isinstance(o, Circle):
+                if _polygon_circle_distances(body, o.centre[None])[0] <= o.radius:
+                    return True
+            elif (_segments_intersect(body_edges, o.edges()).any() or o.contains(body).any()
                     or convex_contains(body, o.vertices).any()):
                 return True
         return False
@@ -136,7 +156,7 @@ class World:
         p = np.asarray(point, dtype=float).reshape(1, 2)
         if not self.inside_bounds(p)[0]:
             return False
-        for o in self.obstacles:
+        for o in (self.obstacles[i] for i in self.near(p[0], p[0])):
             if isinstance(o, Circle):
                 if math.hypot(*(p[0] - o.centre)) <= o.radius:
                     return False
