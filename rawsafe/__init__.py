@@ -40,6 +40,7 @@ _EXPORTS = {
     "Backend": "rawsafe.filter", "FieldOfView": "rawsafe.filter", "FilterResult": "rawsafe.filter",
     "LocalScene": "rawsafe.filter", "safety_filter": "rawsafe.filter",
     "EpisodeLog": "rawsafe.io", "Scenario": "rawsafe.io", "load_scenario": "rawsafe.io",
+    "load_world_file": "rawsafe.io", "WorldImport": "rawsafe.io", "Heights": "rawsafe.io",
     "EpisodeResult": "rawsafe.planning", "Planner": "rawsafe.planning", "PlannerConfig": "rawsafe.planning",
     "run_episode": "rawsafe.planning", "shortest_path": "rawsafe.planning", "RangeScan": "rawsafe.planning",
     "NoReturn": "rawsafe.planning", "scan_from_laserscan": "rawsafe.planning", "Lidar": "rawsafe.planning",

@@ -12,6 +12,7 @@ EXTRAS = {
     "campaigns": ("hypothesis", "the property campaigns (rawsafe.testing, rawsafe fuzz)"),
     "distributed": ("distributed", "campaigns on a Dask cluster (rawsafe fuzz --scheduler)"),
     "experiments": ("ompl", "the RRT baselines of the paper's experiments (rawsafe reproduce)"),
+    "meshes": ("trimesh", "Gazebo worlds' mesh collisions (rawsafe.io.load_sdf_world)"),
     "ros": ("yaml", "ROS maps and bags (rawsafe.io.load_ros_map)"),
     "shapely": ("shapely", "worlds to and from shapely geometries (rawsafe.world.shapely_io)"),
     "sign": ("cryptography", "signed episode logs (rawsafe keygen, run --sign, verify --key)"),

@@ -179,6 +179,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         sc = load_scenario(path)
     if args.bounds is not None and not args.world:
         raise InvalidArgument("--bounds", "goes with --world (a scenario file states its world's bounds)")
+    mode = args.mode or sc.params.get("mode") or "sound"
+    lacks = _world_import(sc.imported, path, mode, args.allow_missing, lambda t: print(t, file=sys.stderr)) \
+        if sc.imported is not None else []
     try:
         sc = with_params(sc, footprint=args.footprint, robot_radius=args.robot_radius,
                          turning_radius=args.turning_radius, kinematics=args.kinematics, lidar=_lidar_param(args),
@@ -221,14 +224,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         try:
             result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=lambda _: bar.update(), log=write,
-                                 policy=weights, signer=signer, error=error, walkers=sc.walkers)
+                                 policy=weights, signer=signer, error=error, walkers=sc.walkers, world_lacks=lacks)
         except InvalidArgument as exc:   # the world or the start breaks what the mode assumes
             raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
     summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy),
                "bounds": cfg.bounds.describe(), **({"simulated_error": error.describe()} if error else {}),
                "robot": {"footprint_m": cfg.footprint.vertices.tolist(), "kinematics": str(cfg.kinematics),
                          **({"turning_radius_m": cfg.turning_radius} if cfg.kinematics == "car" else {})},
-               **({"weights": str(args.weights)} if args.weights else {}), **result.summary()}
+               **({"weights": str(args.weights)} if args.weights else {}),
+               **({"world_import": _import_summary(sc.imported, lacks)} if sc.imported is not None else {}),
+               **result.summary()}
     (out / "summary.json").write_text(json.dumps(summary, indent=1))
     png = plot_episode(sc.world, result, out / "trajectory.png", goal=sc.goal, fov=cfg.fov, footprint=cfg.footprint,
                        title=f"{cfg.mode.upper()} {sc.name}: {result.status}, {result.path_length:.1f} m")
@@ -240,11 +245,32 @@ def _cmd_run(args: argparse.Namespace) -> int:
               f"{cfg.sensor_assumption.min_width:g} m wide (the sensor assumption)")
     if error is not None:
         print(f"  errors   simulated: {error.describe()}")
+    if sc.imported is not None and (sc.imported.dropped or sc.imported.missing or lacks):
+        print(f"  world    {_describe_import(sc.imported, lacks)}")
     print(f"  status   {result.status} ({result.reason}) after {len(result.steps)} steps, "
           f"{result.path_length:.2f} m driven")
     print(f"  timing   {summary['step_ms_mean']:.0f} +- {summary['step_ms_sd']:.0f} ms per step")
     print(f"  wrote    {log_path}, {out / 'summary.json'}, {png}")
     return EXIT_OK if result.status == "reached" else EXIT_VIOLATION
+
+
+def _import_summary(report, lacks: list[str]) -> dict:
+    from collections import Counter
+
+    def reasons(items):
+        return dict(Counter(item.rpartition(": ")[2] for item in items).most_common())
+
+    return {"dropped": reasons(report.dropped),
+            "missing": list(report.missing), "changed": list(report.notes), "assumed": list(report.assumed),
+            "certificate_assumes_absent": lacks}
+
+
+def _describe_import(report, lacks: list[str]) -> str:
+    parts = [f"{len(report.dropped)} dropped (not at the robot's heights)"] if report.dropped else []
+    if report.missing:
+        parts.append(f"{len(report.missing)} missing, allowed: the certificate assumes them absent" if lacks else
+                     f"{len(report.missing)} missing (the {len(report.missing)} are not in the world)")
+    return "; ".join(parts) or "everything imported"
 
 
 def _bounds_param(args: argparse.Namespace, given: dict | None) -> dict | None:
@@ -303,22 +329,56 @@ def _describe_robot(cfg) -> str:
 
 def _world_scenario(args: argparse.Namespace):
     """A scenario from --world FILE (Gazebo .sdf / .world, ROS map .yaml, rawsafe world .json), --start, --goal."""
-    from .io import load_world_file, scenario_from_dict, skipped_summary
-    from .world import world_to_dict
+    from .io import Heights, load_world_file, scenario_from_dict
 
     if args.scenario or args.start is None or args.goal is None:
         raise InvalidArgument("--world", "takes --start X Y DEG and --goal X Y instead of a scenario file")
     world_path = Path(args.world)
-    world, skipped = load_world_file(world_path, bounds=args.bounds, unknown=args.unknown,
-                                     model_path=args.model_path or None, min_width=args.min_width or 0.05)
-    for item in skipped_summary(skipped):
-        print(f"rawsafe run: {world_path}: skipped {item}", file=sys.stderr)
+    given = {k: v for k, v in (("sensor", args.slice_height), ("clearance", args.ground_clearance),
+                               ("robot", args.robot_height)) if v is not None}
+    heights = Heights(**given) if given else None
+    if heights is not None and world_path.suffix.lower() not in (".sdf", ".world"):
+        raise InvalidArgument("--slice-height", f"(with --ground-clearance, --robot-height) cuts a Gazebo world (.sdf, "
+                                                f".world); {world_path} is not one")
+    world, report = load_world_file(world_path, bounds=args.bounds, unknown=args.unknown,
+                                    model_path=args.model_path or None, min_width=args.min_width or 0.05,
+                                    heights=heights)
     try:
         body = {k: v for k, v in (("footprint", args.footprint), ("robot_radius", args.robot_radius)) if v is not None}
-        return scenario_from_dict({"name": world_path.stem, "world": world_to_dict(world), "start": args.start,
-                                   "goal": args.goal, "params": body})    # the start is checked for this body
+        sc = scenario_from_dict({"name": world_path.stem, "world": world, "start": args.start, "goal": args.goal,
+                                 "params": body})    # the start is checked for this body
     except InvalidArgument as exc:
-        raise InvalidArgument(f"{world_path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
+        message = _where_in(str(exc).split(": ", 1)[-1], args.bounds is not None)
+        raise InvalidArgument(f"{world_path}: {exc.field}", message) from None
+    return replace(sc, imported=report)
+
+
+def _where_in(message: str, given: bool) -> str:
+    """``message`` with the flag that sets the world's bounds when it is about them (and ``given`` is false)."""
+    if "outside the world's bounds" not in message or given:
+        return message
+    return f"{message} (a Gazebo world's are its obstacles' extent grown by 5 m; rawsafe run --bounds X0 Y0 X1 Y1)"
+
+
+def _world_import(report, path: Path, mode: str, allow_missing: bool, quiet_print) -> list[str]:
+    """Say what a world file held besides its obstacles; refuse (sound mode) what is missing from it unless
+    ``allow_missing``.  Returns what the certificate then assumes the world lacks (the log header's lines)."""
+    from .io import skipped_summary
+
+    for label, items in (("dropped", report.dropped), ("missing", report.missing), ("changed", report.notes),
+                         ("assumed", report.assumed)):
+        lines = skipped_summary(items)
+        for line in lines[:6]:
+            quiet_print(f"rawsafe run: {path}: {label} {line}")
+        if len(lines) > 6:
+            quiet_print(f"rawsafe run: {path}: {label} ... {len(lines) - 6} more kinds ({len(items)} in all; "
+                        "summary.json lists them)")
+    if report.missing and mode == "sound" and not allow_missing:
+        first = skipped_summary(report.missing)[0]
+        raise InvalidArgument(str(path), f"{len(report.missing)} thing(s) in it are not in the world as the robot "
+                                         f"would meet them ({first}): a certificate would assume them absent; fix the "
+                                         "file or the model path, or state it with rawsafe run --allow-missing")
+    return report.lacks() if mode == "sound" else []
 
 
 def _cmd_audit(args: argparse.Namespace) -> int:
@@ -521,6 +581,18 @@ def main(argv: list[str] | None = None) -> int:
                                                     "--policy paper")
     p.add_argument("--sign", default=None, metavar="PRIVATE_KEY",
                    help="sign the episode log with this Ed25519 private key (rawsafe keygen; needs the sign extra)")
+    p.add_argument("--slice-height", type=float, default=None, metavar="M",
+                   help="with a Gazebo --world: the lidar's height above the floor, where the world is cut into the "
+                        "robot's plane (m; default 0.2)")
+    p.add_argument("--ground-clearance", type=float, default=None, metavar="M",
+                   help="with a Gazebo --world: geometry wholly below this is floor, e.g. a floor slab (m; default "
+                        "0.05)")
+    p.add_argument("--robot-height", type=float, default=None, metavar="M",
+                   help="with a Gazebo --world: geometry wholly above this is ceiling (m; default: the slice height)")
+    p.add_argument("--allow-missing", action="store_true",
+                   help="sound mode: run in a world file some of whose models are not imported (an include that "
+                        "does not resolve, a mesh that cannot be read, ...); the log, the summary and the verdict "
+                        "state that the certificate assumes them absent")
     p.add_argument("--ignore-sensor-assumption", action="store_true",
                    help="sound mode: drive in a world whose obstacles break the sensor assumption S (no guarantee)")
     p.set_defaults(func=_cmd_run)

@@ -11,7 +11,7 @@ import pytest
 irsim_map = pytest.importorskip("irsim.world.map.image_map_generator")
 
 from rawsafe.core.known_free import SensorAssumption  # noqa: E402
-from rawsafe.io import load_ros_map  # noqa: E402
+from rawsafe.io import WorldImport, load_ros_map  # noqa: E402
 from rawsafe.world import sensor_assumption_violations  # noqa: E402
 
 MAPS = Path(irsim_map.__file__).parent
@@ -40,10 +40,10 @@ def test_irsims_maps_read_as_irsim_reads_them(tmp_path, image, resolution):
     blocked here is one IR-SIM gives occupancy > 19.6 (map_server's free threshold: grey anti-aliasing is unknown,
     so blocked); the rectangles fit S at the resolution (no sliver)."""
     path = MAPS / image
-    world, skipped = load_ros_map(_ros_map(tmp_path, path, resolution), min_width=resolution)
+    world, report = load_ros_map(_ros_map(tmp_path, path, resolution), min_width=resolution)
     occupancy = irsim_map.ImageGridGenerator(path=str(path)).grid       # [x, y], 0..100, IR-SIM's own reading
     blocked = _raster(world, occupancy.shape, resolution)
-    assert skipped == [] and blocked.any()
+    assert report == WorldImport() and blocked.any()
     assert (blocked | ~(occupancy > 50)).all()
     assert (~blocked | (occupancy > 19.6 - 1e-6)).all()
     assert sensor_assumption_violations(world, SensorAssumption(min_width=resolution)) == []

@@ -16,7 +16,7 @@ WORLDS = Path(__file__).resolve().parent.parent / "examples" / "worlds"
 
 
 def test_a_gazebo_world_gives_its_static_boxes_and_cylinders_and_says_what_it_skipped():
-    world, skipped = load_sdf_world(WORLDS / "warehouse.world")
+    world, report = load_sdf_world(WORLDS / "warehouse.world")
     polygons = [o for o in world.obstacles if isinstance(o, Polygon)]
     circles = [o for o in world.obstacles if isinstance(o, Circle)]
     assert len(polygons) == 3 and len(circles) == 1
@@ -28,8 +28,11 @@ def test_a_gazebo_world_gives_its_static_boxes_and_cylinders_and_says_what_it_sk
     assert np.allclose(crate.vertices.mean(axis=0), [14.0, -1.0])
     assert math.isclose(math.atan2(edge[1], edge[0]) % math.pi, (0.6 + math.pi) % math.pi, abs_tol=1e-9)
     assert np.allclose(circles[0].centre, [4.0, 2.0]) and circles[0].radius == 0.4
-    assert any("forklift: not static" in s for s in skipped) and any("mesh geometry" in s for s in skipped)
-    assert sum("include" in s for s in skipped) == 2
+    assert [s.split(":")[0] for s in report.missing] == ["model forklift", "model statue link link collision "
+                                                                           "collision"]
+    assert "mesh model://statue/mesh.dae: model 'statue' is not in the model path" in report.missing[1]
+    assert report.dropped == ("include model://ground_plane: Gazebo's ground plane (the floor)",
+                              "include model://sun: Gazebo's sun (a light, no collision)")
 
 
 def test_sdf_errors_name_the_file_and_the_element(tmp_path):
@@ -39,27 +42,29 @@ def test_sdf_errors_name_the_file_and_the_element(tmp_path):
         load_sdf_world(bad)
     tilted = tmp_path / "tilted.world"
     tilted.write_text("<sdf><world><model name='m'><static>true</static><link name='l'><collision name='c'>"
-                      "<pose>0 0 0 0.3 0 0</pose><geometry><box><size>1 1 1</size></box></geometry></collision>"
+                      "<pose>0 0 0 0.3 0 0</pose><geometry><cylinder><radius>1</radius><length>1</length>"
+                      "</cylinder></geometry></collision>"
                       "</link></model><model name='n'><static>1</static><pose>1 2 x 0 0 0</pose></model></world></sdf>")
     with pytest.raises(InvalidArgument, match=r"model n pose.*6 numbers"):
         load_sdf_world(tilted)
     tilted.write_text(tilted.read_text().replace("<pose>1 2 x 0 0 0</pose>", "<pose>1 2 0 0 0 0</pose>"))
-    with pytest.raises(InvalidArgument, match="no obstacle to import"):
+    with pytest.raises(InvalidArgument, match=r"no obstacle in the robot's plane \(0 dropped, 1 missing; model m "
+                                              r".*a cylinder tilted.*--bounds X0 Y0 X1 Y1"):
         load_sdf_world(tilted)
-    world, skipped = load_sdf_world(tilted, bounds=(-5, -5, 5, 5))
-    assert world.obstacles == () and "tilted out of the ground plane" in skipped[0]
+    world, report = load_sdf_world(tilted, bounds=(-5, -5, 5, 5))
+    assert world.obstacles == () and "a cylinder tilted out of the ground plane" in report.missing[0]
 
 
 def test_a_ros_map_becomes_rectangles_of_its_occupied_cells():
-    world, skipped = load_ros_map(WORLDS / "warehouse_map.yaml")
-    assert world.bounds == (-2.0, -1.0, 18.0, 11.0) and skipped == []
+    world, report = load_ros_map(WORLDS / "warehouse_map.yaml")
+    assert world.bounds == (-2.0, -1.0, 18.0, 11.0) and report.missing == report.assumed == ()
     boxes = sorted((tuple(o.vertices.min(axis=0).round(9)), tuple(o.vertices.max(axis=0).round(9)))
                    for o in world.obstacles)
     assert boxes == [((0.0, 0.0), (2.0, 2.0)),            # the unknown patch, occupied by default
                      ((7.5, -1.0), (8.0, 4.0)), ((7.5, 6.0), (8.0, 11.0)),     # the wall, its 2 m door between
                      ((12.0, 7.5), (13.5, 9.0))]
-    free, skipped = load_ros_map(WORLDS / "warehouse_map.yaml", unknown="free")
-    assert len(free.obstacles) == 3 and "400 unknown cells taken as free" in skipped[0]
+    free, report = load_ros_map(WORLDS / "warehouse_map.yaml", unknown="free")
+    assert len(free.obstacles) == 3 and "400 unknown cells: taken as free" in report.assumed[0]
 
 
 def test_a_rotated_negated_map_and_bad_map_files(tmp_path):
@@ -127,9 +132,25 @@ def test_maps_are_read_as_map_server_reads_them_never_with_walls_lost(tmp_path):
 
 
 def test_run_drives_in_a_gazebo_world_and_a_ros_map(tmp_path, capsys):
-    assert main(["run", "--world", str(WORLDS / "warehouse.world"), "--start", "0", "0", "0", "--goal", "16", "2",
-                 "--quiet", "--out", str(tmp_path / "sdf")]) == 0
-    assert "skipped model forklift: not static" in capsys.readouterr().err
+    import json
+
+    run = ["run", "--world", str(WORLDS / "warehouse.world"), "--start", "0", "0", "0", "--goal", "16", "2", "--quiet",
+           "--out", str(tmp_path / "sdf")]
+    assert main(run) == 2                     # sound mode: a moving forklift and an unreadable statue, not in it
+    err = capsys.readouterr().err
+    assert "missing model forklift: not static" in err and "2 thing(s) in it are not in the world" in err
+    assert "--allow-missing" in err
+    assert main([*run, "--mode", "awgs"]) == 0                         # no certificate: nothing to assume
+    assert main([*run, "--allow-missing"]) == 0
+    summary = json.loads((tmp_path / "sdf" / "summary.json").read_text())
+    assert summary["world_import"]["missing"][0].startswith("model forklift: not static")
+    assert summary["world_import"]["dropped"] == {"Gazebo's ground plane (the floor)": 1,
+                                                  "Gazebo's sun (a light, no collision)": 1}
+    capsys.readouterr()
+    assert main(["verify", str(tmp_path / "sdf" / "steps.jsonl"), "--require", "sound"]) == 0
+    verdict = capsys.readouterr().out
+    assert "assumes: the world stands for the real one, save: model forklift: not static" in verdict
+    assert "model statue link link collision collision: mesh model://statue/mesh.dae" in verdict
     assert main(["run", "--world", str(WORLDS / "warehouse_map.yaml"), "--start", "3", "5", "0", "--goal", "14", "5",
                  "--quiet", "--out", str(tmp_path / "map")]) == 0          # through the door
     assert main(["run", "--world", str(WORLDS / "warehouse_map.yaml"), "--quiet"]) == 2
@@ -203,10 +224,10 @@ def test_sdf_nesting_static_inheritance_includes_and_the_state_block(tmp_path, c
         "<state world_name='w'><model name='shelf'><pose>0 0 0 0 0 0</pose></model>"
         "<model name='ghost'><pose>1 1 0 0 0 0</pose></model></state>"
         "</world></sdf>")
-    world, skipped = load_sdf_world(tmp_path / "w.world")
+    world, report = load_sdf_world(tmp_path / "w.world")
     centres = sorted(tuple(np.round(o.vertices.mean(axis=0), 9).tolist()) for o in world.obstacles)
     assert centres == [(3.0, 4.0), (10.0, 1.0)]                  # the child at parent (9, 1) + (1, 0)
-    assert skipped == [f"include model://missing: model 'missing' is not in the model path "
+    assert list(report.missing) == [f"include model://missing: model 'missing' is not in the model path "
                        f"({tmp_path}, {tmp_path / 'models'}, {tmp_path.parent / 'models'}; rawsafe run --model-path "
                        "DIR or GAZEBO_MODEL_PATH)"]
     (tmp_path / "empty.world").write_text("<sdf version='1.6'><world name='e'></world></sdf>")
@@ -218,7 +239,8 @@ def test_sdf_nesting_static_inheritance_includes_and_the_state_block(tmp_path, c
     near_wall = ["run", "--world", str(tmp_path / "empty.world"), "--bounds", "0", "0", "6", "3", "--start", "1.5",
                  "0.6", "45", "--goal", "4", "1.5", "--quiet", "--out", str(tmp_path / "w")]
     capsys.readouterr()
-    assert main(near_wall) == 2 and "puts the body in collision" in capsys.readouterr().err    # the 1 m square
+    assert main(near_wall) == 2 and "puts the body outside the world's bounds x 0..6, y 0..3 m" in \
+        capsys.readouterr().err                                                                  # the 1 m square
     small = ["--footprint", "[[-0.205, -0.155], [-0.205, 0.155], [0.077, 0.155], [0.077, -0.155]]"]
     assert main(near_wall + small) == 0           # the start is checked for the body given, not the default
 

@@ -20,7 +20,9 @@ null in the header) and ``hash``.
   hex digits, random per run) and ``recorded_at`` (the recorder's clock; both in every signed log rawsafe writes,
   under the signature: a copy of an episode is then told from a second run); in sound mode also
   ``assumptions`` {``start_region`` {``centre`` [x, y], ``radius``}, ``sensor`` {``min_corner_angle``,
-  ``min_width``}}, ``sensor`` {``ray_angles`` [...] (rad about the heading), ``max_range`` (the range the
+  ``min_width``}, optionally ``world`` [text, ...] (what the world the episode ran in is assumed to lack: at
+  most MAX_WORLD_ITEMS lines, each at most MAX_WORLD_TEXT characters; stated with the verdict, not checked)},
+  ``sensor`` {``ray_angles`` [...] (rad about the heading), ``max_range`` (the range the
   map trusts), ``full_circle``, ``offset`` [x, y] (the sensor's position in the body frame)},
   ``known_free_grid`` {``extent`` [x0, y0, x1, y1], ``cell``, and under odometry bounds or an obstacle speed
   ``bands``} and optionally ``bounds`` (rawsafe.core.bounds; with ``odometry``: every step records its
@@ -105,6 +107,9 @@ MAX_PROBLEMS = 20
 MAX_GRID_CELLS = 2 ** 26
 MAX_SCAN_BOX_CELLS = 2 ** 21
 MAX_RAYS = 2 ** 16
+#: what a header may state the world lacks: lines, characters per line
+MAX_WORLD_ITEMS = 64
+MAX_WORLD_TEXT = 400
 #: a heading matches another modulo 2 pi within this (rad) at most; see heading_tolerance
 HEADING_TOL_RAD = 1e-12
 _LINK = {"record", "index", "prev", "hash"}
@@ -353,7 +358,8 @@ def _header(r: dict) -> dict:
 
 
 def _sound_header(d: dict) -> dict:
-    a = json_object(d["assumptions"], "record 0.assumptions", {"start_region", "sensor"})
+    a = json_object(d["assumptions"], "record 0.assumptions", {"start_region", "sensor"}, {"world"})
+    world = _world_items(a.get("world", []))
     reg = json_object(a["start_region"], "record 0.assumptions.start_region", {"centre", "radius"})
     sen = json_object(a["sensor"], "record 0.assumptions.sensor", {"min_corner_angle", "min_width"})
     radius = number(reg["radius"], "record 0.assumptions.start_region.radius")
@@ -395,7 +401,7 @@ def _sound_header(d: dict) -> dict:
                     "record 0.known_free_grid.bands")
     return {"assumptions": {"start_region": {"centre": array(reg["centre"], "record 0.assumptions.start_region.centre",
                                                              (2,)), "radius": radius},
-                            "sensor": SensorAssumption(alpha, width), "bounds": bounds},
+                            "sensor": SensorAssumption(alpha, width), "bounds": bounds, "world": world},
             "sensor": {"ray_angles": angles, "max_range": max_range,
                        "full_circle": typed(s["full_circle"], "record 0.sensor.full_circle", bool),
                        "offset": array(s["offset"], "record 0.sensor.offset", (2,))},
@@ -623,11 +629,20 @@ def _argument(mode: str, header: dict, steps: list[dict], fp: Footprint
             f"obstacles are convex pieces with corner angles >= {sensor.min_corner_angle!r} rad "
             f"({math.degrees(sensor.min_corner_angle):.6g} deg), each at least {sensor.min_width!r} m wide "
             "(sensor assumption S)",
-            _scan_assumption(bounds), world), tuple(changes)
+            _scan_assumption(bounds), world, *header["assumptions"]["world"]), tuple(changes)
     if mode == "paper":
         return _paper_problems(steps, fp), ("H1: every obstacle inside each ellipse was sensed (not checked; the "
                                             "paper's argument needs it)",), ()
     return [], (), ()
+
+
+def _world_items(items: object) -> tuple[str, ...]:
+    """The header's ``assumptions.world`` lines, each as the verdict states it."""
+    if not isinstance(items, list) or len(items) > MAX_WORLD_ITEMS or \
+            not all(isinstance(t, str) and 0 < len(t) <= MAX_WORLD_TEXT for t in items):
+        raise InvalidArgument("record 0.assumptions.world", f"must be a list of at most {MAX_WORLD_ITEMS} texts of "
+                                                            f"1..{MAX_WORLD_TEXT} characters, got {show(items)}")
+    return tuple(f"the world stands for the real one, save: {t}" for t in items)
 
 
 def _scan_assumption(bounds: ErrorBounds) -> str:

@@ -69,12 +69,13 @@ class EpisodeLog:
                goal_tolerance: float, known: KnownFree | None = None,
                start_region: tuple[Sequence[float], float] | None = None, ray_angles: Sequence[float] | None = None,
                max_range: float | None = None, full_circle: bool = False,
-               sensor_offset: Sequence[float] = (0.0, 0.0)) -> None:
+               sensor_offset: Sequence[float] = (0.0, 0.0), world_lacks: Sequence[str] = ()) -> None:
         """The header.  ``goal_tolerance`` (m): how near the goal "reached" means.  Mode "sound" needs the
         known-free map as it was before the first scan (its grid and sensor assumption), the ``start_region``
         (centre, radius in m) assumed free, and the sensor's ``ray_angles`` (rad about the heading),
         ``max_range`` (m: the range the map trusts), ``full_circle`` and ``sensor_offset`` (x, y in m: where the
-        sensor sits in the body frame; its yaw is in the ray angles)."""
+        sensor sits in the body frame; its yaw is in the ray angles); ``world_lacks``: what the world is assumed
+        to lack (lines the verdict states, e.g. a world file's models that were not imported)."""
         rec = {"record": "header", "format": FORMAT, "version": VERSION, "mode": mode, "policy": policy,
                "units": dict(UNITS), "footprint": _body(footprint), "start": _plain(start.as_tuple()),
                "goal": _plain(goal), "goal_tolerance": float(goal_tolerance),
@@ -86,7 +87,8 @@ class EpisodeLog:
             centre, radius = start_region
             rec["assumptions"] = {"start_region": {"centre": _plain(centre), "radius": float(radius)},
                                   "sensor": {"min_corner_angle": float(known.assumption.min_corner_angle),
-                                             "min_width": float(known.assumption.min_width)}}
+                                             "min_width": float(known.assumption.min_width)},
+                                  **({"world": list(world_lacks)} if world_lacks else {})}
             rec["sensor"] = {"ray_angles": _plain(ray_angles), "max_range": float(max_range),
                              "full_circle": bool(full_circle), "offset": _plain(sensor_offset)}
             rec["known_free_grid"] = {"extent": _plain(known.extent), "cell": float(known.cell)}

@@ -27,7 +27,7 @@ from __future__ import annotations
 import json
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 
@@ -74,6 +74,8 @@ class Scenario:
     params: dict
     #: people and other robots moving through the world (rawsafe.world.walkers; need ``bounds.obstacle_speed``)
     walkers: tuple = ()
+    #: what the world file held besides its obstacles (rawsafe.io.WorldImport), for a world read from a file
+    imported: object = field(default=None, compare=False)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "world": world_to_dict(self.world),
@@ -84,7 +86,8 @@ class Scenario:
 
 def scenario_from_dict(doc: object, base: Path | None = None) -> Scenario:
     """Build and validate a scenario (start collision-free, goal in free space) from a parsed document; a world
-    given as a file name is read relative to ``base`` (the scenario file's folder)."""
+    given as a file name is read relative to ``base`` (the scenario file's folder), its import report kept in
+    ``imported``; a :class:`~rawsafe.world.World` is taken as it is."""
     if not isinstance(doc, dict):
         raise InvalidArgument("scenario", f"must be an object, got {type(doc).__name__}")
     unknown = sorted(set(doc) - _KEYS)
@@ -96,7 +99,9 @@ def scenario_from_dict(doc: object, base: Path | None = None) -> Scenario:
     if isinstance(doc["world"], str):
         from .world_files import load_world_file
 
-        world, _ = load_world_file((base or Path.cwd()) / doc["world"])
+        world, imported = load_world_file((base or Path.cwd()) / doc["world"])
+    elif isinstance(doc["world"], World):
+        world = doc["world"]
     else:
         world = world_from_dict(doc["world"])
     start = doc["start"]
@@ -117,7 +122,8 @@ def scenario_from_dict(doc: object, base: Path | None = None) -> Scenario:
     if not isinstance(walkers, list):
         raise InvalidArgument("walkers", f"must be a list of walkers, got {walkers!r}")
     sc = Scenario(str(doc.get("name", "scenario")), world, pose, np.array(goal, dtype=float), dict(params),
-                  tuple(walker_from_dict(w, f"walkers[{i}]") for i, w in enumerate(walkers)))
+                  tuple(walker_from_dict(w, f"walkers[{i}]") for i, w in enumerate(walkers)),
+                  imported if isinstance(doc["world"], str) else None)
     validate_start_goal(world, pose, sc.goal, scenario_footprint(sc.params))
     return sc
 
@@ -238,7 +244,7 @@ def with_params(sc: Scenario, **params) -> Scenario:
     if unknown:
         raise InvalidArgument(unknown[0], f"is not a scenario parameter; known: {sorted(_PARAMS)}")
     _check_params(merged)
-    out = Scenario(sc.name, sc.world, sc.start, sc.goal, merged)
+    out = replace(sc, params=merged)
     validate_start_goal(out.world, out.start, out.goal, scenario_footprint(merged))
     return out
 

@@ -1,17 +1,22 @@
 """Worlds from the files robots already have: Gazebo SDF worlds and ROS ``map_server`` occupancy maps.
 
-Both return ``(World, skipped)``: the 2-D world (obstacles in metres, world frame) and a list of what
-was not imported, each with the reason -- nothing is dropped silently.
+Each returns ``(World, WorldImport)``: the 2-D world (obstacles in metres, world frame) and what else the file
+held -- dropped (not at the robot's heights), missing (may stand in its plane, not imported) and notes, each with
+the reason: nothing is dropped silently, and what is missing is refused in sound mode unless allowed.
 
 * **SDF** (``.sdf`` / ``.world``, parsed with the standard library's XML parser): every ``<collision>``
-  of every static ``<model>`` whose geometry is a ``<box>`` (a rotated rectangle), a ``<cylinder>`` or a
-  ``<sphere>`` (a disc), at the composed pose parent model ∘ model ∘ link ∘ collision (x y z roll pitch
-  yaw); nested models compose with their parent and inherit its ``<static>`` unless they state their own;
-  ``<include>`` is resolved (``model://NAME`` in the model path, or a file path) and placed at its own pose
-  and name.  The ``<state>`` block Gazebo writes when it saves a world is not read (its models are the
-  world's, at the poses Gazebo saved).  Skipped and reported: non-static models, includes that do not
-  resolve, planes, meshes, other geometry, collisions tilted out of the plane (roll or pitch not 0), poses
-  relative to a named frame.
+  of every static ``<model>``, at the composed 3-D pose parent model ∘ model ∘ link ∘ collision (x y z roll
+  pitch yaw), cut at the robot's plane (:class:`~rawsafe.io.meshes.Heights`: the sensor's height, the ground
+  clearance, the robot's height): a ``<box>`` (a rotated rectangle; tilted, cut as a mesh), a ``<cylinder>`` (a
+  disc), a ``<sphere>`` (a disc, its widest within the robot's heights), a ``<mesh>`` (STL, OBJ, COLLADA: cut
+  into polygons, :mod:`rawsafe.io.meshes`); geometry wholly below the clearance (floors, slabs) or above the
+  robot (ceilings) and ground planes are dropped.  Nested models compose with their parent and inherit its
+  ``<static>`` unless they state their own; ``<include>`` is resolved (``model://NAME`` in the model path, or a
+  file path) and placed at its own pose and name; a mesh's ``model://`` or relative URI likewise.  The
+  ``<state>`` block Gazebo writes when it saves a world is not read (its models are the world's, at the poses
+  Gazebo saved).  Missing: non-static models, includes and meshes that do not resolve or cannot be read, other
+  geometry (heightmaps, polylines, ...), tilted cylinders, poses relative to a named frame, geometry the lidar
+  cannot see (in the robot's heights, not at the sensor's) or sees narrower than it reaches.
 * **ROS map** (``map.yaml`` + its image, read with PyYAML and Pillow) as nav2's map_server reads it: the
   shade s in [0, 1] (the mean of the colour channels, 8 or 16 bits, any PGM maxval), occupancy p = 1 - s (s
   with ``negate: 1``), ``mode`` trinary (alpha averaged in), scale (a pixel not fully opaque is unknown) or
@@ -32,38 +37,79 @@ import math
 import os
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ..core.episode import MAX_WORLD_ITEMS, MAX_WORLD_TEXT
 from ..errors import InvalidArgument
 from ..world.model import Circle, Obstacle, Polygon, World
+from ._cells import rectangles as _rectangles
+from .meshes import WIDER_AREA_M2, Cut, Heights, MeshReader, cut_mesh
 
 #: map_server's image modes
 MAP_MODES = ("trinary", "scale", "raw")
-#: SDF roll / pitch below this (rad) count as 0 (an upright model)
-TILT_TOLERANCE_RAD = 1e-9
+#: models every Gazebo installation resolves itself, and what they hold (when the model path has no copy)
+GAZEBO_BUILTINS = {"model://ground_plane": "Gazebo's ground plane (the floor)",
+                   "model://sun": "Gazebo's sun (a light, no collision)"}
+#: a posed geometry whose z axis tilts by less than this (1 - cos tilt) counts as upright
+TILT_TOLERANCE = 1e-9
+
+
+@dataclass(frozen=True)
+class WorldImport:
+    """What a world file held besides the obstacles imported, each item "what: why".
+
+    ``dropped``: not obstacles at the robot's heights (ground planes, floor slabs, ceilings), counted;
+    ``missing``: what may stand in the robot's plane yet is not in the world (an include that does not resolve, a
+    mesh that cannot be read, geometry the importer does not handle, a model it cannot place or that may move,
+    geometry the lidar cannot see, an obstacle wider in the body's height band than where the lidar cuts it) --
+    a certificate on the world holds only if these are absent, so sound mode refuses them unless the user allows
+    them (``rawsafe run --allow-missing``), and then states them; ``assumed``: what the user chose to assume (a
+    map's unknown cells taken as free), stated with the certificate; ``notes``: what was imported with a change
+    (open mesh cuts made strips).  ``origins[k]``: where obstacle k came from (when known)."""
+
+    dropped: tuple[str, ...] = ()
+    missing: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
+    origins: tuple[str, ...] = ()
+    assumed: tuple[str, ...] = ()
+
+    def lacks(self) -> list[str]:
+        """What a certificate on the world assumes absent (``missing``, and ``assumed``), counted by reason, as
+        at most MAX_WORLD_ITEMS lines of at most MAX_WORLD_TEXT characters (a log header's
+        ``assumptions.world``)."""
+        lines = skipped_summary([*self.missing, *self.assumed])
+        if len(lines) > MAX_WORLD_ITEMS:
+            lines = lines[:MAX_WORLD_ITEMS - 1] + [f"{len(lines) - MAX_WORLD_ITEMS + 1} more kinds of things not "
+                                                   "imported"]
+        return [t if len(t) <= MAX_WORLD_TEXT else t[:MAX_WORLD_TEXT - 3] + "..." for t in lines]
+
+    def origin(self, index: int) -> str:
+        return self.origins[index] if 0 <= index < len(self.origins) else f"obstacles[{index}]"
 
 
 def load_sdf_world(path: str | Path, *, bounds: tuple[float, float, float, float] | None = None,
-                   margin: float = 5.0, model_path: Sequence[str | Path] | None = None) -> tuple[World, list[str]]:
-    """The static boxes, cylinders and spheres of a Gazebo SDF world, projected on the ground plane (module
-    docstring); returns the world and what was skipped, with why.  ``model_path``: the folders ``<include>``
-    resolves ``model://NAME`` in (default: the world's folder, its ``models`` folder and GAZEBO_MODEL_PATH)."""
+                   margin: float = 5.0, model_path: Sequence[str | Path] | None = None,
+                   heights: Heights | None = None, min_width: float = 0.05) -> tuple[World, WorldImport]:
+    """The static collisions of a Gazebo SDF world in the robot's plane (module docstring; ``heights``: where
+    the plane is, default :class:`~rawsafe.io.meshes.Heights`; ``min_width``: an open mesh cut's strip width);
+    returns the world and what else the file held.  ``model_path``: the folders ``<include>`` resolves
+    ``model://NAME`` in (default: the world's folder, its ``models`` folder and GAZEBO_MODEL_PATH)."""
     p = Path(path)
     world = _sdf_root(p).find("world")
     if world is None:
         raise InvalidArgument(str(p), "has no <world> element")
     folders = [Path(f) for f in model_path] if model_path is not None else _model_path(p)
-    obstacles: list[Obstacle] = []
-    skipped: list[str] = []
-    walk = _ModelWalk(p, folders, obstacles, skipped)
+    walk = _ModelWalk(p, folders, heights or Heights(), min_width)
     for element in world:         # <state> (poses Gazebo saved with the world) is not read: the models are
         if element.tag == "model":
-            walk.model(element, np.zeros(6), False, "")
+            walk.model(element, np.eye(4), False, "", p.parent)
         elif element.tag == "include":
-            walk.include(element, np.zeros(6), False, "")
-    return World(_bounds(obstacles, bounds, margin, p), tuple(obstacles)), skipped
+            walk.include(element, np.eye(4), False, "", p.parent)
+    report = WorldImport(tuple(walk.dropped), tuple(walk.missing), tuple(walk.notes), tuple(walk.origins))
+    return World(_bounds(walk.obstacles, bounds, margin, p, report), tuple(walk.obstacles)), report
 
 
 def _sdf_root(path: Path) -> ET.Element:
@@ -85,49 +131,140 @@ def _model_path(world: Path) -> list[Path]:
     return [world.parent, world.parent / "models", world.parent.parent / "models", *env]
 
 
-class _ModelWalk:
-    """Models, their nested models and included models, poses composed parent first, ``static`` inherited
-    (a model without its own ``<static>`` is as static as its parent)."""
+class _Unplaced(Exception):
+    """A pose the importer cannot place (relative to a named frame)."""
 
-    def __init__(self, world: Path, folders: list[Path], obstacles: list[Obstacle], skipped: list[str]) -> None:
-        self.world, self.folders, self.obstacles, self.skipped = world, folders, obstacles, skipped
+
+class _ModelWalk:
+    """Models, their nested models and included models, poses composed parent first (4 x 4 transforms),
+    ``static`` inherited (a model without its own ``<static>`` is as static as its parent)."""
+
+    def __init__(self, world: Path, folders: list[Path], heights: Heights, min_width: float) -> None:
+        self.world, self.folders, self.heights, self.min_width = world, folders, heights, min_width
+        self.obstacles: list[Obstacle] = []
+        self.origins: list[str] = []
+        self.dropped: list[str] = []
+        self.missing: list[str] = []
+        self.notes: list[str] = []
+        self.meshes = MeshReader()
         self.depth = 0
 
-    def model(self, model: ET.Element, parent: np.ndarray, parent_static: bool, prefix: str,
+    def model(self, model: ET.Element, parent: np.ndarray, parent_static: bool, prefix: str, folder: Path,
               pose_override: np.ndarray | None = None, static_override: bool | None = None) -> None:
         name = prefix + model.get("name", "?")
         own = model.findtext("static")
         static = static_override if static_override is not None else \
             parent_static if own is None else own.strip().lower() in ("true", "1")
-        pose = _compose(parent, pose_override if pose_override is not None else _pose(model, self.world,
-                                                                                         f"model {name}"))
+        try:
+            pose = parent @ (pose_override if pose_override is not None else _pose(model, self.world, f"model {name}"))
+        except _Unplaced as exc:
+            self.missing.append(f"model {name}: {exc}")
+            return
         if not static:
-            self.skipped.append(f"model {name}: not static (it may move)")
+            self.missing.append(f"model {name}: not static (it may move; a moving world is --obstacle-speed's)")
             return
         for link in model.findall("link"):
-            link_pose = _compose(pose, _pose(link, self.world, f"model {name} link {link.get('name', '?')}"))
+            lname = f"model {name} link {link.get('name', '?')}"
+            try:
+                link_pose = pose @ _pose(link, self.world, lname)
+            except _Unplaced as exc:
+                self.missing.append(f"{lname}: {exc}")
+                continue
             for col in link.findall("collision"):
-                where = f"model {name} link {link.get('name', '?')} collision {col.get('name', '?')}"
-                obstacle, why = _geometry(col.find("geometry"), _compose(link_pose, _pose(col, self.world, where)),
-                                          self.world, where)
-                if obstacle is None:
-                    self.skipped.append(f"{where}: {why}")
-                else:
-                    self.obstacles.append(obstacle)
+                where = f"{lname} collision {col.get('name', '?')}"
+                try:
+                    self.collision(col, link_pose @ _pose(col, self.world, where), where, folder)
+                except _Unplaced as exc:
+                    self.missing.append(f"{where}: {exc}")
         for child in model.findall("model"):
-            self.model(child, pose, static, name + "::")
+            self.model(child, pose, static, name + "::", folder)
         for inc in model.findall("include"):
-            self.include(inc, pose, static, name + "::")
+            self.include(inc, pose, static, name + "::", folder)
 
-    def include(self, inc: ET.Element, parent: np.ndarray, parent_static: bool, prefix: str) -> None:
+    def collision(self, col: ET.Element, pose: np.ndarray, where: str, folder: Path) -> None:
+        geometry = col.find("geometry")
+        if geometry is None or not len(geometry):
+            self.missing.append(f"{where}: no geometry")
+            return
+        shape = geometry[0]
+        if shape.tag == "mesh":
+            cut = self._mesh(shape, pose, where, folder)
+        elif shape.tag == "plane":
+            normal = _numbers(shape.findtext("normal") or "0 0 1", 3, f"{self.world}: {where} plane normal")
+            up = (pose[:3, :3] @ normal)[2] / max(np.linalg.norm(normal), 1e-300)
+            if up > 1 - 1e-9 and pose[2, 3] <= self.heights.clearance:
+                self.dropped.append(f"{where}: a ground plane")
+            else:
+                self.missing.append(f"{where}: a plane that is not the ground (planes are not imported)")
+            return
+        elif shape.tag in ("box", "cylinder", "sphere"):
+            cut = _primitive(shape, pose, self.heights, self.world, where, self.min_width)
+        else:
+            self.missing.append(f"{where}: <{shape.tag}> geometry is not imported")
+            return
+        if isinstance(cut, str):
+            self.missing.append(f"{where}: {cut}")
+            return
+        if cut.kind in ("below", "above"):
+            self.dropped.append(f"{where}: {self.heights.why(cut.kind)}")
+            return
+        if cut.kind == "unseen":
+            self.missing.append(f"{where}: {self.heights.why(cut.kind)}")
+            return
+        if cut.wider:
+            self.missing.append(f"{where} (by {cut.wider:.3g} m^2): wider between {self.heights.clearance:g} and "
+                                f"{self.heights.robot:g} m than at the sensor's {self.heights.sensor:g} m (imported at "
+                                "its widest; the lidar cannot see it whole)")
+        if cut.open:
+            self.notes.append(f"{where}: an open surface at the sensor's height (imported as the cells its lines "
+                              "meet)")
+        for v in cut.polygons:
+            try:
+                self.obstacles.append(v if isinstance(v, Circle) else Polygon(v))
+                self.origins.append(where)
+            except InvalidArgument as exc:
+                self.missing.append(f"{where}: a piece of its outline is not a simple polygon ({exc})")
+
+    def _mesh(self, shape: ET.Element, pose: np.ndarray, where: str, folder: Path) -> Cut | str:
+        uri = (shape.findtext("uri") or "").strip()
+        if shape.find("submesh") is not None:
+            return f"mesh {uri}: <submesh> is not imported"
+        file = self._mesh_file(uri, folder)
+        if isinstance(file, str):
+            return f"mesh {uri or '?'}: {file}"
+        scale = _numbers(shape.findtext("scale") or "1 1 1", 3, f"{self.world}: {where} mesh scale")
+        try:
+            mesh = self.meshes.read(file)
+        except InvalidArgument as exc:
+            return f"mesh {exc}"
+        return cut_mesh(mesh, pose @ np.diag([*scale, 1.0]), self.heights, self.min_width)
+
+    def _mesh_file(self, uri: str, folder: Path) -> Path | str:
+        if uri.startswith("model://"):
+            name, _, rest = uri[len("model://"):].partition("/")
+            found = [f / name / rest for f in self.folders if (f / name).is_dir()]
+            if not found:
+                return f"model {name!r} is not in the model path ({', '.join(map(str, self.folders)) or 'empty'}; " \
+                       "rawsafe run --model-path DIR or GAZEBO_MODEL_PATH)"
+            return found[0]
+        if not uri:
+            return "no <uri>"
+        file = Path(uri.removeprefix("file://"))
+        return file if file.is_absolute() else folder / file
+
+    def include(self, inc: ET.Element, parent: np.ndarray, parent_static: bool, prefix: str, folder: Path) -> None:
         uri = (inc.findtext("uri") or "").strip()
         found = self._resolve(uri)
-        if isinstance(found, str):
-            self.skipped.append(f"include {uri or '?'}: {found}")
+        if isinstance(found, str) and uri in GAZEBO_BUILTINS:
+            self.dropped.append(f"include {uri}: {GAZEBO_BUILTINS[uri]}")
             return
-        model = found.find("model")
+        if isinstance(found, str):
+            self.missing.append(f"include {uri or '?'}: {found}")
+            return
+        root, model_folder = found
+        model = root.find("model")
         if model is None:
-            self.skipped.append(f"include {uri}: its SDF has no <model>")
+            self.missing.append(f"include {uri}: its SDF has no <model>")
             return
         own = inc.findtext("static")
         if inc.findtext("name"):
@@ -135,15 +272,18 @@ class _ModelWalk:
         self.depth += 1
         if self.depth > 16:
             raise InvalidArgument(f"{self.world}: include {uri}", "includes nest more than 16 deep (a cycle?)")
-        # an include's <pose> places the model (it replaces the pose in the model's own file)
-        placed = _pose(inc, self.world, f"include {uri}") if inc.find("pose") is not None else \
-            _pose(model, self.world, uri)
-        self.model(model, parent, parent_static, prefix, pose_override=placed,
-                   static_override=None if own is None else own.strip().lower() in ("true", "1"))
+        try:     # an include's <pose> places the model (it replaces the pose in the model's own file)
+            placed = _pose(inc if inc.find("pose") is not None else model, self.world, f"include {uri}")
+        except _Unplaced as exc:
+            self.missing.append(f"include {uri}: {exc}")
+        else:
+            self.model(model, parent, parent_static, prefix, model_folder, pose_override=placed,
+                       static_override=None if own is None else own.strip().lower() in ("true", "1"))
         self.depth -= 1
 
-    def _resolve(self, uri: str) -> ET.Element | str:
-        """The root element of the model ``uri`` names (model://NAME, file://PATH or a folder), or why not."""
+    def _resolve(self, uri: str) -> tuple[ET.Element, Path] | str:
+        """The root element of the model ``uri`` names (model://NAME, file://PATH or a folder) and its folder,
+        or why not."""
         if uri.startswith("model://"):
             name = uri[len("model://"):].split("/")[0]
             folders = [f / name for f in self.folders if (f / name).is_dir()]
@@ -159,7 +299,7 @@ class _ModelWalk:
         sdf = folder if folder.is_file() else folder / _model_sdf_name(folder)
         if not sdf.is_file():
             return f"{sdf} does not exist"
-        return _sdf_root(sdf)
+        return _sdf_root(sdf), sdf.parent
 
 
 def _model_sdf_name(folder: Path) -> str:
@@ -177,16 +317,17 @@ def _model_sdf_name(folder: Path) -> str:
 
 def load_world_file(path: str | Path, *, bounds: tuple[float, float, float, float] | None = None,
                     unknown: str = "occupied", model_path: Sequence[str | Path] | None = None,
-                    min_width: float = 0.05) -> tuple[World, list[str]]:
+                    min_width: float = 0.05, heights: Heights | None = None) -> tuple[World, WorldImport]:
     """A world from a file, by its name: a Gazebo world (.sdf, .world; ``bounds`` its walls, default the
-    obstacles' extent grown by 5 m), a ROS map (.yaml; ``unknown`` cells as in :func:`load_ros_map`; ``bounds``
-    crop nothing: a map's walls are its extent) or a rawsafe world (.json).  Returns (world, skipped)."""
+    obstacles' extent grown by 5 m; ``heights`` the plane it is cut at), a ROS map (.yaml; ``unknown`` cells as
+    in :func:`load_ros_map`; ``bounds`` crop nothing: a map's walls are its extent) or a rawsafe world (.json).
+    Returns (world, what else the file held)."""
     from ..world import world_from_dict
 
     p = Path(path)
     suffix = p.suffix.lower()
     if suffix in (".sdf", ".world"):
-        return load_sdf_world(p, bounds=bounds, model_path=model_path)
+        return load_sdf_world(p, bounds=bounds, model_path=model_path, heights=heights, min_width=min_width)
     if suffix in (".yaml", ".yml"):
         if bounds is not None:
             raise InvalidArgument("bounds", f"a ROS map's bounds are its extent; {p} takes none")
@@ -200,14 +341,14 @@ def load_world_file(path: str | Path, *, bounds: tuple[float, float, float, floa
             raise InvalidArgument(str(p), f"is not a JSON world ({type(exc).__name__})") from None
         world = world_from_dict(doc if bounds is None or not isinstance(doc, dict) else {**doc, "bounds": list(bounds)},
                                 str(p))
-        return world, []
+        return world, WorldImport(origins=tuple(f"obstacles[{k}]" for k in range(len(world.obstacles))))
     raise InvalidArgument(str(p), "must be a Gazebo world (.sdf, .world), a ROS map (.yaml) or a rawsafe world "
                                   "(.json)")
 
 
-def skipped_summary(skipped: list[str]) -> list[str]:
-    """What was skipped, counted by reason (the text after the last ": "), most frequent first, with the first
-    thing skipped for each reason."""
+def skipped_summary(skipped: Sequence[str]) -> list[str]:
+    """Items "what: why" counted by reason (the text after the last ": "), most frequent first, with the first
+    item for each reason."""
     by_reason: dict[str, list[str]] = {}
     for item in skipped:
         what, _, why = item.rpartition(": ")
@@ -217,7 +358,7 @@ def skipped_summary(skipped: list[str]) -> list[str]:
 
 
 def load_ros_map(path: str | Path, *, unknown: str = "occupied", min_width: float = 0.05
-                 ) -> tuple[World, list[str]]:
+                 ) -> tuple[World, WorldImport]:
     """A ROS ``map_server`` map (the YAML file; its ``image`` relative to it) as a world (module docstring);
     ``unknown`` cells are ``"occupied"`` (the cautious default) or ``"free"``.
 
@@ -263,10 +404,11 @@ def load_ros_map(path: str | Path, *, unknown: str = "occupied", min_width: floa
         box = np.array([[j * res, y_lo], [k * res, y_lo], [k * res, y_hi], [j * res, y_hi]])
         obstacles.append(Polygon(box @ rot.T + [x0, y0]))
     corners = np.array([[0, 0], [cols * res, 0], [cols * res, rows * res], [0, rows * res]]) @ rot.T + [x0, y0]
-    skipped = [] if unknown == "occupied" or not unknown_cells.any() else \
-        [f"{int(unknown_cells.sum())} unknown cells taken as free (unknown='free')"]
+    notes = () if unknown == "occupied" or not unknown_cells.any() else \
+        (f"{int(unknown_cells.sum())} unknown cells: taken as free (unknown='free')",)
     lo, hi = corners.min(axis=0), corners.max(axis=0)
-    return World((float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])), tuple(obstacles)), skipped
+    report = WorldImport(assumed=notes)
+    return World((float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])), tuple(obstacles)), report
 
 
 def _classify(shade: np.ndarray, alpha: np.ndarray | None, mode: str, negate: bool, occ_t: float, free_t: float
@@ -320,67 +462,73 @@ def _wide_rectangles(blocked: np.ndarray, k: int) -> list[tuple[int, int, int, i
     return wide + _rectangles(blocked & ~covered)
 
 
-def _rectangles(blocked: np.ndarray) -> list[tuple[int, int, int, int]]:
-    """Blocked cells as rectangles (top row, bottom row + 1, first column, last column + 1): the runs of each
-    row, merged with the same run of the rows below."""
-    out, open_runs = [], {}
-    for r in range(blocked.shape[0] + 1):
-        line = blocked[r] if r < blocked.shape[0] else np.zeros(blocked.shape[1], bool)
-        edges = np.flatnonzero(np.diff(np.r_[0, line.astype(np.int8), 0]))
-        runs = set(zip(edges[0::2].tolist(), edges[1::2].tolist(), strict=True))
-        for run in list(open_runs):
-            if run not in runs:
-                out.append((open_runs.pop(run), r, *run))
-        for run in runs:
-            open_runs.setdefault(run, r)
-    return out
-
-
 def _pose(element: ET.Element, path: Path, where: str) -> np.ndarray:
-    """(x, y, z, roll, pitch, yaw) of an element's <pose> (zeros when absent)."""
+    """The 4 x 4 transform of an element's <pose> x y z roll pitch yaw (SDF: R = Rz(yaw) Ry(pitch) Rx(roll));
+    the identity when absent."""
     pose = element.find("pose")
     if pose is None:
-        return np.zeros(6)
-    if pose.get("relative_to") not in (None, ""):
-        raise InvalidArgument(f"{path}: {where}", f"pose relative_to={pose.get('relative_to')!r} is not supported")
+        return np.eye(4)
+    for attr in ("relative_to", "frame"):
+        if pose.get(attr) not in (None, ""):
+            raise _Unplaced(f"pose {attr}={pose.get(attr)!r} (a named frame) is not placed by the importer")
+    x, y, z, roll, pitch, yaw = _numbers(pose.text or "", 6, f"{path}: {where} pose")
+    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), \
+        math.sin(yaw)
+    t = np.eye(4)
+    t[:3, :3] = [[cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+                 [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+                 [-sp, cp * sr, cp * cr]]
+    t[:3, 3] = x, y, z
+    return t
+
+
+def _numbers(text: str, count: int, field: str) -> np.ndarray:
     try:
-        values = [float(v) for v in (pose.text or "").split()]
+        values = [float(v) for v in text.split()]
     except ValueError:
-        raise InvalidArgument(f"{path}: {where} pose", f"must be 6 numbers, got {pose.text!r}") from None
-    if len(values) != 6 or not all(math.isfinite(v) for v in values):
-        raise InvalidArgument(f"{path}: {where} pose", f"must be 6 finite numbers, got {pose.text!r}")
+        raise InvalidArgument(field, f"must be {count} numbers, got {text!r}") from None
+    if len(values) != count or not all(math.isfinite(v) for v in values):
+        raise InvalidArgument(field, f"must be {count} finite numbers, got {text!r}")
     return np.array(values)
 
 
-def _compose(parent: np.ndarray, child: np.ndarray) -> np.ndarray:
-    """parent ∘ child for upright poses (the tilt is carried so that a tilted result is reported)."""
-    c, s = math.cos(parent[5]), math.sin(parent[5])
-    x = parent[0] + c * child[0] - s * child[1]
-    y = parent[1] + s * child[0] + c * child[1]
-    return np.array([x, y, parent[2] + child[2], parent[3] + child[3], parent[4] + child[4], parent[5] + child[5]])
-
-
-def _geometry(geometry: ET.Element | None, pose: np.ndarray, path: Path, where: str):
-    if geometry is None or not len(geometry):
-        return None, "no geometry"
-    shape = geometry[0]
-    if shape.tag in ("plane", "mesh", "heightmap", "polyline", "capsule", "ellipsoid", "image"):
-        return None, f"{shape.tag} geometry is not imported"
-    if shape.tag not in ("box", "cylinder", "sphere"):
-        return None, f"unknown geometry <{shape.tag}>"
-    if abs(pose[3]) > TILT_TOLERANCE_RAD or abs(pose[4]) > TILT_TOLERANCE_RAD:
-        return None, f"{shape.tag} tilted out of the ground plane (roll {pose[3]:g}, pitch {pose[4]:g})"
+def _primitive(shape: ET.Element, pose: np.ndarray, heights: Heights, path: Path, where: str, min_width: float
+               ) -> Cut | str:
+    """A box, cylinder or sphere in the plane: upright (z its axis), it is a prism (a box, a cylinder: its cut is
+    its outline) or a sphere (cut at S: a disc, widest at its centre's height); a tilted box is cut as a mesh,
+    a tilted cylinder is not imported."""
+    upright = abs(pose[2, 2] - 1.0) <= TILT_TOLERANCE
+    z = pose[2, 3]
     if shape.tag == "box":
-        size = (shape.findtext("size") or "").split()
-        try:
-            sx, sy = (_positive(float(v), f"{path}: {where} box size") for v in size[:2])
-        except ValueError:
-            raise InvalidArgument(f"{path}: {where} box size", f"must be 3 numbers, got {size!r}") from None
-        c, s = math.cos(pose[5]), math.sin(pose[5])
+        sx, sy, sz = (_positive(v, f"{path}: {where} box size") for v in
+                      _numbers(shape.findtext("size") or "", 3, f"{path}: {where} box size"))
+        if not upright:
+            try:
+                import trimesh
+            except ImportError:
+                return "a box tilted out of the ground plane: cutting it needs the meshes extra " \
+                       "(pip install 'rawsafe[meshes]')"
+            return cut_mesh(trimesh.creation.box((sx, sy, sz)), pose, heights, min_width)
+        kind = heights.classify(z - sz / 2, z + sz / 2)
         half = np.array([[sx, sy], [-sx, sy], [-sx, -sy], [sx, -sy]]) / 2
-        return Polygon(half @ np.array([[c, -s], [s, c]]).T + pose[:2]), ""
+        return Cut(kind=kind) if kind else Cut((half @ pose[:2, :2].T + pose[:2, 3],))
     radius = _positive(_number_text(shape, "radius", path, where), f"{path}: {where} {shape.tag} radius")
-    return Circle(pose[:2], radius), ""
+    if shape.tag == "cylinder":
+        if not upright:
+            return "a cylinder tilted out of the ground plane is not imported"
+        length = _positive(_number_text(shape, "length", path, where), f"{path}: {where} cylinder length")
+        kind = heights.classify(z - length / 2, z + length / 2)
+        return Cut(kind=kind) if kind else Cut((Circle(pose[:2, 3], radius),))
+    kind = heights.classify(z - radius, z + radius)
+    if kind:
+        return Cut(kind=kind)
+    at_sensor = math.sqrt(max(radius**2 - (heights.sensor - z) ** 2, 0.0))
+    nearest = min(max(z, heights.clearance), heights.robot)          # the band's height where it is widest
+    widest = math.sqrt(max(radius**2 - (nearest - z) ** 2, 0.0))
+    wider = math.pi * (widest**2 - at_sensor**2)
+    if at_sensor <= 0:
+        return "a sphere touching the sensor's height at a point"
+    return Cut((Circle(pose[:2, 3], widest),), None, wider if wider > WIDER_AREA_M2 else 0.0)
 
 
 def _number_text(shape: ET.Element, tag: str, path: Path, where: str) -> float:
@@ -391,14 +539,17 @@ def _number_text(shape: ET.Element, tag: str, path: Path, where: str) -> float:
                                                                   f"{shape.findtext(tag)!r}") from None
 
 
-def _bounds(obstacles: list[Obstacle], bounds, margin: float, path: Path) -> tuple[float, float, float, float]:
+def _bounds(obstacles: list[Obstacle], bounds, margin: float, path: Path, report: WorldImport
+            ) -> tuple[float, float, float, float]:
     if bounds is not None:
         return tuple(float(b) for b in bounds)
     pts = [o.vertices for o in obstacles if isinstance(o, Polygon)]
     pts += [np.array([o.centre - o.radius, o.centre + o.radius]) for o in obstacles if isinstance(o, Circle)]
     if not pts:
-        raise InvalidArgument(str(path), "has no obstacle to import: give its bounds (rawsafe run --bounds X0 Y0 X1 "
-                                         "Y1)")
+        first = skipped_summary(report.missing or report.dropped)[:1]
+        held = f" ({len(report.dropped)} dropped, {len(report.missing)} missing; {first[0]})" if first else ""
+        raise InvalidArgument(str(path), f"has no obstacle in the robot's plane{held}: give its walls (rawsafe run "
+                                         "--bounds X0 Y0 X1 Y1)")
     allp = np.vstack(pts)
     lo, hi = allp.min(axis=0) - margin, allp.max(axis=0) + margin
     return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
