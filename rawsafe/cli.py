@@ -158,7 +158,17 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         print(sweep(repeats=args.repeats if args.repeats != 10 else 3, out=Path(args.out) / "sweep.png"))
         return EXIT_OK
     repeats = 3 if args.quick else args.repeats
-    print(bench.run(repeats=repeats, monitor_repeats=20 if args.quick else 200, seed=args.seed))
+    if args.maps:
+        from .experiments.map_bench import bench_maps
+
+        for m in args.maps:
+            if not Path(m).is_file():
+                raise InvalidArgument("--maps", f"{m} is not a file (a ROS map .yaml or a Gazebo world)")
+        if args.maps_only:
+            print(bench_maps(*args.maps, seed=args.seed))
+            return EXIT_OK
+    print(bench.run(repeats=repeats, monitor_repeats=20 if args.quick else 200, seed=args.seed,
+                    maps=tuple(args.maps) if args.maps else None))
     return EXIT_OK
 
 
@@ -226,7 +236,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             result = run_episode(sc.world, sc.start, sc.goal, cfg, on_step=lambda _: bar.update(), log=write,
                                  policy=weights, signer=signer, error=error, walkers=sc.walkers, world_lacks=lacks)
         except InvalidArgument as exc:   # the world or the start breaks what the mode assumes
-            raise InvalidArgument(f"{path}: {exc.field}", str(exc).split(": ", 1)[-1]) from None
+            raise InvalidArgument(f"{path}: {exc.field}{_origin(exc.field, sc.imported)}",
+                                  str(exc).split(": ", 1)[-1]) from None
     summary = {"scenario": str(path), "mode": str(cfg.mode), "policy": str(cfg.policy),
                "bounds": cfg.bounds.describe(), **({"simulated_error": error.describe()} if error else {}),
                "robot": {"footprint_m": cfg.footprint.vertices.tolist(), "kinematics": str(cfg.kinematics),
@@ -298,7 +309,12 @@ def _lidar_param(args: argparse.Namespace) -> dict | None:
     """The scenario's ``lidar`` parameter from --lidar, --lidar-offset and --trusted-range."""
     if args.lidar is None:
         if args.lidar_offset is not None or args.trusted_range is not None:
-            raise InvalidArgument("--lidar", "--lidar-offset and --trusted-range go with --lidar")
+            from .filter.grid import FieldOfView
+
+            fov, step = FieldOfView(), 0.5 * np.pi / 180          # the default sensor, as a lidar
+            raise InvalidArgument("--lidar", "--lidar-offset and --trusted-range describe a lidar (--lidar); the "
+                                  f"default sensor is --lidar {-fov.half_angle:.6g} {step:.6g} "
+                                  f"{round(2 * fov.half_angle / step) + 1} 0 {fov.radius:g}")
         return None
     a_min, a_inc, count, r_min, r_max = args.lidar
     if count != int(count):
@@ -351,6 +367,16 @@ def _world_scenario(args: argparse.Namespace):
         message = _where_in(str(exc).split(": ", 1)[-1], args.bounds is not None)
         raise InvalidArgument(f"{world_path}: {exc.field}", message) from None
     return replace(sc, imported=report)
+
+
+def _origin(field: str, report) -> str:
+    """" (from <where>)" for a field naming a world obstacle that a world file's import can place."""
+    import re
+
+    found = re.fullmatch(r"world\.obstacles\[(\d+)\]", field)
+    if found is None or report is None or not report.origins:
+        return ""
+    return f" (from {report.origin(int(found.group(1)))})"
 
 
 def _where_in(message: str, given: bool) -> str:
@@ -502,6 +528,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=7)
     p.add_argument("--quick", action="store_true", help="3 scenes per size")
     p.add_argument("--sweep", action="store_true", help="time against points (20..1e5) and grid size N; PNG")
+    p.add_argument("--maps", nargs=2, metavar=("SMALL", "LARGE"), default=None,
+                   help="time a TurtleBot3's steps on these two maps (ROS map .yaml or Gazebo world) instead of the "
+                        "generated room-sized and building-sized floors")
+    p.add_argument("--maps-only", action="store_true", help="with --maps: only the map table")
     p.add_argument("--out", default="rawsafe-out", help="folder for the sweep figure")
     p.set_defaults(func=_cmd_bench)
     p = sub.add_parser("run", help="run one RAW or AWGS episode on a scenario file")
@@ -648,13 +678,19 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("prove", help="run the sympy proofs of the safety argument and print the table")
     p.set_defaults(func=_cmd_prove)
     args = parser.parse_args(argv)
+    return guarded(f"rawsafe {args.command}", lambda: args.func(args))
+
+
+def guarded(program: str, run) -> int:
+    """``run()``'s exit code; bad input (InvalidArgument, a missing extra) is one line on stderr naming
+    ``program``, and exit 2 -- the CLI's commands and the examples end this way, never in a traceback."""
     try:
-        return int(args.func(args))
+        return int(run())
     except InvalidArgument as exc:
-        print(f"rawsafe {args.command}: invalid input: {exc}", file=sys.stderr)
+        print(f"{program}: invalid input: {exc}", file=sys.stderr)
         return EXIT_MALFORMED
     except MissingExtra as exc:
-        print(f"rawsafe {args.command}: {exc}", file=sys.stderr)
+        print(f"{program}: {exc}", file=sys.stderr)
         return EXIT_MALFORMED
 
 

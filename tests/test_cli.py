@@ -46,7 +46,7 @@ def test_console_script_is_installed():
 def test_bench_prints_a_table_with_ratios():
     from rawsafe.experiments import bench
 
-    table = bench.run(repeats=1, monitor_repeats=2, progress=False, planner=False)
+    table = bench.run(repeats=1, monitor_repeats=2, progress=False, planner=False, map_table=False)
     filter_table, monitor_table, shield_table = table.split("\n\n")
     assert shield_table.startswith("| shield (0.5 deg lidar")
     assert "| 360 rays (180 deg): add_scan + filter | 300 |" in shield_table
@@ -55,6 +55,22 @@ def test_bench_prints_a_table_with_ratios():
     assert monitor_table.startswith("| monitor check |") and "| step, 1000 points |" in monitor_table
     assert filter_table.count("\n") == 6 and "first call in a fresh process" in filter_table
     assert monitor_table.count("\n") == 6 and "| step, 1000 points, and the arc |" in monitor_table
+
+
+def test_bench_times_steps_on_two_maps_side_by_side(capsys):
+    from pathlib import Path
+
+    from rawsafe.experiments.map_bench import floor_plan
+
+    warehouse = str(Path(__file__).resolve().parent.parent / "examples" / "worlds" / "warehouse_map.yaml")
+    assert main(["bench", "--maps", warehouse, warehouse, "--maps-only"]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[0].startswith("| map (TurtleBot3, sound mode) | episodes | steps | median ms per step |")
+    assert table[2].startswith("| warehouse_map.yaml (20 x 12 m, 4 obstacles) | 3 (reached) |")
+    assert table[4].startswith("large / small median step (same run): ")
+    assert main(["bench", "--maps", warehouse, "nowhere.yaml"]) == 2
+    plan = floor_plan(1165, 945, 7)                 # the building-sized floor: walls, doors, and free space
+    assert plan.shape == (945, 1165) and 0.05 < (plan == 0).mean() < 0.5
 
 
 def test_prove_prints_the_table(capsys):

@@ -159,3 +159,27 @@ def test_height_flags_are_checked_and_go_with_gazebo_worlds(tmp_path, capsys):
     assert main(["run", "--world", str(yaml), "--slice-height", "0.3", "--start", "3", "5", "0", "--goal", "14", "5",
                  "--quiet"]) == 2
     assert "cuts a Gazebo world" in capsys.readouterr().err
+
+
+def test_a_wrapper_model_takes_its_includes_static_and_file_uris_resolve_as_gazebos_do(tmp_path):
+    """The AWS worlds' pattern: <model> without <static> around an <include> of a static model whose mesh is
+    file://models/NAME/... relative to the package (the model path's parent); a mesh nowhere is named."""
+    pkg = tmp_path / "pkg"
+    (pkg / "models" / "shelf" / "meshes").mkdir(parents=True)
+    trimesh.creation.box((2.0, 0.4, 1.8), trimesh.transformations.translation_matrix((0, 0, 0.9))).export(
+        pkg / "models" / "shelf" / "meshes" / "shelf.stl")
+    (pkg / "models" / "shelf" / "model.sdf").write_text(
+        "<sdf version='1.6'><model name='shelf'><link name='l'><collision name='c'><geometry><mesh>"
+        "<uri>file://models/shelf/meshes/shelf.stl</uri></mesh></geometry></collision></link><static>1</static>"
+        "</model></sdf>")
+    (pkg / "worlds").mkdir()
+    world = pkg / "worlds" / "shop.world"
+    world.write_text("<sdf version='1.6'><world name='w'>"
+                     "<model name='Shelf_001'><include><uri>model://shelf</uri></include>"
+                     "<pose frame=''>3 1 0 0 0 1.5707963</pose></model>"
+                     "<model name='Lamp'><static>1</static><link name='l'><collision name='c'><geometry><mesh>"
+                     "<uri>file://models/lamp/lamp.dae</uri></mesh></geometry></collision></link></model>"
+                     "</world></sdf>")
+    w, report = load_sdf_world(world, model_path=[pkg / "models"])
+    assert not w.point_is_free(np.array([3.0, 1.9])) and w.point_is_free(np.array([3.5, 1.0]))   # turned 90 deg
+    assert len(report.missing) == 1 and "models/lamp/lamp.dae is in none of" in report.missing[0]

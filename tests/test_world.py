@@ -74,3 +74,45 @@ def test_scenario_errors_name_file_and_field(tmp_path):
     f2 = tmp_path / "s.toml"
     f2.write_text('start = [1, 1, 0]\ngoal = [8, 8]\n[world]\nbounds = [0, 0, 10, 10]\n')
     assert load_scenario(f2).goal.tolist() == [8.0, 8.0]
+
+
+def _scattered(rng, n, span):
+    """n obstacles strewn over [0, span]^2: boxes, triangles, discs, and a few long walls across many buckets."""
+    out = []
+    for _ in range(n):
+        c, kind = rng.uniform(0, span, 2), rng.integers(4)
+        if kind == 0:
+            out.append(Circle(c, rng.uniform(0.05, 0.6)))
+        elif kind == 1:
+            out.append(Polygon(c + rng.uniform(0.05, 0.8, 2) * [[-1, -1], [1, -1], [1, 1], [-1, 1]]))
+        elif kind == 2:
+            a = rng.uniform(0, 2 * math.pi) + np.array([0, 2.1, 4.2])
+            out.append(Polygon(c + rng.uniform(0.1, 0.7) * np.stack([np.cos(a), np.sin(a)], 1)))
+        else:
+            out.append(Polygon(c + [[0, 0], [rng.uniform(3, 9), 0.1], [rng.uniform(3, 9), 0.3], [0, 0.2]]))
+    return out
+
+
+@pytest.mark.parametrize("span", [20.0, 6000.0])
+def test_the_obstacle_index_answers_as_scanning_every_obstacle_does(span):
+    """Ground truth, point queries, the simulated lidar and clearance through the bucket index equal the same
+    questions asked of every obstacle (the index disabled), on worlds of hundreds of obstacles -- and on one so
+    large that its buckets grow past BUCKET_M."""
+    from rawsafe.world.clearance import obstacle_distance
+
+    rng = np.random.default_rng(3)
+    fp = Footprint.rectangle(0.6, 0.4)
+    sensor = RangeSensor()
+    for _ in range(3):
+        world = World((0.0, 0.0, span, span), tuple(_scattered(rng, 300, span if span < 100 else 40.0)))
+        every = World(world.bounds, world.obstacles)
+        object.__setattr__(every, "near", lambda lo, hi, w=every: list(range(len(w.obstacles))))
+        for _ in range(150):
+            pose = Pose(*rng.uniform(0, min(span, 40.0), 2), rng.uniform(-math.pi, math.pi))
+            assert world.collides(fp, pose) == every.collides(fp, pose)
+            assert world.point_is_free(pose.position) == every.point_is_free(pose.position)
+        for _ in range(10):
+            pose = Pose(*rng.uniform(0, min(span, 40.0), 2), rng.uniform(-math.pi, math.pi))
+            assert np.array_equal(sensor.ranges(world, pose), sensor.ranges(every, pose))
+            d = obstacle_distance(every, pose.position[None])[0]
+            assert obstacle_distance(world, pose.position[None], within=2.0)[0] == min(d, 2.0)

@@ -288,3 +288,43 @@ def test_fine_maps_meet_the_sensor_assumption_by_blocks_not_slivers(tmp_path):
             assert blocked[top:bottom, j:k].all()
             union[top:bottom, j:k] = True
         assert (union == blocked).all()
+
+
+def test_each_refusal_names_the_fix_and_following_it_runs(tmp_path, capsys):
+    """A 3 cm map: S's width, then the ray spacing the default sensor needs, then the run -- each message names
+    the next command; --trusted-range alone names the default sensor as a lidar."""
+    import re
+
+    img = np.full((200, 300), 254, np.uint8)
+    img[[0, -1], :], img[:, [0, -1]] = 0, 0
+    img[60:140, 150] = 0                                   # a wall one 3 cm cell thick
+    (tmp_path / "m.pgm").write_bytes(b"P5\n300 200\n255\n" + img.tobytes())
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.03\norigin: [0.0, 0.0, 0.0]\n")
+    run = ["run", "--world", str(tmp_path / "m.yaml"), "--start", "1.5", "3", "0", "--goal", "7.5", "3", "--quiet",
+           "--out", str(tmp_path / "o")]
+    assert main(run) == 2
+    err = capsys.readouterr().err
+    assert "S holds with min_width 0.03 m, the narrowest of them (rawsafe run --min-width 0.03" in err
+    assert main([*run, "--min-width", "0.03"]) == 2
+    err = capsys.readouterr().err
+    lidar = re.search(r"rawsafe run (--lidar [-0-9. ]+ --trusted-range [0-9.]+)", err)
+    assert "4.4 cm between rays at the trusted range 5 m" in err and lidar
+    assert main([*run, "--trusted-range", "3"]) == 2
+    assert "the default sensor is --lidar -1.0472 0.00872665 241 0 5" in capsys.readouterr().err
+    assert main([*run, "--min-width", "0.03", *lidar.group(1).split()]) == 0
+    assert main(["verify", str(tmp_path / "o" / "steps.jsonl"), "--require", "sound"]) == 0
+
+
+def test_the_examples_end_bad_input_in_one_line_and_exit_2(tmp_path):
+    import subprocess
+    import sys
+
+    (tmp_path / "m.yaml").write_text("image: gone.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n")
+    (tmp_path / "cut.pgm").write_bytes(b"P5\n300 200\n255\n" + bytes(100))           # truncated
+    (tmp_path / "t.yaml").write_text("image: cut.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n")
+    example = Path(__file__).resolve().parent.parent / "examples" / "ros_maps.py"
+    for bad in ("m.yaml", "t.yaml"):
+        done = subprocess.run([sys.executable, str(example), str(tmp_path / bad)], capture_output=True, text=True,
+                              timeout=120)
+        assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+        assert done.stderr.startswith(f"ros_maps.py: invalid input: {tmp_path / bad}: image")

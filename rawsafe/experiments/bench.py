@@ -334,7 +334,10 @@ def bench_shield(calls: int = 300, seed: int = 7) -> str:
 
 
 def run(repeats: int = 10, monitor_repeats: int = 200, seed: int = 7, progress: bool = True,
-        planner: bool = True) -> str:
+        planner: bool = True, maps: tuple[str, str] | None = None, map_table: bool = True) -> str:
+    from .map_bench import bench_maps
+
     out = (format_filter_table(bench_filter(repeats, seed, progress)) + "\n\n"
            + format_monitor_table(bench_monitor(monitor_repeats, seed)) + "\n\n" + bench_shield(seed=seed))
-    return out + ("\n\n" + bench_planner() if planner else "")
+    return out + ("\n\n" + bench_planner() if planner else "") + \
+        ("\n\n" + bench_maps(*(maps or ()), seed=seed) if map_table else "")

@@ -160,10 +160,11 @@ class _ModelWalk:
         except _Unplaced as exc:
             self.missing.append(f"model {name}: {exc}")
             return
-        if not static:
+        links = model.findall("link")
+        if not static and any(link.find("collision") is not None for link in links):
             self.missing.append(f"model {name}: not static (it may move; a moving world is --obstacle-speed's)")
-            return
-        for link in model.findall("link"):
+            links = []                  # its nested and included models state their own <static> or inherit this
+        for link in links:
             lname = f"model {name} link {link.get('name', '?')}"
             try:
                 link_pose = pose @ _pose(link, self.world, lname)
@@ -250,7 +251,15 @@ class _ModelWalk:
         if not uri:
             return "no <uri>"
         file = Path(uri.removeprefix("file://"))
-        return file if file.is_absolute() else folder / file
+        if file.is_absolute():
+            return file
+        # a relative URI as Gazebo finds it: beside the model, the world, or under a resource path (the model
+        # path's parents, GAZEBO_RESOURCE_PATH)
+        resources = [Path(f) for f in os.environ.get("GAZEBO_RESOURCE_PATH", "").split(os.pathsep) if f]
+        places = list(dict.fromkeys([folder, self.world.parent, *(f.parent for f in self.folders), *resources]))
+        found = [p / file for p in places if (p / file).is_file()]
+        return found[0] if found else f"{file} is in none of {', '.join(map(str, places))} (rawsafe run " \
+                                      "--model-path DIR, GAZEBO_RESOURCE_PATH)"
 
     def include(self, inc: ET.Element, parent: np.ndarray, parent_static: bool, prefix: str, folder: Path) -> None:
         uri = (inc.findtext("uri") or "").strip()

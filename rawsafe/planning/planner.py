@@ -698,9 +698,9 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
         bad = sensor_assumption_violations(world, assumption)
         if bad:
             widths = [v.width for v in bad if v.width is not None]
+            rays = _ray_gap_fix(cfg, float(gaps.max()), min(widths)) if widths else ""
             fix = (f"S holds with min_width {min(widths):.3g} m, the narrowest of them (rawsafe run --min-width "
-                   f"{math.floor(min(widths) * 1e4) / 1e4:g}; "
-                   f"{_ray_gap_fix(cfg, float(gaps.max()), min(widths), what='the lidar then')})"
+                   f"{math.floor(min(widths) * 1e4) / 1e4:g}{'; at that width, ' + rays if rays else ''})"
                    if len(widths) == len(bad) else "an obstacle's corner is sharper than S allows")
             raise InvalidArgument(f"world.obstacles[{bad[0].index}]",
                                   f"{bad[0].reason}: the sound mode's sensor assumption S does not hold "
@@ -718,19 +718,22 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
     return known
 
 
-def _ray_gap_fix(cfg: PlannerConfig, gap: float, width: float, what: str = "meet it with") -> str:
+def _ray_gap_fix(cfg: PlannerConfig, gap: float, width: float) -> str:
     """How a sensor of widest ray gap ``gap`` (rad) meets obstacles ``width`` (m) wide: the range it may be
-    trusted to, and the ray spacing that would meet it at today's trusted range."""
+    trusted to, or the ray spacing that would meet it at today's trusted range ("" when it meets it)."""
     reach = width / (2 * math.sin(gap / 2))
+    if reach >= cfg.trusted_range:
+        return ""
     finer = math.degrees(2 * math.asin(min(1.0, width / (2 * cfg.trusted_range))))
+    r = f"{math.floor(reach * 1e3) / 1e3:g}"
     if cfg.lidar is None:
-        return (f"{what} a trusted range of {reach:.3g} m (the default sensor as a lidar with it: rawsafe run --lidar "
-                f"{-cfg.fov.half_angle:.6g} {cfg.sensor_resolution:.6g} "
-                f"{round(2 * cfg.fov.half_angle / cfg.sensor_resolution) + 1} 0 {cfg.fov.radius:g} --trusted-range "
-                f"{math.floor(reach * 1e3) / 1e3:g}) or rays at most {finer:.3g} deg apart (sensor_resolution_deg)")
-    trusted = "trusts ranges up to" if what != "meet it with" else "trust ranges only up to"
-    return (f"{what} {trusted} {reach:.3g} m (rawsafe run --trusted-range {math.floor(reach * 1e3) / 1e3:g}), or "
-            f"rays at most {finer:.3g} deg apart would reach {cfg.trusted_range:g} m")
+        cmd = (f"rawsafe run --lidar {-cfg.fov.half_angle:.6g} {cfg.sensor_resolution:.6g} "
+               f"{round(2 * cfg.fov.half_angle / cfg.sensor_resolution) + 1} 0 {cfg.fov.radius:g} --trusted-range {r}: "
+               "the default sensor as a lidar")
+        finer_how = "sensor_resolution_deg"
+    else:
+        cmd, finer_how = f"rawsafe run --trusted-range {r}", "--lidar"
+    return f"a trusted range of {reach:.3g} m meets it ({cmd}), or rays at most {finer:.3g} deg apart ({finer_how})"
 
 
 def _backwards(motions: list[Motion], pose: Pose) -> list[Motion]:
