@@ -183,3 +183,11 @@ def test_a_wrapper_model_takes_its_includes_static_and_file_uris_resolve_as_gaze
     w, report = load_sdf_world(world, model_path=[pkg / "models"])
     assert not w.point_is_free(np.array([3.0, 1.9])) and w.point_is_free(np.array([3.5, 1.0]))   # turned 90 deg
     assert len(report.missing) == 1 and "models/lamp/lamp.dae is in none of" in report.missing[0]
+
+
+def test_an_obstacle_that_breaks_s_is_named_by_its_model(tmp_path, capsys):
+    thin = _model("glass", "12 6 0.5 0 0 0", "<box><size>1.5 0.01 1</size></box>")     # a 1 cm pane
+    assert main(["run", "--world", _house(tmp_path, thin), *TB3, "--start", "10", "4", "90", "--goal", "10", "6",
+                 "--quiet", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "(from model glass link l collision c): is 0.01 m wide" in err and "--min-width 0.01" in err

@@ -150,37 +150,60 @@ def _read_mesh(path: Path):
 def cut_mesh(mesh, transform: np.ndarray, heights: Heights, min_width: float) -> Cut:
     """The outline (module docstring) of ``mesh`` (metres) under the 4 x 4 ``transform`` (scale and pose), as the
     rectangles of the ``min_width`` grid cells it meets."""
+    import trimesh
+
     vertices = np.asarray(mesh.vertices) @ transform[:3, :3].T + transform[:3, 3]
     triangles = vertices[np.asarray(mesh.faces)]
     z0, z1 = float(vertices[:, 2].min()), float(vertices[:, 2].max())
     kind = heights.classify(z0, z1)
     if kind is not None:
         return Cut(kind=kind)
-    at_sensor, opened = _outline(triangles, heights.sensor)
+    parts = trimesh.graph.connected_component_labels(mesh.face_adjacency, node_count=len(mesh.faces))
+    at_sensor, opened = _outline(triangles, parts, heights.sensor)
     band = [max(heights.clearance, z0), min(heights.robot, z1)]
     widest = at_sensor
     for h in np.linspace(band[0], band[1], BAND_CUTS):
         if h != heights.sensor:
-            widest = widest.union(_outline(triangles, float(h))[0])
+            widest = widest.union(_outline(triangles, parts, float(h))[0])
     wider = float(widest.difference(at_sensor).area)
     region = widest if wider > WIDER_AREA_M2 else at_sensor
     return Cut(tuple(_grid_rectangles(region, min_width)), None, wider if wider > WIDER_AREA_M2 else 0.0, opened)
 
 
-def _outline(triangles: np.ndarray, h: float):
+def _outline(triangles: np.ndarray, parts: np.ndarray, h: float):
     """The region (shapely) the triangles enclose at height h, with the lines that close none; and whether there
-    were such lines."""
+    were such lines.  Each connected part of the mesh encloses the faces of its cut's arrangement that a ray
+    from them crosses its cut an odd number of times (a ring-shaped wall encloses the ring, not the arena
+    inside it); the parts' regions are united (overlapping solids stay solid)."""
     from shapely import MultiLineString, polygonize, unary_union
 
-    segments = _segments(triangles, h)
-    if not len(segments):
-        return MultiLineString(), False
-    lines = unary_union(MultiLineString([s for s in segments]))       # noded: crossings become vertices
-    faces = unary_union(list(polygonize(getattr(lines, "geoms", [lines])).geoms))
-    loose = lines.difference(faces.boundary.buffer(SNAP_M)) if not faces.is_empty else lines
-    if loose.is_empty or loose.length < 10 * SNAP_M:
-        return faces, False
-    return unary_union([faces, loose]), True
+    z = triangles[:, :, 2] - h
+    crossing = (z > 0).any(axis=1) & ~(z > 0).all(axis=1)
+    regions, opened = [], False
+    for part in np.unique(parts[crossing]):
+        segments = _segments(triangles[crossing & (parts == part)], h)
+        if not len(segments):
+            continue
+        lines = unary_union(MultiLineString([s for s in segments]))       # noded: crossings become vertices
+        faces = list(polygonize(getattr(lines, "geoms", [lines])).geoms)
+        inside = unary_union([f for f in faces if _odd(f.representative_point(), segments)])
+        covered = unary_union(faces)
+        loose = lines.difference(covered.buffer(SNAP_M)) if not covered.is_empty else lines   # lines no face holds
+        if not loose.is_empty and loose.length >= 10 * SNAP_M:
+            regions.append(loose)
+            opened = True
+        regions.append(inside)
+    return (unary_union(regions) if regions else MultiLineString()), opened
+
+
+def _odd(point, segments: np.ndarray) -> bool:
+    """Whether the ray from ``point`` towards +x crosses an odd number of the (n, 2, 2) segments."""
+    (a, b) = segments[:, 0], segments[:, 1]
+    px, py = point.x, point.y
+    spans = (a[:, 1] > py) != (b[:, 1] > py)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = a[:, 0] + (py - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])
+    return bool(np.count_nonzero(spans & (x > px)) % 2)
 
 
 def _segments(triangles: np.ndarray, h: float) -> np.ndarray:

@@ -50,9 +50,9 @@ from .meshes import WIDER_AREA_M2, Cut, Heights, MeshReader, cut_mesh
 
 #: map_server's image modes
 MAP_MODES = ("trinary", "scale", "raw")
-#: models every Gazebo installation resolves itself, and what they hold (when the model path has no copy)
-GAZEBO_BUILTINS = {"model://ground_plane": "Gazebo's ground plane (the floor)",
-                   "model://sun": "Gazebo's sun (a light, no collision)"}
+#: models every Gazebo installation resolves itself (model://NAME, or Gazebo Fuel's OpenRobotics copy), and what
+#: they hold (when the model path has no copy)
+GAZEBO_BUILTINS = {"ground_plane": "Gazebo's ground plane (the floor)", "sun": "Gazebo's sun (a light, no collision)"}
 #: a posed geometry whose z axis tilts by less than this (1 - cos tilt) counts as upright
 TILT_TOLERANCE = 1e-9
 
@@ -264,8 +264,9 @@ class _ModelWalk:
     def include(self, inc: ET.Element, parent: np.ndarray, parent_static: bool, prefix: str, folder: Path) -> None:
         uri = (inc.findtext("uri") or "").strip()
         found = self._resolve(uri)
-        if isinstance(found, str) and uri in GAZEBO_BUILTINS:
-            self.dropped.append(f"include {uri}: {GAZEBO_BUILTINS[uri]}")
+        builtin = _builtin(uri)
+        if isinstance(found, str) and builtin:
+            self.dropped.append(f"include {uri}: {builtin}")
             return
         if isinstance(found, str):
             self.missing.append(f"include {uri or '?'}: {found}")
@@ -309,6 +310,13 @@ class _ModelWalk:
         if not sdf.is_file():
             return f"{sdf} does not exist"
         return _sdf_root(sdf), sdf.parent
+
+
+def _builtin(uri: str) -> str:
+    """What a built-in model's URI holds ("" for any other URI)."""
+    name = uri.rstrip("/").rsplit("/", 1)[-1].lower().replace(" ", "_")
+    fuel = uri.lower().startswith("https://fuel.gazebosim.org/") and "/openrobotics/models/" in uri.lower()
+    return GAZEBO_BUILTINS.get(name, "") if uri.startswith("model://") or fuel else ""
 
 
 def _model_sdf_name(folder: Path) -> str:

@@ -700,7 +700,7 @@ def _known_free_map(world: World, start: Pose, goal: np.ndarray, cfg: PlannerCon
             widths = [v.width for v in bad if v.width is not None]
             rays = _ray_gap_fix(cfg, float(gaps.max()), min(widths)) if widths else ""
             fix = (f"S holds with min_width {min(widths):.3g} m, the narrowest of them (rawsafe run --min-width "
-                   f"{math.floor(min(widths) * 1e4) / 1e4:g}{'; at that width, ' + rays if rays else ''})"
+                   f"{math.floor(min(widths) * 1e4 + 1e-6) / 1e4:g}{'; at that width, ' + rays if rays else ''})"
                    if len(widths) == len(bad) else "an obstacle's corner is sharper than S allows")
             raise InvalidArgument(f"world.obstacles[{bad[0].index}]",
                                   f"{bad[0].reason}: the sound mode's sensor assumption S does not hold "
