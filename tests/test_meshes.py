@@ -185,9 +185,21 @@ def test_a_wrapper_model_takes_its_includes_static_and_file_uris_resolve_as_gaze
     assert len(report.missing) == 1 and "models/lamp/lamp.dae is in none of" in report.missing[0]
 
 
-def test_an_obstacle_that_breaks_s_is_named_by_its_model(tmp_path, capsys):
+def test_a_pane_thinner_than_s_is_missing_and_without_shapely_named_by_its_model(tmp_path, capsys, monkeypatch):
+    """A 1 cm pane: the lidar's rays may pass either side of it, so sound mode refuses it unless allowed (then it
+    is imported as S-wide cells); where shapely cannot cut it, the sensor-assumption check names its model."""
     thin = _model("glass", "12 6 0.5 0 0 0", "<box><size>1.5 0.01 1</size></box>")     # a 1 cm pane
-    assert main(["run", "--world", _house(tmp_path, thin), *TB3, "--start", "10", "4", "90", "--goal", "10", "6",
-                 "--quiet", "--out", str(tmp_path / "o")]) == 2
+    run = ["run", "--world", _house(tmp_path, thin), *TB3, "--start", "10", "4", "90", "--goal", "10", "6", "--quiet",
+           "--out", str(tmp_path / "o")]
+    assert main(run) == 2
+    assert "missing model glass link l collision c (by 0.0" in capsys.readouterr().err
+    assert main([*run, "--allow-missing"]) == 0
+    assert "narrower than the sensor assumption's 0.05 m" in json.loads(
+        (tmp_path / "o" / "summary.json").read_text())["world_import"]["missing"][0]
+    import rawsafe.io.world_files as world_files
+
+    real = world_files.importlib.util.find_spec
+    monkeypatch.setattr(world_files.importlib.util, "find_spec", lambda name: None if name == "shapely" else real(name))
+    assert main([*run, "--allow-missing"]) == 2
     err = capsys.readouterr().err
     assert "(from model glass link l collision c): is 0.01 m wide" in err and "--min-width 0.01" in err

@@ -97,12 +97,14 @@ class Cut:
     """The outline of one geometry in the plane: ``polygons`` ((k, 2) vertex arrays, world frame, or
     :class:`~rawsafe.world.Circle` discs), or ``kind`` "below" / "above" / "unseen" and no polygons; ``wider``:
     the band outline exceeds the cut at S (m^2 by which); ``open``: the cut at S had lines that close no
-    polygon."""
+    polygon; ``narrow``: the area (m^2) of its parts narrower than the sensor assumption's width (what a
+    ``min_width`` opening of the outline removes), imported as cells that wide."""
 
     polygons: tuple[np.ndarray, ...] = ()
     kind: str | None = None
     wider: float = 0.0
     open: bool = False
+    narrow: float = 0.0
 
 
 class MeshReader:
@@ -167,7 +169,22 @@ def cut_mesh(mesh, transform: np.ndarray, heights: Heights, min_width: float) ->
             widest = widest.union(_outline(triangles, parts, float(h))[0])
     wider = float(widest.difference(at_sensor).area)
     region = widest if wider > WIDER_AREA_M2 else at_sensor
-    return Cut(tuple(_grid_rectangles(region, min_width)), None, wider if wider > WIDER_AREA_M2 else 0.0, opened)
+    return Cut(tuple(_grid_rectangles(region, min_width)), None, wider if wider > WIDER_AREA_M2 else 0.0, opened,
+               narrower_than(region, min_width))
+
+
+def narrower_than(region, width: float) -> float:
+    """The area (m^2) of the region's parts narrower than ``width`` (m): what an opening by a ``width`` square
+    (shrink by width / 2, grow back, mitred corners) removes; 0 below WIDER_AREA_M2."""
+    d = width / 2 * (1 - 1e-3)                 # a part exactly width wide (a 5 cm table leg) passes
+    opened = region.buffer(-d, join_style="mitre").buffer(d, join_style="mitre")
+    lost = float(region.difference(opened).area)
+    return lost if lost > WIDER_AREA_M2 else 0.0
+
+
+def cells_of(region, width: float) -> Cut:
+    """A region (shapely) narrower than ``width`` somewhere, as the cells of side ``width`` it meets."""
+    return Cut(tuple(_grid_rectangles(region, width)), narrow=narrower_than(region, width))
 
 
 def _outline(triangles: np.ndarray, parts: np.ndarray, h: float):

@@ -32,12 +32,13 @@ The world's bounds (its outer walls) are the map's extent, or for SDF the obstac
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +47,7 @@ from ..core.episode import MAX_WORLD_ITEMS, MAX_WORLD_TEXT
 from ..errors import InvalidArgument
 from ..world.model import Circle, Obstacle, Polygon, World
 from ._cells import rectangles as _rectangles
-from .meshes import WIDER_AREA_M2, Cut, Heights, MeshReader, cut_mesh
+from .meshes import WIDER_AREA_M2, Cut, Heights, MeshReader, cells_of, cut_mesh
 
 #: map_server's image modes
 MAP_MODES = ("trinary", "scale", "raw")
@@ -216,6 +217,12 @@ class _ModelWalk:
             self.missing.append(f"{where} (by {cut.wider:.3g} m^2): wider between {self.heights.clearance:g} and "
                                 f"{self.heights.robot:g} m than at the sensor's {self.heights.sensor:g} m (imported at "
                                 "its widest; the lidar cannot see it whole)")
+        if not cut.narrow and cut.polygons and shape.tag in ("box", "cylinder", "sphere"):
+            cut = self._thin_primitive(cut)
+        if cut.narrow:
+            self.missing.append(f"{where} (by {cut.narrow:.3g} m^2): narrower than the sensor assumption's "
+                                f"{self.min_width:g} m at the sensor's height (imported as {self.min_width:g} m cells; "
+                                "rays that far apart may miss the real one)")
         if cut.open:
             self.notes.append(f"{where}: an open surface at the sensor's height (imported as the cells its lines "
                               "meet)")
@@ -225,6 +232,20 @@ class _ModelWalk:
                 self.origins.append(where)
             except InvalidArgument as exc:
                 self.missing.append(f"{where}: a piece of its outline is not a simple polygon ({exc})")
+
+    def _thin_primitive(self, cut: Cut) -> Cut:
+        """A box or disc narrower than min_width as min_width cells (``narrow`` set), when shapely is there to
+        cut it (else as it is: the sensor-assumption check then names it)."""
+        (piece,) = cut.polygons
+        thin = 2 * piece.radius < self.min_width if isinstance(piece, Circle) else \
+            min(np.linalg.norm(piece[1] - piece[0]), np.linalg.norm(piece[2] - piece[1])) < self.min_width
+        if not thin or importlib.util.find_spec("shapely") is None:
+            return cut
+        import shapely
+
+        region = shapely.Point(piece.centre).buffer(piece.radius, 64) if isinstance(piece, Circle) else \
+            shapely.Polygon(piece)
+        return replace(cells_of(region, self.min_width), wider=cut.wider)
 
     def _mesh(self, shape: ET.Element, pose: np.ndarray, where: str, folder: Path) -> Cut | str:
         uri = (shape.findtext("uri") or "").strip()
@@ -358,7 +379,7 @@ def load_world_file(path: str | Path, *, bounds: tuple[float, float, float, floa
             raise InvalidArgument(str(p), f"is not a JSON world ({type(exc).__name__})") from None
         world = world_from_dict(doc if bounds is None or not isinstance(doc, dict) else {**doc, "bounds": list(bounds)},
                                 str(p))
-        return world, WorldImport(origins=tuple(f"obstacles[{k}]" for k in range(len(world.obstacles))))
+        return world, WorldImport()
     raise InvalidArgument(str(p), "must be a Gazebo world (.sdf, .world), a ROS map (.yaml) or a rawsafe world "
                                   "(.json)")
 
