@@ -100,6 +100,16 @@ def test_the_cut_is_inside_the_imported_cells_and_they_meet_the_sensor_assumptio
     assert sensor_assumption_violations(world, SensorAssumption(min_width=0.05)) == []
 
 
+def test_a_tilted_box_is_cut_where_it_crosses_the_sensors_height(tmp_path):
+    ramp = _model("ramp", "2 2 0.2 0 0.5 0", "<box><size>2 1 0.1</size></box>")     # pitched 0.5 rad about y
+    world, report = load_sdf_world(_house(tmp_path, ramp))
+    (wider,) = report.missing                           # its lower part reaches out under the lidar's plane
+    assert wider.startswith("model ramp link l collision c (by") and "wider between 0.05 and 0.2 m" in wider
+    # the slab's mid-plane crosses z = 0.2 at its centre: the cut is a strip about x = 2, 1 m long in y
+    assert not world.point_is_free(np.array([2.0, 2.0])) and not world.point_is_free(np.array([2.0, 2.45]))
+    assert world.point_is_free(np.array([2.6, 2.0])) and world.point_is_free(np.array([1.4, 2.0]))
+
+
 def test_geometry_the_lidar_cannot_see_or_sees_narrower_is_missing(tmp_path):
     low = _model("step", "2 2 0.05 0 0 0", "<box><size>1 1 0.1</size></box>")     # 0..0.1 m: under the lidar
     ball = _model("ball", "3 3 0.1 0 0 0", "<sphere><radius>0.15</radius></sphere>")  # widest at 0.1 m, not 0.2

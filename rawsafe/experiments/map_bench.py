@@ -2,7 +2,8 @@
 
 A step here is everything the simulation does per planning cycle -- the simulated scan (ray casting), the
 sound planner's cycle, the ground-truth check of the driven motion -- timed as the wall-clock interval between
-successive cycles of a TurtleBot3 episode (Waffle footprint, diff-drive, its LDS-01's rays).  By default both
+successive cycles of a TurtleBot3 episode (Waffle footprint, diff-drive, its LDS-01's rays; the set-up before the
+first cycle -- reading nothing, building the known-free map -- is not a step).  By default both
 maps are generated the same way (:func:`floor_plan`: rooms off corridors, doors, furniture), a 384 x 384-cell
 one (the size of the TurtleBot3 sandbox map) and a 1165 x 945-cell one (Willow Garage's floor) at 0.05 m, and
 read through the ROS map loader as a user's map would be; ``rawsafe bench --maps SMALL LARGE`` times two real
@@ -116,10 +117,10 @@ def _episode(world, start: np.ndarray, goal: np.ndarray, clearance: float) -> tu
                              "goal": [float(goal[0]), float(goal[1])],
                              "params": {"footprint": TURTLEBOT3_FOOTPRINT, "kinematics": "diff-drive",
                                         "lidar": TURTLEBOT3_LIDAR, "initial_free_radius": clearance - 0.05}})
-    marks = [time.perf_counter()]
+    marks: list[float] = []
     result = run_episode(sc.world, sc.start, sc.goal, PlannerConfig.from_scenario(sc, "sound"),
                          on_step=lambda _: marks.append(time.perf_counter()))
-    return list(np.diff(marks)), str(result.status)
+    return list(np.diff(marks)), str(result.status)        # from one cycle to the next: the set-up is not a step
 
 
 def _load(path: Path):
@@ -128,7 +129,7 @@ def _load(path: Path):
     return load_world_file(path)[0]
 
 
-def bench_maps(small: str | Path | None = None, large: str | Path | None = None, episodes: int = 3,
+def bench_maps(small: str | Path | None = None, large: str | Path | None = None, episodes: int = 5,
                seed: int = 7) -> str:
     """The table (module docstring): per map, its cells or obstacles, the steps timed, the median and p95 step
     and the peak memory; then the large / small ratio of the medians (same run)."""

@@ -236,6 +236,8 @@ class _ModelWalk:
     def _thin_primitive(self, cut: Cut) -> Cut:
         """A box or disc narrower than min_width as min_width cells (``narrow`` set), when shapely is there to
         cut it (else as it is: the sensor-assumption check then names it)."""
+        if len(cut.polygons) != 1:             # a tilted box, cut as a mesh: its narrow parts are measured
+            return cut
         (piece,) = cut.polygons
         thin = 2 * piece.radius < self.min_width if isinstance(piece, Circle) else \
             min(np.linalg.norm(piece[1] - piece[0]), np.linalg.norm(piece[2] - piece[1])) < self.min_width
