@@ -68,6 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folder")
     ap.add_argument("--every", type=int, default=10)
+    ap.add_argument("--offset", type=int, default=0, help="worlds N with N %% every == offset (default 0)")
     ap.add_argument("--kinematics", choices=["car", "diff-drive"], default="car")
     ap.add_argument("--robot-radius", type=float, help="a round robot of this radius (m) instead of the Jackal")
     ap.add_argument("--typical-bounds", action="store_true",
@@ -83,7 +84,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="rawsafe-barn")
     args = ap.parse_args(argv)
     worlds = sorted(Path(args.folder).glob("world_*.world"), key=lambda p: int(p.stem.split("_")[1]))
-    worlds = [w for w in worlds if int(w.stem.split("_")[1]) % args.every == 0]
+    worlds = [w for w in worlds if int(w.stem.split("_")[1]) % args.every == args.offset]
     tally, t0 = Counter(), time.time()
     with process_pool(args.workers) as pool, tqdm(total=len(worlds), unit="world") as bar:
         bounds = "drift" if args.drift_bounds else "typical" if args.typical_bounds else ""

@@ -209,3 +209,20 @@ def test_a_choice_that_returns_to_an_earlier_cycles_pose_is_taken_last():
     assert other.motions and _pose_key(other.motions[-1].end) != _pose_key(end)
     assert _pose_key(Pose(1.0, 2.0, math.pi - 1e-12)) == _pose_key(Pose(1.0, 2.0, -math.pi + 1e-12))
     assert _pose_key(Pose(1.0, 2.0, 2 * math.pi - 1e-12)) == _pose_key(Pose(1.0, 2.0, 0.0))
+
+
+def test_under_odometry_drift_the_memory_policy_prefers_the_waypoint_it_need_not_turn_to(tmp_path):
+    """Two waypoints of equal cost-to-go, one straight ahead, one 90 deg to the left: without drift the ranking
+    is by score alone (a tie broken by order); with a turn cost of rho m/rad the left one pays rho pi/2."""
+    from rawsafe.core.known_free import KnownFree
+    from rawsafe.planning.navigation import MemoryPolicy, NavigationMap
+
+    known = KnownFree((-5, -5, 5, 5), 0.1)
+    known.add_disc(np.zeros(2), 4.0)
+    nav = NavigationMap(known, np.zeros(2), np.array([0.0, 0.0]), 0.3)
+    left_first = np.array([[0.0, 1.0], [1.0, 0.0]])             # both 1 m from the robot and from the goal
+    feasible = np.array([True, True])
+    plain = MemoryPolicy().rank(nav, left_first, np.zeros(2), 0.0, feasible)
+    assert plain.scores[0] == plain.scores[1]
+    turned = MemoryPolicy(0.25).rank(nav, left_first, np.zeros(2), 0.0, feasible)
+    assert turned.order[0] == 1 and turned.scores[0] - turned.scores[1] == pytest.approx(0.25 * math.pi / 2)

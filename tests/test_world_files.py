@@ -328,3 +328,16 @@ def test_the_examples_end_bad_input_in_one_line_and_exit_2(tmp_path):
                               timeout=120)
         assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
         assert done.stderr.startswith(f"ros_maps.py: invalid input: {tmp_path / bad}: image")
+
+
+def test_a_scenario_naming_a_gazebo_world_is_held_to_what_it_lacks(tmp_path, capsys):
+    import json
+    import shutil
+
+    shutil.copy(WORLDS / "warehouse.world", tmp_path / "warehouse.world")
+    (tmp_path / "s.json").write_text(json.dumps({"world": "warehouse.world", "start": [0, 0, 0], "goal": [16, 2]}))
+    assert main(["run", str(tmp_path / "s.json"), "--quiet", "--out", str(tmp_path / "o")]) == 2
+    assert "missing model forklift: not static" in capsys.readouterr().err
+    assert main(["run", str(tmp_path / "s.json"), "--allow-missing", "--quiet", "--out", str(tmp_path / "o")]) == 0
+    header = json.loads((tmp_path / "o" / "steps.jsonl").read_text().splitlines()[0])
+    assert header["assumptions"]["world"][0].startswith("model forklift: not static")

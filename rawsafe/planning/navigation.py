@@ -184,10 +184,19 @@ class MemoryPolicy:
 
     name = "memory"
 
+    def __init__(self, turn_m_per_rad: float = 0.0) -> None:
+        #: metres of score per radian between the heading and a waypoint's bearing: under odometry drift every
+        #: radian turned (on the spot or along an arc) adds the drift's turn radius to the odometer, travel that
+        #: ages all the evidence, so a waypoint straight ahead is cheaper than one the robot must turn to
+        self.turn_m_per_rad = float(turn_m_per_rad)
+
     def rank(self, nav: NavigationMap, candidates_world: np.ndarray, robot: np.ndarray, heading: float,
              feasible: np.ndarray) -> Ranking:
         scores = nav.score(candidates_world, robot)
         rel = candidates_world - robot
+        if self.turn_m_per_rad:
+            turn = np.abs(np.remainder(np.arctan2(rel[:, 1], rel[:, 0]) - heading + np.pi, 2 * np.pi) - np.pi)
+            scores = scores + self.turn_m_per_rad * turn
         bucket = np.floor((np.arctan2(rel[:, 1], rel[:, 0]) - heading) / BEARING_BUCKET_RAD).astype(int)
         order = np.lexsort((scores, ~feasible))            # feasible first, then by score
         order = order[np.isfinite(scores[order])]

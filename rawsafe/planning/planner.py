@@ -165,7 +165,8 @@ class Planner:
         if cfg.policy == PolicyKind.MEMORY:
             self.nav = NavigationMap(self.known, start.position, self.goal,
                                      cfg.footprint.circumradius + BLOCK_MARGIN_M)
-            self.memory = MemoryPolicy()
+            drift = cfg.bounds.odometry if cfg.mode == Mode.SOUND else None
+            self.memory = MemoryPolicy(drift.turn_radius_m if drift is not None else 0.0)
             self.maneuvers = ManeuverSearch(self.known, self.nav, cfg.footprint, None if cfg.kinematics ==
                                             Kinematics.DIFF_DRIVE else cfg.turning_radius)
 
