@@ -66,7 +66,7 @@ def test_bench_times_steps_on_two_maps_side_by_side(capsys):
     assert main(["bench", "--maps", warehouse, warehouse, "--maps-only"]) == 0
     table = capsys.readouterr().out.splitlines()
     assert table[0].startswith("| map (TurtleBot3, sound mode) | episodes | steps | median ms per step |")
-    assert table[2].startswith("| warehouse_map.yaml (20 x 12 m, 4 obstacles) | 3 (reached) |")
+    assert table[2].startswith("| warehouse_map.yaml (20 x 12 m, 4 obstacles) | 5 (reached) |")
     assert table[4].startswith("large / small median step (same run): ")
     assert main(["bench", "--maps", warehouse, "nowhere.yaml"]) == 2
     plan = floor_plan(1165, 945, 7)                 # the building-sized floor: walls, doors, and free space
