@@ -280,7 +280,7 @@ def _describe_import(report, lacks: list[str]) -> str:
     parts = [f"{len(report.dropped)} dropped (not at the robot's heights)"] if report.dropped else []
     if report.missing:
         parts.append(f"{len(report.missing)} missing, allowed: the certificate assumes them absent" if lacks else
-                     f"{len(report.missing)} missing (the {len(report.missing)} are not in the world)")
+                     f"{len(report.missing)} missing (not in the world; no certificate rests on it)")
     return "; ".join(parts) or "everything imported"
 
 
@@ -386,7 +386,7 @@ def _where_in(message: str, given: bool) -> str:
     return f"{message} (a Gazebo world's are its obstacles' extent grown by 5 m; rawsafe run --bounds X0 Y0 X1 Y1)"
 
 
-def _world_import(report, path: Path, mode: str, allow_missing: bool, quiet_print) -> list[str]:
+def _world_import(report, path: Path, mode: str, allow_missing: bool, say) -> list[str]:
     """Say what a world file held besides its obstacles; refuse (sound mode) what is missing from it unless
     ``allow_missing``.  Returns what the certificate then assumes the world lacks (the log header's lines)."""
     from .io import skipped_summary
@@ -395,9 +395,9 @@ def _world_import(report, path: Path, mode: str, allow_missing: bool, quiet_prin
                          ("assumed", report.assumed)):
         lines = skipped_summary(items)
         for line in lines[:6]:
-            quiet_print(f"rawsafe run: {path}: {label} {line}")
+            say(f"rawsafe run: {path}: {label} {line}")
         if len(lines) > 6:
-            quiet_print(f"rawsafe run: {path}: {label} ... {len(lines) - 6} more kinds ({len(items)} in all; "
+            say(f"rawsafe run: {path}: {label} ... {len(lines) - 6} more kinds ({len(items)} in all; "
                         "summary.json lists them)")
     if report.missing and mode == "sound" and not allow_missing:
         first = skipped_summary(report.missing)[0]

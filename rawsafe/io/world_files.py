@@ -95,7 +95,8 @@ def load_sdf_world(path: str | Path, *, bounds: tuple[float, float, float, float
                    margin: float = 5.0, model_path: Sequence[str | Path] | None = None,
                    heights: Heights | None = None, min_width: float = 0.05) -> tuple[World, WorldImport]:
     """The static collisions of a Gazebo SDF world in the robot's plane (module docstring; ``heights``: where
-    the plane is, default :class:`~rawsafe.io.meshes.Heights`; ``min_width``: an open mesh cut's strip width);
+    the plane is, default :class:`~rawsafe.io.meshes.Heights`; ``min_width``: the side of the cells mesh cuts
+    and thinner parts are imported as, the sensor assumption's width);
     returns the world and what else the file held.  ``model_path``: the folders ``<include>`` resolves
     ``model://NAME`` in (default: the world's folder, its ``models`` folder and GAZEBO_MODEL_PATH)."""
     p = Path(path)
