@@ -256,7 +256,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
               f"{cfg.sensor_assumption.min_width:g} m wide (the sensor assumption)")
     if error is not None:
         print(f"  errors   simulated: {error.describe()}")
-    if sc.imported is not None and (sc.imported.dropped or sc.imported.missing or lacks):
+    if sc.imported is not None and (sc.imported.heights or sc.imported.missing or lacks):
         print(f"  world    {_describe_import(sc.imported, lacks)}")
     print(f"  status   {result.status} ({result.reason}) after {len(result.steps)} steps, "
           f"{result.path_length:.2f} m driven")
@@ -271,13 +271,17 @@ def _import_summary(report, lacks: list[str]) -> dict:
     def reasons(items):
         return dict(Counter(item.rpartition(": ")[2] for item in items).most_common())
 
-    return {"dropped": reasons(report.dropped),
+    h = report.heights
+    heights = {} if h is None else {"heights_m": {"sensor": h.sensor, "ground_clearance": h.clearance,
+                                                  "robot": h.robot}}
+    return {**heights, "dropped": reasons(report.dropped),
             "missing": list(report.missing), "changed": list(report.notes), "assumed": list(report.assumed),
             "certificate_assumes_absent": lacks}
 
 
 def _describe_import(report, lacks: list[str]) -> str:
-    parts = [f"{len(report.dropped)} dropped (not at the robot's heights)"] if report.dropped else []
+    parts = [report.heights.describe()] if report.heights is not None else []
+    parts += [f"{len(report.dropped)} dropped (not at the robot's heights)"] if report.dropped else []
     if report.missing:
         parts.append(f"{len(report.missing)} missing, allowed: the certificate assumes them absent" if lacks else
                      f"{len(report.missing)} missing (not in the world; no certificate rests on it)")

@@ -146,6 +146,7 @@ def test_run_drives_in_a_gazebo_world_and_a_ros_map(tmp_path, capsys):
     assert summary["world_import"]["missing"][0].startswith("model forklift: not static")
     assert summary["world_import"]["dropped"] == {"Gazebo's ground plane (the floor)": 1,
                                                   "Gazebo's sun (a light, no collision)": 1}
+    assert summary["world_import"]["heights_m"] == {"sensor": 0.2, "ground_clearance": 0.05, "robot": 0.2}
     capsys.readouterr()
     assert main(["verify", str(tmp_path / "sdf" / "steps.jsonl"), "--require", "sound"]) == 0
     verdict = capsys.readouterr().out

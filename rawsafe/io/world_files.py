@@ -69,13 +69,15 @@ class WorldImport:
     a certificate on the world holds only if these are absent, so sound mode refuses them unless the user allows
     them (``rawsafe run --allow-missing``), and then states them; ``assumed``: what the user chose to assume (a
     map's unknown cells taken as free), stated with the certificate; ``notes``: what was imported with a change
-    (open mesh cuts made strips).  ``origins[k]``: where obstacle k came from (when known)."""
+    (open surfaces at the cut).  ``origins[k]``: where obstacle k came from (when known); ``heights``: where a
+    3-D world was cut (None for a map)."""
 
     dropped: tuple[str, ...] = ()
     missing: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
     origins: tuple[str, ...] = ()
     assumed: tuple[str, ...] = ()
+    heights: Heights | None = None
 
     def lacks(self) -> list[str]:
         """What a certificate on the world assumes absent (``missing``, and ``assumed``), counted by reason, as
@@ -110,7 +112,8 @@ def load_sdf_world(path: str | Path, *, bounds: tuple[float, float, float, float
             walk.model(element, np.eye(4), False, "", p.parent)
         elif element.tag == "include":
             walk.include(element, np.eye(4), False, "", p.parent)
-    report = WorldImport(tuple(walk.dropped), tuple(walk.missing), tuple(walk.notes), tuple(walk.origins))
+    report = WorldImport(tuple(walk.dropped), tuple(walk.missing), tuple(walk.notes), tuple(walk.origins),
+                         heights=walk.heights)
     return World(_bounds(walk.obstacles, bounds, margin, p, report), tuple(walk.obstacles)), report
 
 
