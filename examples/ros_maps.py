@@ -27,50 +27,12 @@ from collections import Counter
 from concurrent.futures import as_completed
 from pathlib import Path
 
-import numpy as np
+from rawsafe.experiments.map_bench import TURTLEBOT3_FOOTPRINT, TURTLEBOT3_LIDAR
 
-#: TurtleBot3 Waffle: footprint (turtlebot3_navigation2's waffle.yaml), LDS-01 scan (360 rays, 0.12-3.5 m)
-#: and its offset from base_link (turtlebot3_waffle.urdf: base_scan at x = -0.064 m)
-TURTLEBOT3 = ["--footprint", "[[-0.205, -0.155], [-0.205, 0.155], [0.077, 0.155], [0.077, -0.155]]",
-              "--kinematics", "diff-drive", "--lidar", "0", "0.017493396", "360", "0.12", "3.5",
-              "--lidar-offset", "-0.064", "0", "0"]
-TURTLEBOT3_CIRCUMRADIUS = math.hypot(0.205, 0.155)
-LATTICE_M = 0.1
-
-
-def draw_pairs(world, count: int, seed: int, clearance: float, distance: tuple[float, float],
-               body_radius: float = TURTLEBOT3_CIRCUMRADIUS) -> list[tuple[np.ndarray, np.ndarray]]:
-    """``count`` (start, goal) points (m) as the module docstring says; fewer when the map has no more.
-
-    Blocked lattice cells: every 0.1 m cell that an obstacle's bounding box overlaps (so no wall thinner than
-    the lattice slips between its points); distances from the cells' centres to the nearest blocked centre
-    less half a cell's diagonal are at most the true clearance."""
-    from scipy import ndimage
-
-    x0, y0, x1, y1 = world.bounds
-    shape = (math.ceil((x1 - x0) / LATTICE_M), math.ceil((y1 - y0) / LATTICE_M))
-    blocked = np.zeros(shape, dtype=bool)
-    blocked[[0, -1], :] = blocked[:, [0, -1]] = True
-    for o in world.obstacles:
-        lo, hi = (o.vertices.min(0), o.vertices.max(0)) if hasattr(o, "vertices") else \
-            (o.centre - o.radius, o.centre + o.radius)
-        (i0, j0), (i1, j1) = np.floor((lo - (x0, y0)) / LATTICE_M), np.floor((hi - (x0, y0)) / LATTICE_M)
-        blocked[max(int(i0), 0):int(i1) + 1, max(int(j0), 0):int(j1) + 1] = True
-    d = ndimage.distance_transform_edt(~blocked) * LATTICE_M - LATTICE_M / math.sqrt(2)
-    centres = np.stack(np.meshgrid(x0 + LATTICE_M * (np.arange(shape[0]) + 0.5),
-                                   y0 + LATTICE_M * (np.arange(shape[1]) + 0.5), indexing="ij"), -1)
-    region, _ = ndimage.label(d > body_radius, structure=np.ones((3, 3)))
-    candidates = np.argwhere(d >= clearance)
-    rng = np.random.default_rng(seed)
-    pairs = []
-    for _ in range(200 * count):
-        if len(pairs) == count or len(candidates) < 2:
-            break
-        a, b = (tuple(c) for c in candidates[rng.choice(len(candidates), 2, replace=False)])
-        s, g = centres[a], centres[b]
-        if region[a] == region[b] and distance[0] <= np.hypot(*(g - s)) <= distance[1]:
-            pairs.append((s, g))
-    return pairs
+#: the TurtleBot3 Waffle (rawsafe.experiments.map_bench's) as rawsafe run's flags
+TURTLEBOT3 = ["--footprint", str(TURTLEBOT3_FOOTPRINT), "--kinematics", "diff-drive", "--lidar",
+              *(str(TURTLEBOT3_LIDAR[k]) for k in ("angle_min", "angle_increment", "count", "range_min", "range_max")),
+              "--lidar-offset", *map(str, TURTLEBOT3_LIDAR["offset"])]
 
 
 def run(map_yaml: str, start, goal, out: str, min_width: float | None, world_args: tuple[str, ...] = ()) -> dict:
@@ -97,6 +59,7 @@ def run(map_yaml: str, start, goal, out: str, min_width: float | None, world_arg
 def main(argv: list[str] | None = None) -> int:
     from tqdm import tqdm
 
+    from rawsafe.experiments.map_bench import draw_pairs
     from rawsafe.io import Heights, load_world_file
     from rawsafe.parallel import process_pool
 

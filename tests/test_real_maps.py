@@ -52,20 +52,19 @@ def test_irsims_maps_read_as_irsim_reads_them(tmp_path, image, resolution):
 def test_the_ros_maps_example_drives_a_turtlebot3_in_irsims_cave(tmp_path):
     """examples/ros_maps.py draws pairs in free space and runs a TurtleBot3 in sound mode, its log verified
     --require sound (the example's exit 0 says so)."""
-    import importlib.util
     import subprocess
     import sys
 
-    spec = importlib.util.spec_from_file_location("ros_maps", Path(__file__).parents[1] / "examples" / "ros_maps.py")
-    ros_maps = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ros_maps)
+    from rawsafe.experiments.map_bench import draw_pairs
+
+    example = Path(__file__).parents[1] / "examples" / "ros_maps.py"
     yaml = _ros_map(tmp_path, MAPS / "cave.png", 0.1)
     world, _ = load_ros_map(yaml, min_width=0.1)
-    pairs = ros_maps.draw_pairs(world, 3, 1, 0.6, (3.0, 8.0))
+    pairs = draw_pairs(world, 3, 1, 0.6, (3.0, 8.0))
     exact = np.array([[o.contains(p[None])[0] for o in world.obstacles] for s, g in pairs for p in (s, g)])
     assert len(pairs) == 3 and not exact.any()
     assert all(3.0 <= np.hypot(*(g - s)) <= 8.0 for s, g in pairs)
     args = [str(yaml), "--pairs", "1", "--seed", "1", "--min-width", "0.1", "--workers", "1", "--out", str(tmp_path)]
-    run = subprocess.run([sys.executable, spec.origin, *args], capture_output=True, text=True, timeout=300)
+    run = subprocess.run([sys.executable, str(example), *args], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stdout + run.stderr
     assert "1 episodes on 1 map(s) (TurtleBot3, diff-drive): logs certified 1, reached 1" in run.stdout

@@ -22,8 +22,10 @@ from pathlib import Path
 import numpy as np
 from scipy import ndimage
 
-#: TurtleBot3 Waffle: footprint, LDS-01 rays and their offset (as examples/ros_maps.py)
+#: TurtleBot3 Waffle: footprint (turtlebot3_navigation2's waffle.yaml), LDS-01 scan (360 rays, 0.12-3.5 m) and
+#: its offset from base_link (turtlebot3_waffle.urdf: base_scan at x = -0.064 m)
 TURTLEBOT3_FOOTPRINT = [[-0.205, -0.155], [-0.205, 0.155], [0.077, 0.155], [0.077, -0.155]]
+TURTLEBOT3_CIRCUMRADIUS = math.hypot(0.205, 0.155)
 TURTLEBOT3_LIDAR = {"angle_min": 0.0, "angle_increment": 0.017493396, "count": 360, "range_min": 0.12,
                     "range_max": 3.5, "offset": [-0.064, 0.0, 0.0]}
 #: the generated maps: the TurtleBot3 sandbox map's size and Willow Garage's, in cells of RESOLUTION_M
@@ -31,6 +33,8 @@ SMALL_CELLS, LARGE_CELLS, RESOLUTION_M = (384, 384), (1165, 945), 0.05
 #: start and goal this far (m) from every obstacle, the first of these that a map has pairs for; the start disc
 #: assumed free is 5 cm less
 CLEARANCES_M = (0.6, 0.45)
+#: the lattice start and goal points are drawn on (m)
+LATTICE_M = 0.1
 
 
 def floor_plan(cols: int, rows: int, seed: int) -> np.ndarray:
@@ -78,30 +82,37 @@ def _write_map(img: np.ndarray, folder: Path, name: str) -> Path:
     return yaml
 
 
-def pairs(world, count: int, seed: int, clearance: float = 0.6, distance: tuple[float, float] = (1.5, 8.0)
-          ) -> list[tuple[np.ndarray, np.ndarray]]:
-    """``count`` (start, goal) points at least ``clearance`` (m) from every obstacle's bounding box, ``distance``
-    apart, in one connected region of such points (on a 0.1 m lattice)."""
-    step = 0.1
+def draw_pairs(world, count: int, seed: int, clearance: float, distance: tuple[float, float],
+               body_radius: float = TURTLEBOT3_CIRCUMRADIUS) -> list[tuple[np.ndarray, np.ndarray]]:
+    """``count`` (start, goal) points (m), fewer when the world has no more: drawn with ``seed`` among the points
+    of a LATTICE_M lattice at least ``clearance`` from every obstacle, ``distance`` (min, max) apart, start and
+    goal in one connected region of the points that keep a disc of ``body_radius`` free (so a path exists for a
+    round robot that size).
+
+    Blocked lattice cells: every cell that an obstacle's bounding box overlaps (so no wall thinner than the
+    lattice slips between its points); distances from the cells' centres to the nearest blocked centre less half
+    a cell's diagonal are at most the true clearance."""
     x0, y0, x1, y1 = world.bounds
-    shape = (math.ceil((x1 - x0) / step), math.ceil((y1 - y0) / step))
+    shape = (math.ceil((x1 - x0) / LATTICE_M), math.ceil((y1 - y0) / LATTICE_M))
     blocked = np.zeros(shape, dtype=bool)
     blocked[[0, -1], :] = blocked[:, [0, -1]] = True
     box = world._boxes()[0]
-    i0 = np.floor((box.lo - (x0, y0)) / step).astype(int).clip(0)
-    i1 = np.floor((box.hi - (x0, y0)) / step).astype(int)
+    i0 = np.floor((box.lo - (x0, y0)) / LATTICE_M).astype(int).clip(0)
+    i1 = np.floor((box.hi - (x0, y0)) / LATTICE_M).astype(int)
     for (a, b), (c, d) in zip(i0.tolist(), i1.tolist(), strict=True):
         blocked[a:c + 1, b:d + 1] = True
-    clear = ndimage.distance_transform_edt(~blocked) * step - step / math.sqrt(2)
-    region, _ = ndimage.label(clear > clearance, structure=np.ones((3, 3)))
+    clear = ndimage.distance_transform_edt(~blocked) * LATTICE_M - LATTICE_M / math.sqrt(2)
+    centres = np.stack(np.meshgrid(x0 + LATTICE_M * (np.arange(shape[0]) + 0.5),
+                                   y0 + LATTICE_M * (np.arange(shape[1]) + 0.5), indexing="ij"), -1)
+    region, _ = ndimage.label(clear > body_radius, structure=np.ones((3, 3)))
     candidates = np.argwhere(clear >= clearance)
     rng, out = np.random.default_rng(seed), []
-    for _ in range(500 * count):
+    for _ in range(200 * count):
         if len(out) == count or len(candidates) < 2:
             break
         a, b = (tuple(c) for c in candidates[rng.choice(len(candidates), 2, replace=False)])
-        s, g = np.array([x0, y0]) + step * (np.array(a) + 0.5), np.array([x0, y0]) + step * (np.array(b) + 0.5)
-        if region[a] == region[b] and distance[0] <= math.dist(s, g) <= distance[1]:
+        s, g = centres[a], centres[b]
+        if region[a] == region[b] and distance[0] <= np.hypot(*(g - s)) <= distance[1]:
             out.append((s, g))
     return out
 
@@ -144,7 +155,7 @@ def bench_maps(small: str | Path | None = None, large: str | Path | None = None,
             world = _load(path)
             steps, statuses = [], []
             for clearance in CLEARANCES_M:          # a tight arena (the TurtleBot3 world's) has no 0.6 m spots
-                drawn = pairs(world, episodes, seed, clearance)
+                drawn = draw_pairs(world, episodes, seed, clearance, (1.5, 8.0))
                 if drawn:
                     break
             for s, g in drawn:

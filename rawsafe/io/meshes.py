@@ -27,7 +27,7 @@ Units: metres.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -36,8 +36,9 @@ from ..errors import InvalidArgument
 
 #: heights across the robot's band [C, T] at which a mesh is also cut, to find how wide it reaches
 BAND_CUTS = 6
-#: a band outline this much larger (m^2) than the cut at the sensor's height counts as wider
-WIDER_AREA_M2 = 1e-4
+#: areas (m^2) below this are rounding: a band outline this much larger than the cut at the sensor's height
+#: counts as wider, parts this large narrower than the sensor assumption's width count as narrow
+AREA_TOLERANCE_M2 = 1e-4
 #: heights this close (m) to C or T count as at it
 HEIGHT_TOLERANCE_M = 1e-9
 #: segment end points are rounded to this (m) so that the cuts of neighbouring triangles meet
@@ -168,22 +169,23 @@ def cut_mesh(mesh, transform: np.ndarray, heights: Heights, min_width: float) ->
         if h != heights.sensor:
             widest = widest.union(_outline(triangles, parts, float(h))[0])
     wider = float(widest.difference(at_sensor).area)
-    region = widest if wider > WIDER_AREA_M2 else at_sensor
-    return Cut(tuple(_grid_rectangles(region, min_width)), None, wider if wider > WIDER_AREA_M2 else 0.0, opened,
-               narrower_than(region, min_width))
+    if wider <= AREA_TOLERANCE_M2:
+        return replace(cells_of(at_sensor, min_width), open=opened)
+    return replace(cells_of(widest, min_width), wider=wider, open=opened)
 
 
 def narrower_than(region, width: float) -> float:
     """The area (m^2) of the region's parts narrower than ``width`` (m): what an opening by a ``width`` square
-    (shrink by width / 2, grow back, mitred corners) removes; 0 below WIDER_AREA_M2."""
+    (shrink by width / 2, grow back, mitred corners) removes; 0 below AREA_TOLERANCE_M2."""
     d = width / 2 * (1 - 1e-3)                 # a part exactly width wide (a 5 cm table leg) passes
     opened = region.buffer(-d, join_style="mitre").buffer(d, join_style="mitre")
     lost = float(region.difference(opened).area)
-    return lost if lost > WIDER_AREA_M2 else 0.0
+    return lost if lost > AREA_TOLERANCE_M2 else 0.0
 
 
 def cells_of(region, width: float) -> Cut:
-    """A region (shapely) narrower than ``width`` somewhere, as the cells of side ``width`` it meets."""
+    """A region (shapely) as the cells of side ``width`` it meets, with the area of its parts narrower than
+    ``width``."""
     return Cut(tuple(_grid_rectangles(region, width)), narrow=narrower_than(region, width))
 
 

@@ -47,7 +47,7 @@ from ..core.episode import MAX_WORLD_ITEMS, MAX_WORLD_TEXT
 from ..errors import InvalidArgument
 from ..world.model import Circle, Obstacle, Polygon, World
 from ._cells import rectangles as _rectangles
-from .meshes import WIDER_AREA_M2, Cut, Heights, MeshReader, cells_of, cut_mesh
+from .meshes import AREA_TOLERANCE_M2, Cut, Heights, MeshReader, cells_of, cut_mesh
 
 #: map_server's image modes
 MAP_MODES = ("trinary", "scale", "raw")
@@ -572,7 +572,7 @@ def _primitive(shape: ET.Element, pose: np.ndarray, heights: Heights, path: Path
     wider = math.pi * (widest**2 - at_sensor**2)
     if at_sensor <= 0:
         return "a sphere touching the sensor's height at a point"
-    return Cut((Circle(pose[:2, 3], widest),), None, wider if wider > WIDER_AREA_M2 else 0.0)
+    return Cut((Circle(pose[:2, 3], widest),), None, wider if wider > AREA_TOLERANCE_M2 else 0.0)
 
 
 def _number_text(shape: ET.Element, tag: str, path: Path, where: str) -> float:
